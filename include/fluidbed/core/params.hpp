@@ -1,0 +1,98 @@
+#pragma once
+// Case parameters: YAML case files read into the PETSc options database.
+//
+// Every module declares its keys (name, unit, help, default or required, allowed range) on a Params object;
+// Params::read() then queries all of them through PetscOptions* so that -help lists every key with its unit,
+// validates ranges, and refuses unknown or misspelt keys. A nested YAML key maps to an option by joining with
+// '_' (dem: {diameter: 5e-4} is -dem_diameter 5e-4), and the command line overrides the case file.
+#include <petscsys.h>
+
+#include "fluidbed/core/petsc_compat.hpp"
+
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace fb {
+
+// An interval of allowed values; the message for a violation is built from it.
+struct Range {
+  double lo = -1e300, hi = 1e300;
+  bool lo_open = false, hi_open = false;
+  static Range any() { return {}; }
+  static Range positive() { return {0.0, 1e300, true, false}; }
+  static Range nonnegative() { return {0.0, 1e300, false, false}; }
+  static Range closed(double a, double b) { return {a, b, false, false}; }
+  static Range open_closed(double a, double b) { return {a, b, true, false}; }
+  static Range open(double a, double b) { return {a, b, true, true}; }
+  static Range at_least(double a) { return {a, 1e300, false, false}; }
+  bool contains(double v) const;
+  std::string describe(const std::string &key) const; // e.g. "0 < e_n <= 1"
+};
+
+class Params {
+public:
+  enum class Kind { Real, Int, Bool, Choice, Text };
+  struct Spec {
+    std::string name, unit, help, section;
+    Kind kind = Kind::Real;
+    bool required = false;
+    std::string def; // default as text ("" with required)
+    Range range;
+    std::vector<std::string> choices;
+  };
+
+  // ---- declaration (modules call these before read()) ----
+  void real(const std::string &name, const std::string &unit, const std::string &help, std::optional<double> def,
+            Range r = Range::any());
+  void integer(const std::string &name, const std::string &unit, const std::string &help, std::optional<long> def,
+               Range r = Range::any());
+  void flag(const std::string &name, const std::string &help, bool def);
+  void choice(const std::string &name, const std::string &help, const std::vector<std::string> &choices,
+              std::optional<std::string> def);
+  void text(const std::string &name, const std::string &unit, const std::string &help, std::optional<std::string> def);
+  // Keys starting with this prefix are passed to PETSc untouched (e.g. "pressure_" for -pressure_ksp_type).
+  void passthrough(const std::string &prefix, const std::string &help);
+
+  // ---- input ----
+  // Reads a YAML case file into the global options database; options already set (the command line) win.
+  PetscErrorCode load_case_file(MPI_Comm comm, const std::string &path);
+  // Queries every declared key (this is what -help prints), validates, and stops on unknown keys.
+  PetscErrorCode read(MPI_Comm comm);
+
+  // ---- values (after read) ----
+  double get_real(const std::string &name) const;
+  long get_int(const std::string &name) const;
+  bool get_flag(const std::string &name) const;
+  std::string get_choice(const std::string &name) const;
+  std::string get_text(const std::string &name) const;
+  bool is_set(const std::string &name) const; // given by the user (case file or command line)
+  bool is_declared(const std::string &name) const { return specs_.count(name) > 0; }
+  const std::string &case_file() const { return case_file_; }
+  const std::map<std::string, Spec> &specs() const { return specs_; }
+  // All values as text in declaration order (for output attributes and the run log).
+  std::vector<std::pair<std::string, std::string>> values_as_text() const;
+  // The message that names a key and how to change it (used by modules for cross-key checks).
+  std::string where(const std::string &name) const;
+
+  // Suggests the declared key nearest to a misspelt one ("" when none is close).
+  std::string nearest_key(const std::string &name) const;
+
+private:
+  void add(Spec s);
+  std::map<std::string, Spec> specs_;
+  std::vector<std::string> order_;
+  std::vector<std::pair<std::string, std::string>> passthrough_;
+  std::map<std::string, std::string> values_;
+  std::set<std::string> user_set_;
+  std::set<std::string> from_case_file_;
+  std::string case_file_;
+  bool read_ = false;
+};
+
+// The section of a key: its text up to the first '_' ("dem_diameter" -> "dem").
+std::string key_section(const std::string &name);
+
+} // namespace fb

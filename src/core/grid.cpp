@@ -1,0 +1,99 @@
+#include "fluidbed/core/grid.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace fb {
+
+void Grid::declare(Params &P) {
+  P.real("domain_lx", "m", "Box width (x)", 0.025, Range::positive());
+  P.real("domain_ly", "m", "Box depth (y)", 0.025, Range::positive());
+  P.real("domain_lz", "m", "Box height (z, gravity along -z)", 0.1, Range::positive());
+  P.integer("grid_nx", "-", "Gas cells in x (also the particle ownership blocks)", 20, Range::at_least(1));
+  P.integer("grid_ny", "-", "Gas cells in y", 20, Range::at_least(1));
+  P.integer("grid_nz", "-", "Gas cells in z", 80, Range::at_least(1));
+}
+
+Grid::~Grid() {
+  if (dm_) DMDestroy(&dm_);
+}
+
+std::array<int, 3> horizontal_first_procs(int P, std::array<int, 3> n) {
+  std::array<int, 3> best{P, 1, 1};
+  double best_score = 1e300;
+  for (int p = 1; p <= P; ++p) {
+    if (P % p) continue;
+    for (int m = 1; m <= P / p; ++m) {
+      if ((P / p) % m) continue;
+      int q = P / p / m;
+      if (m > n[0] || q > n[1] || p > n[2]) continue;
+      // cut surface in cell faces, normalised; z splits weigh heavily (particle imbalance in a bed)
+      double surf = (m - 1) * double(n[1]) * n[2] + (q - 1) * double(n[0]) * n[2] + (p - 1) * double(n[0]) * n[1];
+      double score = (p - 1) * 1e12 + surf;
+      if (score < best_score) best_score = score, best = {m, q, p};
+    }
+  }
+  return best;
+}
+
+PetscErrorCode Grid::create(MPI_Comm comm, const Params &P) {
+  PetscFunctionBeginUser;
+  Box b;
+  b.hi = {P.get_real("domain_lx"), P.get_real("domain_ly"), P.get_real("domain_lz")};
+  PetscCall(create(comm, b, {(int)P.get_int("grid_nx"), (int)P.get_int("grid_ny"), (int)P.get_int("grid_nz")}));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Grid::create(MPI_Comm comm, const Box &box, std::array<int, 3> cells) {
+  PetscFunctionBeginUser;
+  comm_ = comm;
+  box_ = box;
+  n = cells;
+  for (int d = 0; d < 3; ++d) h[d] = box.length(d) / n[d];
+  PetscMPIInt size;
+  PetscCallMPI(MPI_Comm_size(comm, &size));
+  std::array<int, 3> pg = horizontal_first_procs(size, n);
+  PetscCheck(pg[0] * pg[1] * pg[2] == size && pg[0] <= n[0] && pg[1] <= n[1] && pg[2] <= n[2], comm,
+             PETSC_ERR_USER_INPUT,
+             "%d ranks cannot be laid out on the %d x %d x %d gas grid (each rank needs at least one cell per "
+             "direction): use fewer ranks or more cells (grid_nx, grid_ny, grid_nz)",
+             size, n[0], n[1], n[2]);
+  if (dm_) PetscCall(DMDestroy(&dm_));
+  PetscCall(DMDACreate3d(comm, DM_BOUNDARY_NONE, DM_BOUNDARY_NONE, DM_BOUNDARY_NONE, DMDA_STENCIL_BOX, n[0], n[1],
+                         n[2], pg[0], pg[1], pg[2], 1, 2, nullptr, nullptr, nullptr, &dm_));
+  PetscCall(DMSetFromOptions(dm_)); // -da_processors_x/y/z
+  PetscCall(DMSetUp(dm_));
+  PetscCall(DMDASetUniformCoordinates(dm_, box.lo[0] + 0.5 * h[0], box.hi[0] - 0.5 * h[0], box.lo[1] + 0.5 * h[1],
+                                      box.hi[1] - 0.5 * h[1], box.lo[2] + 0.5 * h[2], box.hi[2] - 0.5 * h[2]));
+  PetscInt m, nn, p;
+  PetscCall(DMDAGetInfo(dm_, nullptr, nullptr, nullptr, nullptr, &m, &nn, &p, nullptr, nullptr, nullptr, nullptr,
+                        nullptr, nullptr));
+  procs = {(int)m, (int)nn, (int)p};
+  const PetscInt *lx, *ly, *lz;
+  PetscCall(DMDAGetOwnershipRanges(dm_, &lx, &ly, &lz));
+  const PetscInt *l[3] = {lx, ly, lz};
+  for (int d = 0; d < 3; ++d) {
+    ranges[d].assign(procs[d] + 1, 0);
+    for (int q = 0; q < procs[d]; ++q) ranges[d][q + 1] = ranges[d][q] + (int)l[d][q];
+  }
+  PetscInt xs, ys, zs, xm, ym, zm;
+  PetscCall(DMDAGetCorners(dm_, &xs, &ys, &zs, &xm, &ym, &zm));
+  lo = {(int)xs, (int)ys, (int)zs};
+  hi = {(int)(xs + xm), (int)(ys + ym), (int)(zs + zm)};
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+int Grid::owner_of_cell(int i, int j, int k) const {
+  auto col = [&](int d, int c) {
+    const auto &r = ranges[d];
+    return int(std::upper_bound(r.begin(), r.end(), c) - r.begin()) - 1;
+  };
+  return col(0, i) + procs[0] * (col(1, j) + procs[1] * col(2, k));
+}
+
+int Grid::cell_index(int d, double x) const {
+  int c = (int)std::floor((x - box_.lo[d]) / h[d]);
+  return std::clamp(c, 0, n[d] - 1);
+}
+
+} // namespace fb

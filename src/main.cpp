@@ -1,0 +1,6 @@
+#include <petscsys.h>
+int main(int argc, char **argv) {
+  PetscCall(PetscInitialize(&argc, &argv, nullptr, "fluidbed"));
+  PetscCall(PetscFinalize());
+  return 0;
+}

@@ -1,0 +1,48 @@
+# GoogleTest via CTest. Every tests/{unit,mpi,verification}/test_*.cpp is one executable. Its first lines may
+# carry a registration header, read here so that adding a test never means editing this file:
+#   // fluidbed-test: ranks=1,2,4 timeout=120 labels=dem;mpi
+# ranks: each count is one CTest entry NAME.npN run under mpiexec (counts above the core count oversubscribe).
+# Without a header a test runs on 1 rank with a 300 s timeout.
+add_library(fluidbed_test_main STATIC support/mpi_gtest_main.cpp support/test_util.cpp)
+target_include_directories(fluidbed_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(fluidbed_test_main PUBLIC fluidbed_core GTest::gtest)
+
+set(FLUIDBED_MPI_ENV
+  "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1;OMPI_MCA_btl_vader_single_copy_mechanism=none;FLUIDBED_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+
+file(GLOB FLUIDBED_TEST_SOURCES CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/mpi/test_*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/verification/test_*.cpp)
+
+foreach(src ${FLUIDBED_TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  get_filename_component(kind_dir ${src} DIRECTORY)
+  get_filename_component(kind ${kind_dir} NAME)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE fluidbed_test_main)
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+
+  set(ranks 1)
+  set(timeout 300)
+  set(labels ${kind})
+  file(STRINGS ${src} header REGEX "^// fluidbed-test:" LIMIT_COUNT 1)
+  if(header)
+    if(header MATCHES "ranks=([0-9,]+)")
+      string(REPLACE "," ";" ranks ${CMAKE_MATCH_1})
+    endif()
+    if(header MATCHES "timeout=([0-9]+)")
+      set(timeout ${CMAKE_MATCH_1})
+    endif()
+    if(header MATCHES "labels=([A-Za-z0-9_;]+)")
+      list(APPEND labels ${CMAKE_MATCH_1})
+    endif()
+  endif()
+  foreach(np ${ranks})
+    add_test(NAME ${kind}.${name}.np${np}
+      COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} $<TARGET_FILE:${name}>
+      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    set_tests_properties(${kind}.${name}.np${np} PROPERTIES TIMEOUT ${timeout} LABELS "${labels}"
+      ENVIRONMENT "${FLUIDBED_MPI_ENV}" PROCESSORS ${np})
+  endforeach()
+endforeach()

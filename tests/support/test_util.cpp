@@ -1,0 +1,61 @@
+#include "test_util.hpp"
+
+#include <functional>
+
+namespace fb::testing {
+
+ScopedOptions::ScopedOptions(const std::string &opts) {
+  PetscCallAbort(PETSC_COMM_WORLD, PetscOptionsCreate(&opts_));
+  if (!opts.empty()) PetscCallAbort(PETSC_COMM_WORLD, PetscOptionsInsertString(opts_, opts.c_str()));
+  PetscCallAbort(PETSC_COMM_WORLD, PetscOptionsPush(opts_));
+}
+
+ScopedOptions::~ScopedOptions() {
+  PetscCallAbort(PETSC_COMM_WORLD, PetscOptionsPop());
+  PetscCallAbort(PETSC_COMM_WORLD, PetscOptionsDestroy(&opts_));
+}
+
+bool all_ranks(bool cond, MPI_Comm comm) {
+  int mine = cond ? 1 : 0, all = 0;
+  MPI_Allreduce(&mine, &all, 1, MPI_INT, MPI_MIN, comm);
+  return all == 1;
+}
+
+int comm_size(MPI_Comm comm) {
+  int s;
+  MPI_Comm_size(comm, &s);
+  return s;
+}
+
+int comm_rank(MPI_Comm comm) {
+  int r;
+  MPI_Comm_rank(comm, &r);
+  return r;
+}
+
+std::string source_path(const std::string &relative) {
+  const char *env = std::getenv("FLUIDBED_SOURCE_DIR");
+  std::string root = env ? env : FLUIDBED_SOURCE_DIR;
+  return root + "/" + relative;
+}
+
+namespace {
+std::string g_last_error;
+PetscErrorCode capture_handler(MPI_Comm, int, const char *, const char *, PetscErrorCode n, PetscErrorType p,
+                               const char *mess, void *) {
+  if (p == PETSC_ERROR_INITIAL && mess) g_last_error = mess;
+  return n;
+}
+} // namespace
+
+PetscErrorCode expect_petsc_error(const std::function<PetscErrorCode()> &fn) {
+  g_last_error.clear();
+  PetscPushErrorHandler(capture_handler, nullptr);
+  PetscErrorCode ierr = fn();
+  PetscPopErrorHandler();
+  return ierr;
+}
+
+const std::string &last_error_message() { return g_last_error; }
+
+} // namespace fb::testing

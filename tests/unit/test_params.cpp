@@ -1,0 +1,3 @@
+#include "fluidbed/core/params.hpp"
+#include "test_util.hpp"
+TEST(Params, Placeholder) { EXPECT_TRUE(true); }
