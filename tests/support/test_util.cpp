@@ -1,5 +1,6 @@
 #include "test_util.hpp"
 
+#include <cstdlib>
 #include <functional>
 
 namespace fb::testing {
@@ -7,6 +8,9 @@ namespace fb::testing {
 ScopedOptions::ScopedOptions(const std::string &opts) {
   PetscCallAbort(PETSC_COMM_WORLD, PetscOptionsCreate(&opts_));
   if (!opts.empty()) PetscCallAbort(PETSC_COMM_WORLD, PetscOptionsInsertString(opts_, opts.c_str()));
+  // FLUIDBED_TEST_OPTIONS adds options to every scene (exploration: "-dem_steps_per_collision 40")
+  if (const char *extra = std::getenv("FLUIDBED_TEST_OPTIONS"))
+    PetscCallAbort(PETSC_COMM_WORLD, PetscOptionsInsertString(opts_, extra));
   PetscCallAbort(PETSC_COMM_WORLD, PetscOptionsPush(opts_));
 }
 

@@ -1,0 +1,26 @@
+#pragma once
+// Forces on the particles: body forces (gravity, and the gas's held fluid force when coupled), the six walls
+// of the box, and the pair contacts of the half list. Called in this order, so that every particle's force is
+// summed in the same order on any number of ranks.
+#include "fluidbed/core/grid.hpp"
+#include "fluidbed/dem/contact_model.hpp"
+#include "fluidbed/dem/neighbor_list.hpp"
+
+namespace fb {
+
+struct ForceTally {
+  double wall_normal[6] = {0, 0, 0, 0, 0, 0}; // normal force pushing on walls x-, x+, y-, y+, z-, z+ [N]
+  long pair_contacts = 0;
+  long wall_contacts = 0;
+  double max_overlap = 0; // largest overlap relative to the diameter
+  void clear() { *this = ForceTally(); }
+};
+
+// f = m g + fluid force (if held), t = 0, for every local particle.
+void set_body_forces(ParticleStore &P, const ContactModel &cm, const double gravity[3]);
+// Adds the contact forces of the walls of box on owned particles and advances their wall springs by dt.
+void add_wall_forces(ParticleStore &P, const Box &box, const ContactModel &cm, double dt, ForceTally &tally);
+// Adds the pair contact forces of the list and advances the pair springs by dt.
+void add_pair_forces(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt, ForceTally &tally);
+
+} // namespace fb

@@ -1,0 +1,95 @@
+#pragma once
+// The parallel DEM of one run: particle store, contact model, neighbour lists, ownership map and ghost exchange.
+// A DEM step is four calls, made in this order by the time loop (src/main.cpp) or by step():
+//   kick_drift()         x += dt v + dt^2/2 a, v += dt a (the velocity the forces see), same for w
+//   update_neighbours()  rebuild (migrate, ghosts, sort, lists) if any particle moved half the skin, else
+//                        refresh the ghosts
+//   compute_forces()     body forces, walls, pair contacts
+//   kick()               v += dt/2 (a_new - a_old): velocity Verlet's v(n+1), same for w
+#include <vector>
+
+#include "fluidbed/core/grid.hpp"
+#include "fluidbed/dem/bed_insertion.hpp"
+#include "fluidbed/dem/contact_forces.hpp"
+#include "fluidbed/dem/contact_model.hpp"
+#include "fluidbed/dem/neighbor_list.hpp"
+#include "fluidbed/parallel/block_map.hpp"
+#include "fluidbed/parallel/particle_exchange.hpp"
+
+namespace fb {
+
+struct DemStats {
+  int64_t n_global = 0;
+  double ke_translational = 0, ke_rotational = 0; // [J]
+  double floor_force = 0;                         // normal force on the bottom wall [N]
+  double wall_force[6] = {0, 0, 0, 0, 0, 0};
+  long pair_contacts = 0, wall_contacts = 0;
+  double max_overlap = 0; // relative to d
+  double max_speed = 0;
+  double z_max = 0;       // highest particle centre
+  long ghosts = 0;
+  long owned_min = 0, owned_max = 0;
+  long rebuilds = 0;
+};
+
+class DemSystem {
+public:
+  static void declare(Params &P);
+  // flow_step > 0: the DEM is sub-cycled inside a gas step and dt divides it.
+  PetscErrorCode setup(MPI_Comm comm, const Params &P, const Grid &grid, double flow_step = 0.0);
+  // Every rank passes the same full list (index = id); each keeps the particles its blocks own.
+  PetscErrorCode add_particles(const std::vector<ParticleInit> &all);
+  // First rebuild and force evaluation, so that the first kick has forces.
+  PetscErrorCode initialize();
+
+  void kick_drift();
+  PetscErrorCode update_neighbours();
+  void compute_forces();
+  void kick();
+  PetscErrorCode step(); // the four above
+
+  // Sort, migrate, ghost and list rebuild. reset_reference = false keeps x_ref (restart: rebuilds the lists a
+  // checkpoint was taken with, so a restarted run continues bit for bit).
+  PetscErrorCode rebuild(bool reset_reference = true);
+  PetscErrorCode check_ids(const char *when) const;
+  PetscErrorCode stats(DemStats *s) const; // collective
+
+  ParticleStore &particles() { return P_; }
+  const ParticleStore &particles() const { return P_; }
+  const ContactModel &model() const { return cm_; }
+  ContactModel &model() { return cm_; }
+  const BlockMap &map() const { return map_; }
+  BlockMap &map() { return map_; }
+  const Box &box() const { return box_; }
+  double dt() const { return dt_; }
+  int substeps() const { return n_sub_; }
+  double cutoff() const { return cutoff_; }
+  double skin() const { return skin_; }
+  int64_t n_global() const { return n_global_; }
+  long rebuilds() const { return rebuilds_; }
+  const ForceTally &tally() const { return tally_; }
+  MPI_Comm comm() const { return comm_; }
+  const double *gravity() const { return gravity_; }
+  PetscErrorCode remap(const std::vector<int> &owners); // new block -> rank map; migrates at once
+
+private:
+  MPI_Comm comm_ = MPI_COMM_NULL;
+  int rank_ = 0;
+  ContactModel cm_;
+  Box box_;
+  BlockMap map_;
+  ParticleExchange exchange_;
+  NeighborList nl_;
+  ContactRecords records_;
+  ParticleStore P_;
+  ForceTally tally_;
+  std::vector<int32_t> new_of_old_;
+  double dt_ = 0, skin_ = 0, cutoff_ = 0;
+  int n_sub_ = 1;
+  double gravity_[3] = {0, 0, 0};
+  bool walls_ = true;
+  int64_t n_global_ = 0;
+  long rebuilds_ = 0;
+};
+
+} // namespace fb

@@ -1,0 +1,71 @@
+#pragma once
+// Linked cells plus a Verlet half list with a skin, built on the reference positions x_ref.
+//
+// Order: at each rebuild the local particles (owned and ghosts together) are sorted by (global bin, id), a key
+// that depends only on the particles, not on how they are spread over ranks. The half list of particle a holds
+// its partners b > a in that order. Summing pair forces in list order then adds the contributions to every
+// particle in increasing partner order on any number of ranks, so DEM trajectories are bitwise identical on
+// 1, 2 or 4 ranks, and the sort keeps neighbours close in memory (the cache lever of spatial sorting).
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "fluidbed/core/grid.hpp"
+#include "fluidbed/dem/particles.hpp"
+
+namespace fb {
+
+// One entry of the half list: the partner and the tangential spring of the pair, oriented as seen from the
+// list's owner a (the spring seen from b is -xi). 32 bytes, so index and history share a cache line.
+struct PairEntry {
+  int32_t j;
+  int32_t pad;
+  double xi[3];
+};
+
+// Contact history detached from the lists during a rebuild: per particle (rec_begin/rec_count in the store) a
+// run of (partner id, spring as seen from that particle). It travels with a migrating particle.
+struct ContactRecords {
+  std::vector<int64_t> partner;
+  std::vector<double> xi; // 3 per record
+  void clear() { partner.clear(), xi.clear(); }
+  size_t size() const { return partner.size(); }
+  void push(int64_t p, const double s[3]) {
+    partner.push_back(p);
+    xi.insert(xi.end(), s, s + 3);
+  }
+};
+
+class NeighborList {
+public:
+  // Global bins of at least `cutoff` in each direction over the box.
+  void configure(const Box &box, double cutoff);
+  // Sorts the store by (bin of x_ref, id); new_of_old[i] is the new index of old particle i.
+  void sort(ParticleStore &P, std::vector<int32_t> &new_of_old);
+  // Builds the half list (after sort()): pairs closer than the cut-off with at least one owned particle.
+  void build(const ParticleStore &P);
+  // Moves the springs of touching pairs into per-particle records of owned particles (before migration).
+  void save_history(ParticleStore &P, ContactRecords &rec);
+  // Gives every new pair the spring it had (from the records of its owned particle), zero otherwise.
+  void restore_history(const ParticleStore &P, const ContactRecords &rec);
+
+  double cutoff = 0;
+  std::vector<int32_t> offset; // n_local + 1
+  std::vector<PairEntry> pairs;
+  size_t n_pairs() const { return pairs.size(); }
+
+private:
+  Box box_;
+  std::array<int, 3> nbin_{1, 1, 1};
+  std::array<double, 3> inv_bin_{1, 1, 1};
+  // local bin box of the current sort
+  std::array<int, 3> blo_{0, 0, 0}, bn_{1, 1, 1};
+  std::vector<int32_t> bin_start_; // local bins + 1
+  std::vector<int32_t> bin_of_;    // local bin of each (sorted) particle
+  // scratch, grow-only
+  std::vector<std::array<int, 3>> gbin_;
+  std::vector<int32_t> order_, count_, fill_;
+  ParticleStore scratch_;
+};
+
+} // namespace fb

@@ -1,0 +1,205 @@
+#include "fluidbed/dem/contact_forces.hpp"
+
+#include <cmath>
+
+namespace fb {
+
+void set_body_forces(ParticleStore &P, const ContactModel &cm, const double g[3]) {
+  const size_t n = P.n_local;
+  const double m = cm.mass;
+  for (int c = 0; c < 3; ++c) {
+    double *f = P.f[c].data(), *t = P.t[c].data();
+    const double mg = m * g[c];
+    for (size_t i = 0; i < n; ++i) f[i] = mg, t[i] = 0.0;
+  }
+  if (!P.has_fluid()) return;
+  // Held gas data of this flow step: F = -V grad p + (c0 + c1 |u - v|)(u - v), with the particle's current v.
+  const double *ux = P.fluid[0].data(), *uy = P.fluid[1].data(), *uz = P.fluid[2].data();
+  const double *gx = P.fluid[3].data(), *gy = P.fluid[4].data(), *gz = P.fluid[5].data();
+  const double *c0 = P.fluid[6].data(), *c1 = P.fluid[7].data();
+  const double *vx = P.v[0].data(), *vy = P.v[1].data(), *vz = P.v[2].data();
+  double *fx = P.f[0].data(), *fy = P.f[1].data(), *fz = P.f[2].data();
+  for (size_t i = 0; i < n; ++i) {
+    double sx = ux[i] - vx[i], sy = uy[i] - vy[i], sz = uz[i] - vz[i];
+    double k = c0[i] + c1[i] * std::sqrt(sx * sx + sy * sy + sz * sz);
+    fx[i] += gx[i] + k * sx;
+    fy[i] += gy[i] + k * sy;
+    fz[i] += gz[i] + k * sz;
+  }
+}
+
+namespace {
+
+// One contact of a sphere with a plane whose outward normal from the particle is n (= +-e_axis).
+// xi is the tangential spring (3), f/t accumulate force and torque on the particle. Returns the normal force
+// the particle exerts on the wall (positive when pushing).
+template <bool Tangential, bool Rotation>
+inline double wall_contact(int axis, double sign, double delta, const double v[3], const double w[3], double *xi,
+                           const ContactCoefficients &c, double R, double dt, double f[3], double t[3]) {
+  double n[3] = {0, 0, 0};
+  n[axis] = sign;
+  double vr[3] = {v[0], v[1], v[2]};
+  if (Rotation) { // velocity of the contact point: v + w x (R n)
+    vr[0] += R * (w[1] * n[2] - w[2] * n[1]);
+    vr[1] += R * (w[2] * n[0] - w[0] * n[2]);
+    vr[2] += R * (w[0] * n[1] - w[1] * n[0]);
+  }
+  const double vn = vr[axis] * sign;
+  const double Fn = -c.kn * delta - c.eta_n * vn; // along n
+  f[axis] += Fn * sign;
+  if (Tangential) {
+    double vt[3] = {vr[0], vr[1], vr[2]};
+    vt[axis] = 0.0;
+    xi[axis] = 0.0; // keep the spring in the tangent plane
+    // xi holds s = spring + dt/2 v_t of the last step, so that spring(n+1) = s + dt/2 v_t(n+1) is the
+    // trapezoidal (second-order) integral of the tangential velocity
+    double sp[3], ft[3], ft2 = 0;
+    for (int k = 0; k < 3; ++k) {
+      sp[k] = xi[k] + 0.5 * dt * vt[k];
+      ft[k] = -c.kt * sp[k] - c.eta_t * vt[k];
+      ft2 += ft[k] * ft[k];
+    }
+    const double fmax = c.mu * std::fabs(Fn);
+    if (ft2 > fmax * fmax) { // sliding: Coulomb limit, spring set to what the limited force implies
+      const double s = fmax / std::sqrt(ft2);
+      for (int k = 0; k < 3; ++k) ft[k] *= s, sp[k] = -(ft[k] + c.eta_t * vt[k]) / c.kt;
+    }
+    for (int k = 0; k < 3; ++k) f[k] += ft[k], xi[k] = sp[k] + 0.5 * dt * vt[k];
+    if (Rotation) { // t += (R n) x ft
+      t[0] += R * (n[1] * ft[2] - n[2] * ft[1]);
+      t[1] += R * (n[2] * ft[0] - n[0] * ft[2]);
+      t[2] += R * (n[0] * ft[1] - n[1] * ft[0]);
+    }
+  }
+  return -Fn;
+}
+
+template <bool Tangential, bool Rotation>
+void walls(ParticleStore &P, const Box &box, const ContactModel &cm, double dt, ForceTally &tally) {
+  const double R = cm.R;
+  for (size_t i = 0; i < P.n_local; ++i) {
+    if (!P.owned[i]) continue;
+    double *xi_all = &P.wall_xi[9 * i];
+    for (int axis = 0; axis < 3; ++axis) {
+      const double p = P.x[axis][i];
+      const double dlo = R - (p - box.lo[axis]), dhi = R - (box.hi[axis] - p);
+      double *xi = xi_all + 3 * axis;
+      if (dlo <= 0.0 && dhi <= 0.0) {
+        xi[0] = xi[1] = xi[2] = 0.0;
+        continue;
+      }
+      const bool low = dlo > 0.0;
+      const double v[3] = {P.v[0][i], P.v[1][i], P.v[2][i]}, w[3] = {P.w[0][i], P.w[1][i], P.w[2][i]};
+      double f[3] = {0, 0, 0}, t[3] = {0, 0, 0};
+      double push = wall_contact<Tangential, Rotation>(axis, low ? -1.0 : 1.0, low ? dlo : dhi, v, w, xi, cm.pw, R,
+                                                       dt, f, t);
+      for (int k = 0; k < 3; ++k) P.f[k][i] += f[k], P.t[k][i] += t[k];
+      tally.wall_normal[2 * axis + (low ? 0 : 1)] += push;
+      ++tally.wall_contacts;
+      const double ov = (low ? dlo : dhi) / cm.d;
+      if (ov > tally.max_overlap) tally.max_overlap = ov;
+    }
+  }
+}
+
+// The pair kernel. Forces on a from its own list are summed in registers in list order, the reaction on each
+// partner b is added when a is visited; both orders are the global (bin, id) order (see neighbor_list.hpp).
+template <bool Tangential, bool Rotation>
+void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt, ForceTally &tally) {
+  const size_t n = P.n_local;
+  const double d = cm.d, d2 = d * d, R = cm.R;
+  const ContactCoefficients c = cm.pp;
+  const double *__restrict X = P.x[0].data(), *__restrict Y = P.x[1].data(), *__restrict Z = P.x[2].data();
+  const double *__restrict VX = P.v[0].data(), *__restrict VY = P.v[1].data(), *__restrict VZ = P.v[2].data();
+  const double *__restrict WX = P.w[0].data(), *__restrict WY = P.w[1].data(), *__restrict WZ = P.w[2].data();
+  double *__restrict FX = P.f[0].data(), *__restrict FY = P.f[1].data(), *__restrict FZ = P.f[2].data();
+  double *__restrict TX = P.t[0].data(), *__restrict TY = P.t[1].data(), *__restrict TZ = P.t[2].data();
+  const int32_t *off = nl.offset.data();
+  PairEntry *pe = nl.pairs.data();
+  long contacts = 0;
+  double max_delta = 0;
+  for (size_t a = 0; a < n; ++a) {
+    const int32_t e0 = off[a], e1 = off[a + 1];
+    if (e0 == e1) continue;
+    const double xa = X[a], ya = Y[a], za = Z[a];
+    const double vxa = VX[a], vya = VY[a], vza = VZ[a];
+    const double wxa = WX[a], wya = WY[a], wza = WZ[a];
+    double fxa = 0, fya = 0, fza = 0, txa = 0, tya = 0, tza = 0;
+    for (int32_t e = e0; e < e1; ++e) {
+      PairEntry &q = pe[e];
+      const int32_t b = q.j;
+      const double dx = X[b] - xa, dy = Y[b] - ya, dz = Z[b] - za;
+      const double r2 = dx * dx + dy * dy + dz * dz;
+      if (r2 >= d2) {
+        if (Tangential) q.xi[0] = q.xi[1] = q.xi[2] = 0.0;
+        continue;
+      }
+      ++contacts;
+      const double r = std::sqrt(r2), inv = 1.0 / r;
+      const double nx = dx * inv, ny = dy * inv, nz = dz * inv; // from a to b
+      const double delta = d - r;
+      max_delta = delta > max_delta ? delta : max_delta;
+      // velocity of a relative to b at the contact point
+      double vrx = vxa - VX[b], vry = vya - VY[b], vrz = vza - VZ[b];
+      double wsx = 0, wsy = 0, wsz = 0;
+      if (Rotation) {
+        wsx = wxa + WX[b], wsy = wya + WY[b], wsz = wza + WZ[b];
+        vrx += R * (wsy * nz - wsz * ny);
+        vry += R * (wsz * nx - wsx * nz);
+        vrz += R * (wsx * ny - wsy * nx);
+      }
+      const double vn = vrx * nx + vry * ny + vrz * nz;
+      const double Fn = -c.kn * delta - c.eta_n * vn; // force on a along n
+      double fx = Fn * nx, fy = Fn * ny, fz = Fn * nz;
+      if (Tangential) {
+        const double vtx = vrx - vn * nx, vty = vry - vn * ny, vtz = vrz - vn * nz;
+        // q.xi holds s = spring + dt/2 v_t of the last step: spring(n+1) = s + dt/2 v_t(n+1) integrates the
+        // tangential velocity by the trapezoidal rule (second order); s is kept in the current tangent plane
+        double sx = q.xi[0], sy = q.xi[1], sz = q.xi[2];
+        const double sn = sx * nx + sy * ny + sz * nz, h = 0.5 * dt;
+        sx = sx - sn * nx + vtx * h;
+        sy = sy - sn * ny + vty * h;
+        sz = sz - sn * nz + vtz * h;
+        double ftx = -c.kt * sx - c.eta_t * vtx, fty = -c.kt * sy - c.eta_t * vty, ftz = -c.kt * sz - c.eta_t * vtz;
+        const double ft2 = ftx * ftx + fty * fty + ftz * ftz, fmax = c.mu * std::fabs(Fn);
+        if (ft2 > fmax * fmax) { // sliding
+          const double s = fmax / std::sqrt(ft2);
+          ftx *= s, fty *= s, ftz *= s;
+          const double ik = -1.0 / c.kt;
+          sx = (ftx + c.eta_t * vtx) * ik, sy = (fty + c.eta_t * vty) * ik, sz = (ftz + c.eta_t * vtz) * ik;
+        }
+        q.xi[0] = sx + vtx * h, q.xi[1] = sy + vty * h, q.xi[2] = sz + vtz * h;
+        fx += ftx, fy += fty, fz += ftz;
+        if (Rotation) { // both spheres get (R n) x ft
+          const double tx = R * (ny * ftz - nz * fty), ty = R * (nz * ftx - nx * ftz), tz = R * (nx * fty - ny * ftx);
+          txa += tx, tya += ty, tza += tz;
+          TX[b] += tx, TY[b] += ty, TZ[b] += tz;
+        }
+      }
+      fxa += fx, fya += fy, fza += fz;
+      FX[b] -= fx, FY[b] -= fy, FZ[b] -= fz;
+    }
+    FX[a] += fxa, FY[a] += fya, FZ[a] += fza;
+    if (Tangential && Rotation) TX[a] += txa, TY[a] += tya, TZ[a] += tza;
+  }
+  tally.pair_contacts += contacts;
+  if (max_delta / d > tally.max_overlap) tally.max_overlap = max_delta / d;
+}
+
+} // namespace
+
+void add_wall_forces(ParticleStore &P, const Box &box, const ContactModel &cm, double dt, ForceTally &tally) {
+  if (cm.tangential) {
+    if (cm.rotation) walls<true, true>(P, box, cm, dt, tally);
+    else walls<true, false>(P, box, cm, dt, tally);
+  } else walls<false, false>(P, box, cm, dt, tally);
+}
+
+void add_pair_forces(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt, ForceTally &tally) {
+  if (cm.tangential) {
+    if (cm.rotation) pairs<true, true>(P, nl, cm, dt, tally);
+    else pairs<true, false>(P, nl, cm, dt, tally);
+  } else pairs<false, false>(P, nl, cm, dt, tally);
+}
+
+} // namespace fb

@@ -1,0 +1,251 @@
+#include "fluidbed/dem/dem_system.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "fluidbed/parallel/id_check.hpp"
+
+namespace fb {
+
+void DemSystem::declare(Params &P) {
+  ContactModel::declare(P);
+  DemTimeStep::declare(P);
+  BedInsertion::declare(P);
+  P.real("dem_skin", "m", "Verlet-list skin: lists are rebuilt when a particle has moved half of it", 1.0e-4,
+         Range::positive());
+  P.real("dem_gravity", "m/s^2", "Gravitational acceleration (along -z)", 9.81, Range::nonnegative());
+  P.flag("dem_walls", "Contacts with the six walls of the box (false: particles must stay away from them)", true);
+}
+
+PetscErrorCode DemSystem::setup(MPI_Comm comm, const Params &P, const Grid &grid, double flow_step) {
+  PetscFunctionBeginUser;
+  comm_ = comm;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank_));
+  PetscCall(cm_.setup(comm, P));
+  PetscCall(DemTimeStep::choose(comm, P, cm_, flow_step, &dt_, &n_sub_));
+  box_ = grid.box();
+  for (int d = 0; d < 3; ++d)
+    PetscCheck(box_.length(d) > cm_.d, comm, PETSC_ERR_USER_INPUT,
+               "the box (%g x %g x %g m) must be wider than a particle (dem_diameter %g m) in every direction",
+               box_.length(0), box_.length(1), box_.length(2), cm_.d);
+  skin_ = P.get_real("dem_skin");
+  cutoff_ = cm_.d + skin_;
+  gravity_[2] = -P.get_real("dem_gravity");
+  walls_ = P.get_flag("dem_walls");
+  PetscCall(map_.create_from_grid(grid, cutoff_));
+  PetscCall(exchange_.setup(comm, &map_, cutoff_));
+  nl_.configure(box_, cutoff_);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode DemSystem::add_particles(const std::vector<ParticleInit> &all) {
+  PetscFunctionBeginUser;
+  n_global_ = (int64_t)all.size();
+  P_.resize(0);
+  long mine = 0;
+  for (const auto &p : all)
+    if (map_.owner_of(p.x[0], p.x[1], p.x[2]) == rank_) ++mine;
+  P_.reserve(mine + mine / 4 + 64);
+  P_.resize(mine);
+  size_t k = 0;
+  for (size_t i = 0; i < all.size(); ++i) {
+    const auto &p = all[i];
+    if (map_.owner_of(p.x[0], p.x[1], p.x[2]) != rank_) continue;
+    P_.id[k] = (int64_t)i;
+    for (int c = 0; c < 3; ++c) {
+      P_.x[c][k] = P_.x_ref[c][k] = p.x[c];
+      P_.v[c][k] = p.v[c];
+      P_.w[c][k] = p.w[c];
+      P_.f[c][k] = P_.t[c][k] = P_.f_prev[c][k] = P_.t_prev[c][k] = 0.0;
+    }
+    for (int c = 0; c < 9; ++c) P_.wall_xi[9 * k + c] = 0.0;
+    P_.owned[k] = 1;
+    P_.rec_begin[k] = P_.rec_count[k] = 0;
+    ++k;
+  }
+  P_.n_owned = k;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode DemSystem::initialize() {
+  PetscFunctionBeginUser;
+  PetscCall(rebuild(true));
+  compute_forces();
+  PetscCall(check_ids("after set-up"));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+void DemSystem::kick_drift() {
+  // Velocity Verlet, with the velocity the forces see predicted to the end of the step: x(n+1) = x + dt v +
+  // dt^2/2 a(n) and v* = v + dt a(n). For position-only forces this is exactly velocity Verlet (kick() turns v*
+  // into v + dt/2 (a(n) + a(n+1))); for the dashpots and the gas drag it removes the half-step lag of the
+  // classic scheme, whose restitution error is first order in dt (docs/dem.md has the convergence study).
+  const size_t n = P_.n_local;
+  const double im = 1.0 / cm_.mass, ii = 1.0 / cm_.inertia, dt = dt_, h = 0.5 * dt_;
+  for (int c = 0; c < 3; ++c) {
+    double *x = P_.x[c].data(), *v = P_.v[c].data();
+    const double *f = P_.f[c].data();
+    for (size_t i = 0; i < n; ++i) {
+      const double a = f[i] * im;
+      x[i] += dt * (v[i] + h * a);
+      v[i] += dt * a;
+    }
+    if (cm_.rotation) {
+      double *w = P_.w[c].data();
+      const double *t = P_.t[c].data();
+      for (size_t i = 0; i < n; ++i) w[i] += dt * ii * t[i];
+    }
+    std::swap(P_.f[c], P_.f_prev[c]); // a(n) is kept for kick(); compute_forces() overwrites f
+    std::swap(P_.t[c], P_.t_prev[c]);
+  }
+}
+
+void DemSystem::kick() {
+  const size_t n = P_.n_local;
+  const double hm = 0.5 * dt_ / cm_.mass, hi = 0.5 * dt_ / cm_.inertia;
+  for (int c = 0; c < 3; ++c) {
+    double *v = P_.v[c].data();
+    const double *f = P_.f[c].data(), *fp = P_.f_prev[c].data();
+    for (size_t i = 0; i < n; ++i) v[i] += hm * (f[i] - fp[i]);
+    if (cm_.rotation) {
+      double *w = P_.w[c].data();
+      const double *t = P_.t[c].data(), *tp = P_.t_prev[c].data();
+      for (size_t i = 0; i < n; ++i) w[i] += hi * (t[i] - tp[i]);
+    }
+  }
+}
+
+PetscErrorCode DemSystem::update_neighbours() {
+  PetscFunctionBeginUser;
+  // Largest displacement since the last rebuild, and a guard: a particle outside the box (by more than a
+  // radius: walls keep it in otherwise) or a non-finite position means the step is unstable.
+  const size_t n = P_.n_local;
+  double local[2] = {0.0, 0.0};
+  const double R = cm_.R;
+  for (size_t i = 0; i < n; ++i) {
+    if (!P_.owned[i]) continue;
+    double d2 = 0;
+    bool out = false;
+    for (int c = 0; c < 3; ++c) {
+      const double p = P_.x[c][i], e = p - P_.x_ref[c][i];
+      d2 += e * e;
+      out |= !(p > box_.lo[c] - R && p < box_.hi[c] + R); // also true for NaN
+    }
+    local[0] = std::max(local[0], d2);
+    if (out) local[1] = 1.0;
+  }
+  double global[2];
+  PetscCallMPI(MPI_Allreduce(local, global, 2, MPI_DOUBLE, MPI_MAX, comm_));
+  PetscCheck(global[1] == 0.0, comm_, PETSC_ERR_NOT_CONVERGED,
+             "a particle left the box or its position is not finite: the DEM is unstable. Lower the DEM step "
+             "(raise dem_steps_per_collision, now %.3g steps per collision) or check the initial state and forces",
+             cm_.pp.t_contact / dt_);
+  if (global[0] > 0.25 * skin_ * skin_) PetscCall(rebuild(true));
+  else PetscCall(exchange_.forward(P_));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+void DemSystem::compute_forces() {
+  tally_.clear();
+  set_body_forces(P_, cm_, gravity_);
+  if (walls_) add_wall_forces(P_, box_, cm_, dt_, tally_);
+  add_pair_forces(P_, nl_, cm_, dt_, tally_);
+}
+
+PetscErrorCode DemSystem::step() {
+  PetscFunctionBeginUser;
+  kick_drift();
+  PetscCall(update_neighbours());
+  compute_forces();
+  kick();
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode DemSystem::rebuild(bool reset_reference) {
+  PetscFunctionBeginUser;
+  nl_.save_history(P_, records_);
+  // drop the ghosts (owned particles keep their order and records)
+  size_t k = 0;
+  for (size_t i = 0; i < P_.n_local; ++i)
+    if (P_.owned[i]) {
+      if (k != i) P_.copy(k, i);
+      ++k;
+    }
+  P_.resize(k);
+  P_.n_owned = k;
+  if (reset_reference)
+    for (int c = 0; c < 3; ++c) std::copy(P_.x[c].begin(), P_.x[c].begin() + k, P_.x_ref[c].begin());
+  PetscCall(exchange_.migrate(P_, records_));
+  PetscCall(exchange_.exchange_ghosts(P_));
+  nl_.sort(P_, new_of_old_);
+  exchange_.renumber(new_of_old_);
+  nl_.build(P_);
+  nl_.restore_history(P_, records_);
+  ++rebuilds_;
+#if !defined(NDEBUG)
+  PetscCall(check_ids("after a rebuild (Debug build checks every rebuild)"));
+#endif
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode DemSystem::remap(const std::vector<int> &owners) {
+  PetscFunctionBeginUser;
+  PetscCall(map_.set_owners(comm_, owners));
+  PetscCall(exchange_.setup(comm_, &map_, cutoff_));
+  PetscCall(rebuild(false));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode DemSystem::check_ids(const char *when) const {
+  PetscFunctionBeginUser;
+  // owned ids are not contiguous in the store (ghosts interleave): gather them first
+  std::vector<int64_t> ids;
+  ids.reserve(P_.n_owned);
+  for (size_t i = 0; i < P_.n_local; ++i)
+    if (P_.owned[i]) ids.push_back(P_.id[i]);
+  PetscCall(check_particle_ids(comm_, n_global_, (int64_t)ids.size(), ids.data(), when));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode DemSystem::stats(DemStats *s) const {
+  PetscFunctionBeginUser;
+  double sum[10] = {0}, mx[4] = {0, 0, -1e300, 0};
+  const double m = cm_.mass, I = cm_.inertia;
+  for (size_t i = 0; i < P_.n_local; ++i) {
+    if (!P_.owned[i]) continue;
+    double v2 = 0, w2 = 0;
+    for (int c = 0; c < 3; ++c) v2 += P_.v[c][i] * P_.v[c][i], w2 += P_.w[c][i] * P_.w[c][i];
+    sum[0] += 0.5 * m * v2;
+    sum[1] += 0.5 * I * w2;
+    mx[1] = std::max(mx[1], std::sqrt(v2));
+    mx[2] = std::max(mx[2], P_.x[2][i]);
+  }
+  for (int k = 0; k < 6; ++k) sum[2 + k] = tally_.wall_normal[k];
+  sum[8] = (double)tally_.pair_contacts;
+  sum[9] = (double)tally_.wall_contacts;
+  mx[0] = tally_.max_overlap;
+  mx[3] = (double)P_.n_owned;
+  double gs[10], gm[4];
+  PetscCallMPI(MPI_Allreduce(sum, gs, 10, MPI_DOUBLE, MPI_SUM, comm_));
+  PetscCallMPI(MPI_Allreduce(mx, gm, 4, MPI_DOUBLE, MPI_MAX, comm_));
+  long counts[2] = {(long)exchange_.n_ghosts(), -(long)P_.n_owned}, gc[2];
+  PetscCallMPI(MPI_Allreduce(&counts[0], &gc[0], 1, MPI_LONG, MPI_SUM, comm_));
+  PetscCallMPI(MPI_Allreduce(&counts[1], &gc[1], 1, MPI_LONG, MPI_MAX, comm_));
+  s->n_global = n_global_;
+  s->ke_translational = gs[0];
+  s->ke_rotational = gs[1];
+  for (int k = 0; k < 6; ++k) s->wall_force[k] = gs[2 + k];
+  s->floor_force = gs[6];
+  s->pair_contacts = (long)gs[8];
+  s->wall_contacts = (long)gs[9];
+  s->max_overlap = gm[0];
+  s->max_speed = gm[1];
+  s->z_max = gm[2];
+  s->owned_max = (long)gm[3];
+  s->owned_min = -gc[1];
+  s->ghosts = gc[0];
+  s->rebuilds = rebuilds_;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace fb

@@ -1,0 +1,173 @@
+#include "fluidbed/dem/neighbor_list.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace fb {
+
+namespace {
+// Copies particle s of src into slot d of dst (all per-particle fields).
+void copy_particle(ParticleStore &dst, size_t d, const ParticleStore &src, size_t s) {
+  dst.id[d] = src.id[s];
+  dst.owned[d] = src.owned[s];
+  dst.rec_begin[d] = src.rec_begin[s];
+  dst.rec_count[d] = src.rec_count[s];
+  for (int k = 0; k < 9; ++k) dst.wall_xi[9 * d + k] = src.wall_xi[9 * s + k];
+  for (int c = 0; c < 3; ++c) {
+    dst.x[c][d] = src.x[c][s];
+    dst.v[c][d] = src.v[c][s];
+    dst.w[c][d] = src.w[c][s];
+    dst.f[c][d] = src.f[c][s];
+    dst.t[c][d] = src.t[c][s];
+    dst.f_prev[c][d] = src.f_prev[c][s];
+    dst.t_prev[c][d] = src.t_prev[c][s];
+    dst.x_ref[c][d] = src.x_ref[c][s];
+  }
+  for (size_t k = 0; k < src.fluid.size(); ++k) dst.fluid[k][d] = src.fluid[k][s];
+}
+
+// The 13 bins after (0,0,0) in (dz, dy, dx) lexicographic order: with the same bin they form the half stencil,
+// visited in increasing bin index so that each half list comes out sorted.
+constexpr int kForward[13][3] = {{0, 0, 1},  {0, 1, -1}, {0, 1, 0},  {0, 1, 1}, {1, -1, -1}, {1, -1, 0}, {1, -1, 1},
+                                 {1, 0, -1}, {1, 0, 0},  {1, 0, 1},  {1, 1, -1}, {1, 1, 0},  {1, 1, 1}};
+} // namespace
+
+void NeighborList::configure(const Box &box, double cut) {
+  box_ = box;
+  cutoff = cut;
+  for (int d = 0; d < 3; ++d) {
+    nbin_[d] = std::max(1, (int)std::floor(box.length(d) / cut));
+    inv_bin_[d] = nbin_[d] / box.length(d);
+  }
+}
+
+void NeighborList::sort(ParticleStore &P, std::vector<int32_t> &new_of_old) {
+  const size_t n = P.n_local;
+  gbin_.resize(n);
+  std::array<int, 3> lo{1 << 30, 1 << 30, 1 << 30}, hi{-1, -1, -1};
+  for (size_t i = 0; i < n; ++i)
+    for (int d = 0; d < 3; ++d) {
+      int b = (int)std::floor((P.x_ref[d][i] - box_.lo[d]) * inv_bin_[d]);
+      b = std::clamp(b, 0, nbin_[d] - 1);
+      gbin_[i][d] = b;
+      lo[d] = std::min(lo[d], b);
+      hi[d] = std::max(hi[d], b);
+    }
+  if (n == 0) lo = hi = {0, 0, 0};
+  blo_ = lo;
+  for (int d = 0; d < 3; ++d) bn_[d] = hi[d] - lo[d] + 1;
+  const size_t nb = (size_t)bn_[0] * bn_[1] * bn_[2];
+  auto local_bin = [&](size_t i) {
+    return (int32_t)((gbin_[i][0] - blo_[0]) + bn_[0] * ((gbin_[i][1] - blo_[1]) + bn_[1] * (gbin_[i][2] - blo_[2])));
+  };
+  // counting sort by bin, then by id inside each bin (bins hold a few particles)
+  count_.assign(nb + 1, 0);
+  for (size_t i = 0; i < n; ++i) ++count_[local_bin(i) + 1];
+  for (size_t b = 0; b < nb; ++b) count_[b + 1] += count_[b];
+  bin_start_.assign(count_.begin(), count_.end());
+  order_.resize(n);
+  for (size_t i = 0; i < n; ++i) order_[count_[local_bin(i)]++] = (int32_t)i;
+  for (size_t b = 0; b < nb; ++b) {
+    int32_t s = bin_start_[b], e = bin_start_[b + 1];
+    for (int32_t k = s + 1; k < e; ++k) {
+      int32_t v = order_[k];
+      int32_t m = k - 1;
+      while (m >= s && P.id[order_[m]] > P.id[v]) order_[m + 1] = order_[m], --m;
+      order_[m + 1] = v;
+    }
+  }
+  new_of_old.resize(n);
+  bin_of_.resize(n);
+  for (size_t k = 0; k < n; ++k) {
+    new_of_old[order_[k]] = (int32_t)k;
+    bin_of_[k] = local_bin(order_[k]);
+  }
+  // apply the permutation through the scratch store (kept between rebuilds: no allocation once warm)
+  if (P.has_fluid() && !scratch_.has_fluid()) scratch_.enable_fluid();
+  scratch_.resize(n);
+  for (size_t k = 0; k < n; ++k) copy_particle(scratch_, k, P, order_[k]);
+  scratch_.n_owned = P.n_owned;
+  std::swap(P, scratch_);
+}
+
+void NeighborList::build(const ParticleStore &P) {
+  const size_t n = P.n_local;
+  const double c2 = cutoff * cutoff;
+  const double *X = P.x_ref[0].data(), *Y = P.x_ref[1].data(), *Z = P.x_ref[2].data();
+  const uint8_t *own = P.owned.data();
+  offset.resize(n + 1);
+  pairs.clear();
+  auto consider = [&](size_t a, int32_t b) {
+    if (!(own[a] | own[b])) return;
+    double dx = X[b] - X[a], dy = Y[b] - Y[a], dz = Z[b] - Z[a];
+    if (dx * dx + dy * dy + dz * dz < c2) pairs.push_back({b, 0, {0.0, 0.0, 0.0}});
+  };
+  for (size_t a = 0; a < n; ++a) {
+    offset[a] = (int32_t)pairs.size();
+    const int32_t lb = bin_of_[a];
+    for (int32_t b = (int32_t)a + 1; b < bin_start_[lb + 1]; ++b) consider(a, b);
+    const int ix = lb % bn_[0], iy = (lb / bn_[0]) % bn_[1], iz = lb / (bn_[0] * bn_[1]);
+    for (const auto &o : kForward) {
+      int jx = ix + o[2], jy = iy + o[1], jz = iz + o[0];
+      if (jx < 0 || jy < 0 || jz < 0 || jx >= bn_[0] || jy >= bn_[1] || jz >= bn_[2]) continue;
+      int32_t nbi = jx + bn_[0] * (jy + bn_[1] * jz);
+      for (int32_t b = bin_start_[nbi]; b < bin_start_[nbi + 1]; ++b) consider(a, b);
+    }
+  }
+  offset[n] = (int32_t)pairs.size();
+}
+
+void NeighborList::save_history(ParticleStore &P, ContactRecords &rec) {
+  const size_t n = P.n_local;
+  rec.clear();
+  std::fill(P.rec_count.begin(), P.rec_count.begin() + n, 0);
+  auto touching = [](const PairEntry &e) { return e.xi[0] != 0.0 || e.xi[1] != 0.0 || e.xi[2] != 0.0; };
+  if (offset.size() != n + 1) { // no list yet (first build)
+    std::fill(P.rec_begin.begin(), P.rec_begin.begin() + n, 0);
+    return;
+  }
+  for (size_t a = 0; a < n; ++a)
+    for (int32_t e = offset[a]; e < offset[a + 1]; ++e)
+      if (touching(pairs[e])) {
+        if (P.owned[a]) ++P.rec_count[a];
+        if (P.owned[pairs[e].j]) ++P.rec_count[pairs[e].j];
+      }
+  int32_t total = 0;
+  for (size_t i = 0; i < n; ++i) P.rec_begin[i] = total, total += P.rec_count[i];
+  rec.partner.assign(total, -1);
+  rec.xi.assign(3 * (size_t)total, 0.0);
+  std::vector<int32_t> &fill = fill_;
+  fill.assign(n, 0);
+  auto put = [&](size_t p, int64_t partner, const double s[3], double sign) {
+    size_t r = P.rec_begin[p] + fill[p]++;
+    rec.partner[r] = partner;
+    for (int c = 0; c < 3; ++c) rec.xi[3 * r + c] = sign * s[c];
+  };
+  for (size_t a = 0; a < n; ++a)
+    for (int32_t e = offset[a]; e < offset[a + 1]; ++e) {
+      const PairEntry &pe = pairs[e];
+      if (!touching(pe)) continue;
+      if (P.owned[a]) put(a, P.id[pe.j], pe.xi, 1.0);
+      if (P.owned[pe.j]) put(pe.j, P.id[a], pe.xi, -1.0);
+    }
+}
+
+void NeighborList::restore_history(const ParticleStore &P, const ContactRecords &rec) {
+  const size_t n = P.n_local;
+  auto find = [&](size_t p, int64_t partner, double out[3], double sign) {
+    for (int32_t r = P.rec_begin[p]; r < P.rec_begin[p] + P.rec_count[p]; ++r)
+      if (rec.partner[r] == partner) {
+        for (int c = 0; c < 3; ++c) out[c] = sign * rec.xi[3 * (size_t)r + c];
+        return;
+      }
+  };
+  for (size_t a = 0; a < n; ++a)
+    for (int32_t e = offset[a]; e < offset[a + 1]; ++e) {
+      PairEntry &pe = pairs[e];
+      pe.xi[0] = pe.xi[1] = pe.xi[2] = 0.0;
+      if (P.owned[a] && P.rec_count[a]) find(a, P.id[pe.j], pe.xi, 1.0);
+      else if (P.owned[pe.j] && P.rec_count[pe.j]) find(pe.j, P.id[a], pe.xi, -1.0);
+    }
+}
+
+} // namespace fb

@@ -1,0 +1,67 @@
+#include "dem_scene.hpp"
+
+#include <algorithm>
+
+namespace fb::testing {
+
+DemScene::DemScene(const std::string &options) : opts_(options) {
+  Grid::declare(P);
+  DemSystem::declare(P);
+}
+
+PetscErrorCode DemScene::create(const std::vector<ParticleInit> &particles) {
+  PetscFunctionBeginUser;
+  PetscCall(P.read(PETSC_COMM_WORLD));
+  PetscCall(grid.create(PETSC_COMM_WORLD, P));
+  PetscCall(dem.setup(PETSC_COMM_WORLD, P, grid));
+  PetscCall(dem.add_particles(particles));
+  PetscCall(dem.initialize());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode DemScene::create_from_case() {
+  PetscFunctionBeginUser;
+  PetscCall(P.read(PETSC_COMM_WORLD));
+  PetscCall(grid.create(PETSC_COMM_WORLD, P));
+  PetscCall(dem.setup(PETSC_COMM_WORLD, P, grid));
+  std::vector<ParticleInit> all;
+  PetscCall(BedInsertion::create(PETSC_COMM_WORLD, P, dem.model(), grid.box(), all));
+  PetscCall(dem.add_particles(all));
+  PetscCall(dem.initialize());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode DemScene::run(long steps) {
+  PetscFunctionBeginUser;
+  for (long s = 0; s < steps; ++s) PetscCall(dem.step());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+std::vector<ParticleState> DemScene::gather() const {
+  const ParticleStore &S = dem.particles();
+  std::vector<double> mine;
+  for (size_t i = 0; i < S.n_local; ++i) {
+    if (!S.owned[i]) continue;
+    mine.push_back((double)S.id[i]);
+    for (const auto *a : {&S.x, &S.v, &S.w, &S.f})
+      for (int c = 0; c < 3; ++c) mine.push_back((*a)[c][i]);
+  }
+  int n = (int)mine.size(), size = comm_size();
+  std::vector<int> counts(size), displ(size);
+  MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, PETSC_COMM_WORLD);
+  int tot = 0;
+  for (int r = 0; r < size; ++r) displ[r] = tot, tot += counts[r];
+  std::vector<double> all(tot);
+  MPI_Allgatherv(mine.data(), n, MPI_DOUBLE, all.data(), counts.data(), displ.data(), MPI_DOUBLE, PETSC_COMM_WORLD);
+  std::vector<ParticleState> out(tot / 13);
+  for (size_t k = 0; k < out.size(); ++k) {
+    const double *b = &all[13 * k];
+    out[k].id = (int64_t)b[0];
+    for (int c = 0; c < 3; ++c)
+      out[k].x[c] = b[1 + c], out[k].v[c] = b[4 + c], out[k].w[c] = b[7 + c], out[k].f[c] = b[10 + c];
+  }
+  std::sort(out.begin(), out.end(), [](auto &a, auto &b) { return a.id < b.id; });
+  return out;
+}
+
+} // namespace fb::testing

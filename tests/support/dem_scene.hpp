@@ -1,0 +1,36 @@
+#pragma once
+// A DEM scene for tests: options from a string, the box/grid, the DEM with given particles, and a gather of
+// the particle state by id (tests only: it collects everything on every rank).
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "fluidbed/core/grid.hpp"
+#include "fluidbed/core/params.hpp"
+#include "fluidbed/dem/dem_system.hpp"
+#include "test_util.hpp"
+
+namespace fb::testing {
+
+struct ParticleState {
+  int64_t id;
+  double x[3], v[3], w[3], f[3];
+};
+
+class DemScene {
+public:
+  // options: e.g. "-domain_lx 0.01 -grid_nx 4 -dem_gravity 0"
+  explicit DemScene(const std::string &options);
+  PetscErrorCode create(const std::vector<ParticleInit> &particles); // grid, dem, add, initialize
+  PetscErrorCode create_from_case();                                  // BedInsertion from the bed_* options
+  PetscErrorCode run(long steps);
+  std::vector<ParticleState> gather() const; // sorted by id, on every rank
+  Params P;
+  Grid grid;
+  DemSystem dem;
+
+private:
+  ScopedOptions opts_;
+};
+
+} // namespace fb::testing
