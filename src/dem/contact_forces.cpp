@@ -30,6 +30,27 @@ void set_body_forces(ParticleStore &P, const ContactModel &cm, const double g[3]
 
 namespace {
 
+// A contact inside a step. The force sample at t_n stands for the impulse over [t_n - dt/2, t_n + dt/2] (half
+// of it in each kick). Near the start and the end of a contact only part of that window is in contact, and the
+// dashpot, unlike the spring, jumps there: counting it for the whole window is a first-order error in dt that
+// depends on where in a step the contact begins (1 % in e_n at N_c = 20). With the overlap delta (negative: a
+// gap) and the approach speed vn, the crossing is at t_n - delta / vn; phi is the fraction of the window in
+// contact, before/after the in-contact time on either side of t_n (for the tangential spring).
+struct ContactWindow {
+  double phi, before, after;
+};
+inline ContactWindow contact_window(double delta, double vn, double dt) {
+  const double half = 0.5 * dt, avn = std::fabs(vn);
+  if (delta >= avn * half) return {1.0, half, half}; // the whole window is in contact: the common case
+  double phi = 0.5 + delta / (avn * dt);
+  phi = phi < 0.0 ? 0.0 : (phi > 1.0 ? 1.0 : phi);
+  const double early = std::min(phi, 0.5) * dt, late = std::max(0.0, phi - 0.5) * dt;
+  return vn > 0.0 ? ContactWindow{phi, late, early} : ContactWindow{phi, early, late};
+}
+// Pairs and walls within this fraction of d beyond touching are evaluated, so that a contact starting or
+// ending inside the coming window is seen (enough for approach speeds up to 0.04 d / dt, 10 m/s here).
+constexpr double kWindowMargin = 0.02;
+
 // One contact of a sphere with a plane whose outward normal from the particle is n (= +-e_axis).
 // xi is the tangential spring (3), f/t accumulate force and torque on the particle. Returns the normal force
 // the particle exerts on the wall (positive when pushing).
@@ -45,26 +66,31 @@ inline double wall_contact(int axis, double sign, double delta, const double v[3
     vr[2] += R * (w[0] * n[1] - w[1] * n[0]);
   }
   const double vn = vr[axis] * sign;
-  const double Fn = -c.kn * delta - c.eta_n * vn; // along n
+  const ContactWindow W = contact_window(delta, vn, dt);
+  if (W.phi <= 0.0) {
+    xi[0] = xi[1] = xi[2] = 0.0;
+    return 0.0;
+  }
+  const double Fn = -c.kn * (delta > 0.0 ? delta : 0.0) - c.eta_n * W.phi * vn; // along n
   f[axis] += Fn * sign;
   if (Tangential) {
     double vt[3] = {vr[0], vr[1], vr[2]};
     vt[axis] = 0.0;
     xi[axis] = 0.0; // keep the spring in the tangent plane
-    // xi holds s = spring + dt/2 v_t of the last step, so that spring(n+1) = s + dt/2 v_t(n+1) is the
-    // trapezoidal (second-order) integral of the tangential velocity
+    // xi holds s = spring + (in-contact time after the last sample) v_t, so that spring(n+1) = s + (in-contact
+    // time before this sample) v_t(n+1): the trapezoidal (second-order) integral of the tangential velocity
     double sp[3], ft[3], ft2 = 0;
     for (int k = 0; k < 3; ++k) {
-      sp[k] = xi[k] + 0.5 * dt * vt[k];
-      ft[k] = -c.kt * sp[k] - c.eta_t * vt[k];
+      sp[k] = xi[k] + W.before * vt[k];
+      ft[k] = -c.kt * sp[k] - c.eta_t * W.phi * vt[k];
       ft2 += ft[k] * ft[k];
     }
     const double fmax = c.mu * std::fabs(Fn);
     if (ft2 > fmax * fmax) { // sliding: Coulomb limit, spring set to what the limited force implies
       const double s = fmax / std::sqrt(ft2);
-      for (int k = 0; k < 3; ++k) ft[k] *= s, sp[k] = -(ft[k] + c.eta_t * vt[k]) / c.kt;
+      for (int k = 0; k < 3; ++k) ft[k] *= s, sp[k] = -(ft[k] + c.eta_t * W.phi * vt[k]) / c.kt;
     }
-    for (int k = 0; k < 3; ++k) f[k] += ft[k], xi[k] = sp[k] + 0.5 * dt * vt[k];
+    for (int k = 0; k < 3; ++k) f[k] += ft[k], xi[k] = sp[k] + W.after * vt[k];
     if (Rotation) { // t += (R n) x ft
       t[0] += R * (n[1] * ft[2] - n[2] * ft[1]);
       t[1] += R * (n[2] * ft[0] - n[0] * ft[2]);
@@ -76,7 +102,7 @@ inline double wall_contact(int axis, double sign, double delta, const double v[3
 
 template <bool Tangential, bool Rotation>
 void walls(ParticleStore &P, const Box &box, const ContactModel &cm, double dt, ForceTally &tally) {
-  const double R = cm.R;
+  const double R = cm.R, band = -kWindowMargin * cm.d;
   for (size_t i = 0; i < P.n_local; ++i) {
     if (!P.owned[i]) continue;
     double *xi_all = &P.wall_xi[9 * i];
@@ -84,19 +110,19 @@ void walls(ParticleStore &P, const Box &box, const ContactModel &cm, double dt, 
       const double p = P.x[axis][i];
       const double dlo = R - (p - box.lo[axis]), dhi = R - (box.hi[axis] - p);
       double *xi = xi_all + 3 * axis;
-      if (dlo <= 0.0 && dhi <= 0.0) {
+      if (dlo <= band && dhi <= band) {
         xi[0] = xi[1] = xi[2] = 0.0;
         continue;
       }
-      const bool low = dlo > 0.0;
+      const bool low = dlo > dhi;
       const double v[3] = {P.v[0][i], P.v[1][i], P.v[2][i]}, w[3] = {P.w[0][i], P.w[1][i], P.w[2][i]};
       double f[3] = {0, 0, 0}, t[3] = {0, 0, 0};
       double push = wall_contact<Tangential, Rotation>(axis, low ? -1.0 : 1.0, low ? dlo : dhi, v, w, xi, cm.pw, R,
                                                        dt, f, t);
       for (int k = 0; k < 3; ++k) P.f[k][i] += f[k], P.t[k][i] += t[k];
       tally.wall_normal[2 * axis + (low ? 0 : 1)] += push;
-      ++tally.wall_contacts;
       const double ov = (low ? dlo : dhi) / cm.d;
+      if (ov > 0.0) ++tally.wall_contacts;
       if (ov > tally.max_overlap) tally.max_overlap = ov;
     }
   }
@@ -107,7 +133,7 @@ void walls(ParticleStore &P, const Box &box, const ContactModel &cm, double dt, 
 template <bool Tangential, bool Rotation>
 void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt, ForceTally &tally) {
   const size_t n = P.n_local;
-  const double d = cm.d, d2 = d * d, R = cm.R;
+  const double d = cm.d, R = cm.R, dc = d * (1.0 + kWindowMargin), dc2 = dc * dc;
   const ContactCoefficients c = cm.pp;
   const double *__restrict X = P.x[0].data(), *__restrict Y = P.x[1].data(), *__restrict Z = P.x[2].data();
   const double *__restrict VX = P.v[0].data(), *__restrict VY = P.v[1].data(), *__restrict VZ = P.v[2].data();
@@ -130,15 +156,13 @@ void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt
       const int32_t b = q.j;
       const double dx = X[b] - xa, dy = Y[b] - ya, dz = Z[b] - za;
       const double r2 = dx * dx + dy * dy + dz * dz;
-      if (r2 >= d2) {
+      if (r2 >= dc2) {
         if (Tangential) q.xi[0] = q.xi[1] = q.xi[2] = 0.0;
         continue;
       }
-      ++contacts;
       const double r = std::sqrt(r2), inv = 1.0 / r;
       const double nx = dx * inv, ny = dy * inv, nz = dz * inv; // from a to b
       const double delta = d - r;
-      max_delta = delta > max_delta ? delta : max_delta;
       // velocity of a relative to b at the contact point
       double vrx = vxa - VX[b], vry = vya - VY[b], vrz = vza - VZ[b];
       double wsx = 0, wsy = 0, wsz = 0;
@@ -149,26 +173,33 @@ void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt
         vrz += R * (wsx * ny - wsy * nx);
       }
       const double vn = vrx * nx + vry * ny + vrz * nz;
-      const double Fn = -c.kn * delta - c.eta_n * vn; // force on a along n
+      const ContactWindow W = contact_window(delta, vn, dt);
+      if (W.phi <= 0.0) {
+        if (Tangential) q.xi[0] = q.xi[1] = q.xi[2] = 0.0;
+        continue;
+      }
+      if (delta > 0.0) ++contacts, max_delta = delta > max_delta ? delta : max_delta;
+      const double Fn = -c.kn * (delta > 0.0 ? delta : 0.0) - c.eta_n * W.phi * vn; // force on a along n
       double fx = Fn * nx, fy = Fn * ny, fz = Fn * nz;
       if (Tangential) {
         const double vtx = vrx - vn * nx, vty = vry - vn * ny, vtz = vrz - vn * nz;
-        // q.xi holds s = spring + dt/2 v_t of the last step: spring(n+1) = s + dt/2 v_t(n+1) integrates the
-        // tangential velocity by the trapezoidal rule (second order); s is kept in the current tangent plane
+        // q.xi holds s = spring + (in-contact time after the last sample) v_t: adding the in-contact time before
+        // this sample times v_t(n+1) integrates the tangential velocity by the trapezoidal rule (second order);
+        // s is kept in the current tangent plane
         double sx = q.xi[0], sy = q.xi[1], sz = q.xi[2];
-        const double sn = sx * nx + sy * ny + sz * nz, h = 0.5 * dt;
-        sx = sx - sn * nx + vtx * h;
-        sy = sy - sn * ny + vty * h;
-        sz = sz - sn * nz + vtz * h;
-        double ftx = -c.kt * sx - c.eta_t * vtx, fty = -c.kt * sy - c.eta_t * vty, ftz = -c.kt * sz - c.eta_t * vtz;
+        const double sn = sx * nx + sy * ny + sz * nz, hb = W.before, ha = W.after, et = c.eta_t * W.phi;
+        sx = sx - sn * nx + vtx * hb;
+        sy = sy - sn * ny + vty * hb;
+        sz = sz - sn * nz + vtz * hb;
+        double ftx = -c.kt * sx - et * vtx, fty = -c.kt * sy - et * vty, ftz = -c.kt * sz - et * vtz;
         const double ft2 = ftx * ftx + fty * fty + ftz * ftz, fmax = c.mu * std::fabs(Fn);
         if (ft2 > fmax * fmax) { // sliding
           const double s = fmax / std::sqrt(ft2);
           ftx *= s, fty *= s, ftz *= s;
           const double ik = -1.0 / c.kt;
-          sx = (ftx + c.eta_t * vtx) * ik, sy = (fty + c.eta_t * vty) * ik, sz = (ftz + c.eta_t * vtz) * ik;
+          sx = (ftx + et * vtx) * ik, sy = (fty + et * vty) * ik, sz = (ftz + et * vtz) * ik;
         }
-        q.xi[0] = sx + vtx * h, q.xi[1] = sy + vty * h, q.xi[2] = sz + vtz * h;
+        q.xi[0] = sx + vtx * ha, q.xi[1] = sy + vty * ha, q.xi[2] = sz + vtz * ha;
         fx += ftx, fy += fty, fz += ftz;
         if (Rotation) { // both spheres get (R n) x ft
           const double tx = R * (ny * ftz - nz * fty), ty = R * (nz * ftx - nx * ftz), tz = R * (nx * fty - ny * ftx);

@@ -5,6 +5,7 @@
 // switches on and off inside a step and the error depends on that phase.
 #include <cmath>
 
+#include "analytic_contact.hpp"
 #include "dem_scene.hpp"
 
 using namespace fb;
@@ -12,36 +13,13 @@ using fb::testing::DemScene;
 using fb::testing::ParticleState;
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 constexpr int kPhases = 8;
 
 // The seed's particles in a 10 mm box of 4^3 cells (2.5 mm >= cut-off), no gravity.
 const std::string kBase =
     "-domain_lx 0.01 -domain_ly 0.01 -domain_lz 0.01 -grid_nx 4 -grid_ny 4 -grid_nz 4 -dem_gravity 0 ";
 
-struct Analytic { // the overlap is a damped oscillator: delta(t) = v0/wd exp(-b t) sin(wd t)
-  double m_eff, kn, eta;
-  double b() const { return eta / (2 * m_eff); }
-  double wd() const { return std::sqrt(kn / m_eff - b() * b()); }
-  double t_contact() const { return kPi / wd(); }
-  double e() const { return std::exp(-b() * t_contact()); }
-  double peak(double v0) const {
-    double ts = std::atan(wd() / b()) / wd();
-    return v0 / wd() * std::exp(-b() * ts) * std::sin(wd() * ts);
-  }
-  // integral of |F_n| over the contact (the short attractive end of the linear dashpot counts), by quadrature
-  double abs_impulse(double v0) const {
-    const int n = 200000;
-    double s = 0, h = t_contact() / n;
-    for (int i = 0; i < n; ++i) {
-      double t = (i + 0.5) * h, e = std::exp(-b() * t);
-      double d = v0 / wd() * e * std::sin(wd() * t);
-      double dd = v0 * e * (std::cos(wd() * t) - b() / wd() * std::sin(wd() * t));
-      s += std::fabs(kn * d + eta * dd) * h;
-    }
-    return s;
-  }
-};
+using Analytic = fb::testing::AnalyticContact;
 
 struct Measured {
   double t_start = -1, t_end = -1, peak = 0; // peak: parabola through the three samples around the largest
@@ -126,12 +104,11 @@ bool root() { return fb::testing::comm_rank() == 0; }
 
 TEST(BinaryCollision, HeadOnRestitutionContactTimeAndPeakOverlap) {
   const double v0 = 0.2;
-  double worst_e = 0, worst_t = 0, worst_p = 0, beta_dt = 0;
+  double worst_e = 0, worst_t = 0, worst_p = 0;
   for (int k = 0; k < kPhases; ++k) {
     ContactModel cm;
     Measured m = collide("", v0, 0.0, (k + 0.5) / kPhases, &cm);
     Analytic A{0.5 * cm.mass, cm.pp.kn, cm.pp.eta_n};
-    beta_dt = A.b() * cm.pp.t_contact / 20.0;
     ASSERT_NEAR(A.e(), cm.e_n, 1e-12); // the dashpot formula reproduces e_n exactly in continuous time
     ASSERT_NEAR(A.t_contact(), cm.pp.t_contact, 1e-12 * A.t_contact());
     double e = (m.b1.v[0] - m.a1.v[0]) / v0;
@@ -144,10 +121,10 @@ TEST(BinaryCollision, HeadOnRestitutionContactTimeAndPeakOverlap) {
                      100 * worst_e, 100 * worst_t, 100 * worst_p);
   EXPECT_LT(worst_e, 0.005); // issue: restitution within 0.5 % at the default N_c
   EXPECT_LT(worst_t, 0.01);  // contact time within 1 %
-  // The peak is read off a parabola through the samples. The dashpot switches on inside a step, an impulse
-  // error of up to eta v0 dt / 2, which moves the peak by up to beta dt (beta = eta / 2 m_eff; 1.1 % at
-  // N_c = 20), plus the integrator's second-order error (< 0.4 %).
-  EXPECT_LT(worst_p, beta_dt + 0.004);
+  // The peak is read off a parabola through the samples; the dashpot is switched on at the sub-step contact
+  // time (contact_window in contact_forces.cpp), so what remains is the integrator's second-order error,
+  // (omega dt)^2 / 24 = 0.1 % at N_c = 20: allow 0.5 %.
+  EXPECT_LT(worst_p, 0.005);
 }
 
 TEST(BinaryCollision, ObliqueStickingRecoversTangentialRestitution) {
@@ -156,7 +133,7 @@ TEST(BinaryCollision, ObliqueStickingRecoversTangentialRestitution) {
   // (v_n t_c / d) below 0.2 %. Then the tangential spring completes one damped half period in t_c (k_t, eta_t of
   // DESIGN.md are built for that) and the contact-point velocity reverses by e_t.
   const double vn = 0.02, vt = 1e-4;
-  double sum = 0, worst = 0, e_t = 0;
+  double sum = 0, worst = 0, e_t = 0, two_beta_t_dt = 0;
   for (int k = 0; k < kPhases; ++k) {
     ContactModel cm;
     Measured m = collide("", vn, vt, (k + 0.5) / kPhases, &cm);
@@ -165,16 +142,17 @@ TEST(BinaryCollision, ObliqueStickingRecoversTangentialRestitution) {
     contact_vt(m.a1, m.b1, m.n1, cm.R, after);
     double e = -after[1] / before[1];
     sum += e, e_t = cm.e_t;
+    two_beta_t_dt = cm.pp.eta_t / (2.0 / 7.0 * 0.5 * cm.mass) * cm.pp.t_contact / 20.0;
     worst = std::max(worst, std::fabs(e - cm.e_t) / cm.e_t);
     EXPECT_NEAR(m.a1.w[2], m.b1.w[2], 1e-12 * std::fabs(m.a1.w[2])); // both spheres get the same torque
   }
   double mean = sum / kPhases;
   if (root()) printf("  e_t mean over phases %.5f (case %.3f), worst %.2f %%\n", mean, e_t, 100 * worst);
-  // The dashpot force at separation, eta_t e_t v_t, acts for up to half a step too long or too short:
-  // |de_t / e_t| <= eta_t dt / (2 m_t) (1 + 1/e_t) = 3.4 % at N_c = 20 for one collision; it averages out over
-  // onset phases (second-order remainder): mean within 1 %.
+  // The mean over onset phases is the integrator's error: within 1 %. One collision can be off by more: where a
+  // force sample falls on the instant the dashpot takes F_n through zero (just before separation) the Coulomb
+  // limit zeroes F_t for that whole step, a loss of up to eta_t dt / m_t = 2 beta_t dt of e_t (5 % at N_c = 20).
   EXPECT_NEAR(mean, e_t, 0.01 * e_t);
-  EXPECT_LT(worst, 0.034);
+  EXPECT_LT(worst, two_beta_t_dt + 0.01);
 }
 
 TEST(BinaryCollision, ObliqueSlidingTangentialImpulseIsMuTimesNormal) {
