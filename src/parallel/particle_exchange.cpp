@@ -49,10 +49,7 @@ PetscErrorCode ParticleExchange::migrate(ParticleStore &P, ContactRecords &rec) 
     if (o != rank_) scount_[o] += kFixed + nf + 4 * P.rec_count[i], ++leaving;
   }
   PetscCallMPI(MPI_Alltoall(scount_.data(), 1, MPI_INT, rcount_.data(), 1, MPI_INT, comm_));
-  long incoming = 0;
-  for (int r = 0; r < size_; ++r) incoming += rcount_[r];
-  migrated_ = leaving;
-  if (leaving == 0 && incoming == 0) PetscFunctionReturn(PETSC_SUCCESS);
+  migrated_ = leaving; // the all-to-all below is collective: every rank takes part even with nothing to move
 
   int s = 0, r = 0;
   for (int q = 0; q < size_; ++q) sdispl_[q] = s, s += scount_[q], rdispl_[q] = r, r += rcount_[q];

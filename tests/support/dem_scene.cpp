@@ -4,16 +4,16 @@
 
 namespace fb::testing {
 
-DemScene::DemScene(const std::string &options) : opts_(options) {
+DemScene::DemScene(const std::string &options, MPI_Comm c) : comm(c), opts_(options) {
   Grid::declare(P);
   DemSystem::declare(P);
 }
 
 PetscErrorCode DemScene::create(const std::vector<ParticleInit> &particles) {
   PetscFunctionBeginUser;
-  PetscCall(P.read(PETSC_COMM_WORLD));
-  PetscCall(grid.create(PETSC_COMM_WORLD, P));
-  PetscCall(dem.setup(PETSC_COMM_WORLD, P, grid));
+  PetscCall(P.read(comm));
+  PetscCall(grid.create(comm, P));
+  PetscCall(dem.setup(comm, P, grid));
   PetscCall(dem.add_particles(particles));
   PetscCall(dem.initialize());
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -21,11 +21,11 @@ PetscErrorCode DemScene::create(const std::vector<ParticleInit> &particles) {
 
 PetscErrorCode DemScene::create_from_case() {
   PetscFunctionBeginUser;
-  PetscCall(P.read(PETSC_COMM_WORLD));
-  PetscCall(grid.create(PETSC_COMM_WORLD, P));
-  PetscCall(dem.setup(PETSC_COMM_WORLD, P, grid));
+  PetscCall(P.read(comm));
+  PetscCall(grid.create(comm, P));
+  PetscCall(dem.setup(comm, P, grid));
   std::vector<ParticleInit> all;
-  PetscCall(BedInsertion::create(PETSC_COMM_WORLD, P, dem.model(), grid.box(), all));
+  PetscCall(BedInsertion::create(comm, P, dem.model(), grid.box(), all));
   PetscCall(dem.add_particles(all));
   PetscCall(dem.initialize());
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -46,13 +46,13 @@ std::vector<ParticleState> DemScene::gather() const {
     for (const auto *a : {&S.x, &S.v, &S.w, &S.f})
       for (int c = 0; c < 3; ++c) mine.push_back((*a)[c][i]);
   }
-  int n = (int)mine.size(), size = comm_size();
+  int n = (int)mine.size(), size = comm_size(comm);
   std::vector<int> counts(size), displ(size);
-  MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, PETSC_COMM_WORLD);
+  MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, comm);
   int tot = 0;
   for (int r = 0; r < size; ++r) displ[r] = tot, tot += counts[r];
   std::vector<double> all(tot);
-  MPI_Allgatherv(mine.data(), n, MPI_DOUBLE, all.data(), counts.data(), displ.data(), MPI_DOUBLE, PETSC_COMM_WORLD);
+  MPI_Allgatherv(mine.data(), n, MPI_DOUBLE, all.data(), counts.data(), displ.data(), MPI_DOUBLE, comm);
   std::vector<ParticleState> out(tot / 13);
   for (size_t k = 0; k < out.size(); ++k) {
     const double *b = &all[13 * k];

@@ -20,11 +20,12 @@ struct ParticleState {
 class DemScene {
 public:
   // options: e.g. "-domain_lx 0.01 -grid_nx 4 -dem_gravity 0"
-  explicit DemScene(const std::string &options);
+  explicit DemScene(const std::string &options, MPI_Comm comm = PETSC_COMM_WORLD);
   PetscErrorCode create(const std::vector<ParticleInit> &particles); // grid, dem, add, initialize
   PetscErrorCode create_from_case();                                  // BedInsertion from the bed_* options
   PetscErrorCode run(long steps);
   std::vector<ParticleState> gather() const; // sorted by id, on every rank
+  MPI_Comm comm;
   Params P;
   Grid grid;
   DemSystem dem;
