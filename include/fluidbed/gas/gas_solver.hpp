@@ -1,0 +1,153 @@
+#pragma once
+// Gas phase: volume-averaged incompressible Navier-Stokes (paper eq. 1) on a staggered MAC grid distributed by
+// PETSc DMDAs, advanced by a pressure-correction (projection) step with the interphase drag implicit.
+//
+// Grids (both share the process grid of fb::Grid's cell DMDA, so every rank owns the faces of its own cells):
+//  * cell DM (fb::Grid::dm(), dof 1): porosity eps and gauge pressure p at the cell centres.
+//  * face DM (face_dm(), dof 3): (nx+1) x (ny+1) x (nz+1) points. Point (i,j,k) holds
+//        dof 0 = u on the x-face at x = lo_x + i dx, between cells (i-1,j,k) and (i,j,k)  (valid for j<ny, k<nz)
+//        dof 1 = v on the y-face at y = lo_y + j dy, between cells (i,j-1,k) and (i,j,k)  (valid for i<nx, k<nz)
+//        dof 2 = w on the z-face at z = lo_z + k dz, between cells (i,j,k-1) and (i,j,k)  (valid for i<nx, j<ny)
+//    The padding entries (dof 0 at j = ny or k = nz, etc.) are not faces and stay 0. The last rank in each
+//    direction owns the one extra point layer (i = nx, ...), every other rank exactly the faces i = its cells'
+//    lower faces, so the face ownership is the cell ownership shifted by nothing.
+//    velocity() is the INTERSTITIAL gas velocity u (superficial = eps_f u); drag_coefficient() and drag_source()
+//    use the same layout and are written by the coupling layer.
+//
+// Equations per velocity face f (eps_f = mean of the two adjacent cells, B_f, (Bv)_f from the particles):
+//   eps_f rho (u* - u^n)/dt + conv(u^n) = visc(u^n) - eps_f grad p^n - B_f u* + (Bv)_f + eps_f rho g
+//   div(eps_f a_f grad p') = div(eps_f u*) + (eps^{n+1} - eps^n)/dt,   a_f = eps_f dt / (eps_f rho + B_f dt)
+//   u^{n+1} = u* - a_f grad p',   p^{n+1} = p^n + p'
+// (docs/gas.md derives it and gives the boundary conditions and stability limits).
+#include <petscdmda.h>
+#include <petscksp.h>
+
+#include <array>
+#include <vector>
+
+#include "fluidbed/core/grid.hpp"
+#include "fluidbed/core/params.hpp"
+#include "fluidbed/gas/drag.hpp"
+#include "fluidbed/gas/padded_field.hpp"
+
+namespace fb::gas {
+
+class GasSolver {
+public:
+  struct Stats {
+    int ksp_iterations = 0;
+    double mass_residual = 0; // max over cells of |div(eps u) + d eps/dt| V / (U_ref A_z): fraction of one
+                              // cell's inflow flux (U_ref = max(gas_inflow_velocity, 1 mm/s))
+    double dp_over_p = 0;     // (max p - min p) / gas_pressure over the domain
+    double max_velocity = 0;  // max |u|, |v|, |w| over all faces [m/s]
+  };
+  // Volume balance of the last step [m^3/s]: inflow through z = 0, outflow through the top, and the rate at
+  // which gas volume is stored, sum V (eps^{n+1} - eps^n)/dt. Continuity: inflow = outflow + storage.
+  struct Balance {
+    double inflow = 0, outflow = 0, storage = 0;
+  };
+
+  static void declare(fb::Params &P); // gas_* keys and the pressure_ passthrough
+  GasSolver() = default;
+  ~GasSolver();
+  GasSolver(const GasSolver &) = delete;
+  GasSolver &operator=(const GasSolver &) = delete;
+
+  // Creates the face DM, vectors, the pressure matrix and KSP (options prefix "pressure_"). The grid must
+  // outlive the solver. Porosity starts at 1, velocity and pressure at 0, drag fields at 0.
+  PetscErrorCode setup(const fb::Grid &grid, const fb::Params &P);
+
+  // Cell DM. The coupling writes eps^{n+1} into porosity() before step(); the solver keeps eps^n itself
+  // (porosity_old() is copied from porosity() at the end of every step and before the first one).
+  Vec porosity() { return eps_; }
+  Vec porosity_old() { return eps_old_; }
+  // Face DM, dof 3: B_f = sum kernel-weighted V_p beta_p/(1-eps_p) / V_cell [kg m^-3 s^-1] and
+  // (Bv)_f = the same sum with each term times the particle velocity component v_p [N m^-3].
+  // Values on wall and inflow faces are ignored (those velocities are prescribed).
+  Vec drag_coefficient() { return B_; }
+  Vec drag_source() { return Bv_; }
+
+  // One flow step of length dt [s] (normally gas_flow_step).
+  PetscErrorCode step(double dt);
+
+  Vec velocity() { return u_; }  // face DM, dof 3, interstitial [m/s]
+  Vec pressure() { return p_; }  // cell DM, gauge pressure p - p_top [Pa] (top boundary p = 0)
+  // Cell-centred interstitial velocity (mean of the two faces per component) into `out`, a global vector of
+  // cell_dm3() (make one with create_cell_velocity()).
+  PetscErrorCode create_cell_velocity(Vec *out) const;
+  PetscErrorCode cell_centred_velocity(Vec out);
+  // Initial condition consistent with the inflow: w = U / eps_f on every z-face, u = v = 0.
+  PetscErrorCode set_uniform_flow();
+
+  double density() const { return rho_; }
+  double viscosity() const { return mu_; }
+  double operating_pressure() const { return p_op_; }
+  double inflow_velocity() const { return U_in_; }
+  double flow_step() const { return dt_default_; }
+  fb::drag::Law drag_law() const { return law_; }
+  bool implicit_drag() const { return implicit_; }
+  Stats last_stats() const { return stats_; }
+  Balance last_balance() const { return balance_; }
+  long steps_done() const { return nsteps_; }
+
+  DM cell_dm() const { return cell_; }
+  DM face_dm() const { return face_; }
+  DM cell_dm3() const { return cell3_; }
+  KSP pressure_ksp() const { return ksp_; }
+
+  // Refuses gas cells smaller than min_ratio particle diameters (volume averaging needs several particles per
+  // cell) unless allow; the message names grid_nx/ny/nz and gas_allow_small_cells. setup() calls it with
+  // dem_diameter when that key is declared.
+  static PetscErrorCode check_cell_size(const fb::Grid &grid, double d, bool allow, double min_ratio = 1.5);
+
+  // Largest B dt/(eps rho) the explicit drag update survives: u^{n+1} = (1 - B dt/(eps rho)) u^n needs |.| <= 1.
+  static constexpr double kExplicitDragLimit = 2.0;
+
+private:
+  PetscErrorCode create_dms();
+  PetscErrorCode load_ghosted(); // eps, p, u, B -> padded arrays with boundary ghosts
+  PetscErrorCode check_inputs(double dt);
+  PetscErrorCode predictor(double dt);
+  PetscErrorCode assemble_pressure(double dt);
+  PetscErrorCode correct(double dt);
+  PetscErrorCode diagnostics(double dt);
+  void fill_face_ghosts(int c, PaddedField &f) const;
+  void fill_cell_ghosts(PaddedField &f, bool top_dirichlet) const;
+  PetscErrorCode copy_face_local(Vec local, std::array<PaddedField, 3> &out) const;
+  PetscErrorCode copy_cell_local(Vec local, PaddedField &out) const;
+
+  const fb::Grid *grid_ = nullptr;
+  MPI_Comm comm_ = MPI_COMM_NULL;
+  DM cell_ = nullptr;  // fb::Grid's (not owned)
+  DM face_ = nullptr;  // owned
+  DM pdm_ = nullptr;   // star stencil width 1, same ownership: preallocates the 7-point pressure matrix
+  DM cell3_ = nullptr; // cell DM with dof 3, for output
+  Vec eps_ = nullptr, eps_old_ = nullptr, p_ = nullptr, dp_ = nullptr, rhs_ = nullptr;
+  Vec u_ = nullptr, ustar_ = nullptr, B_ = nullptr, Bv_ = nullptr;
+  Vec cell_loc_ = nullptr, face_loc_ = nullptr; // scratch local (ghosted) vectors
+  Mat A_ = nullptr;
+  KSP ksp_ = nullptr;
+
+  // Physical and numerical settings.
+  double rho_ = 0, mu_ = 0, p_op_ = 0, U_in_ = 0, g_ = 9.81, dt_default_ = 1e-4, dp_warn_ = 0.01;
+  fb::drag::Law law_ = fb::drag::Law::KochHill;
+  bool implicit_ = true, allow_unstable_ = false, no_slip_ = true, upwind_ = true;
+  double flux_scale_ = 1; // 1/(U_ref A_z): pressure system and residuals in units of one cell's inflow flux
+
+  // Ownership: cells [lo, hi), faces [lo, fhi) (fhi = hi + 1 on the last rank of a direction).
+  std::array<int, 3> n_{}, lo_{}, hi_{}, fhi_{};
+  std::array<double, 3> h_{};
+  static constexpr int kGhost = 2;
+  PaddedField eps_p_, p_p_, dp_p_;               // cell fields with boundary ghosts
+  std::array<PaddedField, 3> u_p_, us_p_, ef_p_; // face fields per component; ef = face porosity
+  std::array<PaddedField, 3> b_p_;               // drag coefficient per face component
+
+  Stats stats_;
+  Balance balance_;
+  long nsteps_ = 0;
+  bool first_step_ = true;
+  bool warned_unstable_ = false;
+  long last_dp_warn_ = -1000000, last_cfl_warn_ = -1000000;
+};
+
+} // namespace fb::gas

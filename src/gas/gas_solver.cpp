@@ -1,0 +1,755 @@
+#include "fluidbed/gas/gas_solver.hpp"
+
+#include <algorithm>
+#include <climits>
+#include <cstdarg>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+namespace fb::gas {
+
+namespace {
+constexpr double kGasConstant = 8.314462618; // J mol^-1 K^-1
+using I3 = std::array<int, 3>;
+inline I3 shift(I3 x, int d, int s) {
+  x[d] += s;
+  return x;
+}
+inline bool finite(double v) { return std::isfinite(v); }
+
+std::string fmt(const char *f, ...) __attribute__((format(printf, 1, 2)));
+std::string fmt(const char *f, ...) {
+  char buf[1024];
+  va_list ap;
+  va_start(ap, f);
+  std::vsnprintf(buf, sizeof buf, f, ap);
+  va_end(ap);
+  return buf;
+}
+
+// Every rank learns whether any rank failed and gets the message of the lowest failing rank, so that the
+// error is raised collectively with a message that says where and what.
+PetscErrorCode agree_on_failure(MPI_Comm comm, bool bad, const std::string &mine, bool &any, std::string &msg) {
+  PetscFunctionBeginUser;
+  PetscMPIInt rank;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  int cand = bad ? (int)rank : INT_MAX, first = INT_MAX;
+  PetscCallMPI(MPI_Allreduce(&cand, &first, 1, MPI_INT, MPI_MIN, comm));
+  any = first != INT_MAX;
+  if (any) {
+    char buf[1024] = {0};
+    if (rank == first) std::strncpy(buf, mine.c_str(), sizeof buf - 1);
+    PetscCallMPI(MPI_Bcast(buf, (int)sizeof buf, MPI_CHAR, first, comm));
+    msg = buf;
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+enum class Ghost { Sym, Anti, ZeroGrad };
+
+// Fills the points of f outside the physical index range [0, last] along direction d. `staggered` means the
+// field sits on the boundary planes along d (a face-normal component, physical 0..n), otherwise it is
+// cell-centred along d (physical 0..n-1) and the boundary lies half a cell outside the first/last point.
+void ghost_pass(PaddedField &f, int d, int n, bool staggered, Ghost lower, Ghost upper) {
+  const int last = staggered ? n : n - 1;
+  const int e1 = (d + 1) % 3, e2 = (d + 2) % 3;
+  I3 x;
+  for (x[e2] = f.begin(e2); x[e2] < f.end(e2); ++x[e2])
+    for (x[e1] = f.begin(e1); x[e1] < f.end(e1); ++x[e1]) {
+      for (int idx = f.begin(d); idx < 0; ++idx) {
+        I3 y = x;
+        x[d] = idx;
+        if (lower == Ghost::ZeroGrad) y[d] = 0;
+        else y[d] = std::clamp(staggered ? -idx : -1 - idx, 0, last);
+        f(x) = (lower == Ghost::Anti ? -1.0 : 1.0) * f(y);
+      }
+      for (int idx = last + 1; idx < f.end(d); ++idx) {
+        I3 y = x;
+        x[d] = idx;
+        if (upper == Ghost::ZeroGrad) y[d] = last;
+        else y[d] = std::clamp(staggered ? 2 * n - idx : 2 * n - 1 - idx, 0, last);
+        f(x) = (upper == Ghost::Anti ? -1.0 : 1.0) * f(y);
+      }
+    }
+}
+} // namespace
+
+void GasSolver::declare(Params &P) {
+  P.real("gas_pressure", "Pa",
+         "Operating (absolute) gas pressure; sets the gas density by the ideal gas law. In Pa: 1 bar = 1e5, "
+         "16 bar = 16e5",
+         1e5, Range::positive());
+  P.real("gas_temperature", "K", "Gas temperature", 293.15, Range::positive());
+  P.real("gas_molar_mass", "kg/mol", "Molar mass of the gas (air: 0.02897)", 0.02897, Range::positive());
+  P.real("gas_viscosity", "Pa s", "Dynamic viscosity of the gas", 1.8e-5, Range::positive());
+  P.real("gas_inflow_velocity", "m/s",
+         "Superficial gas velocity through the bottom, eps u = U at z = 0 (seed paper at 1 bar: 0.265)", 0.265,
+         Range::nonnegative());
+  P.real("gas_flow_step", "s", "Flow time step", 1e-4, Range::positive());
+  P.real("gas_gravity", "m/s^2", "Gravitational acceleration on the gas, acting along -z", 9.81, Range::nonnegative());
+  P.choice("gas_drag", "Drag closure beta(eps, Re) used by the coupling", {"koch_hill", "gidaspow", "beetstra"},
+           "koch_hill");
+  P.choice("gas_drag_scheme",
+           "Drag in the gas momentum predictor: implicit (stable at any B dt/(eps rho_g)) or explicit (unstable "
+           "for B dt/(eps rho_g) > 2; kept to demonstrate that)",
+           {"implicit", "explicit"}, "implicit");
+  P.flag("gas_allow_unstable", "Run gas_drag_scheme: explicit even beyond its stability limit", false);
+  P.choice("gas_wall_bc", "Side-wall condition for the gas", {"no_slip", "free_slip"}, "no_slip");
+  P.choice("gas_convection", "Momentum convection: first-order upwind, or none (Stokes flow)", {"upwind", "none"},
+           "upwind");
+  P.flag("gas_allow_small_cells", "Accept gas cells smaller than gas_min_cell_diameters particle diameters", false);
+  P.real("gas_min_cell_diameters", "-",
+         "Smallest gas cell edge, in particle diameters (dem_diameter), accepted without gas_allow_small_cells", 1.5,
+         Range::positive());
+  P.real("gas_dp_warn", "-",
+         "Warn when (max p - min p)/gas_pressure exceeds this: the constant-density assumption then no longer holds",
+         0.01, Range::positive());
+  P.passthrough("pressure_", "PETSc options of the pressure Poisson solver, e.g. -pressure_ksp_type cg "
+                             "-pressure_pc_type gamg -pressure_ksp_rtol 1e-10");
+}
+
+GasSolver::~GasSolver() {
+  Vec *vs[] = {&eps_, &eps_old_, &p_, &dp_, &rhs_, &u_, &ustar_, &B_, &Bv_, &cell_loc_, &face_loc_};
+  for (Vec *v : vs)
+    if (*v) VecDestroy(v);
+  if (A_) MatDestroy(&A_);
+  if (ksp_) KSPDestroy(&ksp_);
+  if (face_) DMDestroy(&face_);
+  if (pdm_) DMDestroy(&pdm_);
+  if (cell3_) DMDestroy(&cell3_);
+}
+
+PetscErrorCode GasSolver::check_cell_size(const Grid &grid, double d, bool allow, double min_ratio) {
+  PetscFunctionBeginUser;
+  double hmin = std::min({grid.h[0], grid.h[1], grid.h[2]});
+  if (d > 0 && hmin < min_ratio * d) {
+    if (!allow)
+      SETERRQ(grid.comm(), PETSC_ERR_USER_INPUT,
+              "gas cells are too small for the particles: the smallest cell edge is %g m = %.3g particle diameters "
+              "(dem_diameter = %g m), below the %.3g diameters the volume-averaged gas equations need (a cell must "
+              "hold several particles, or porosity and drag become noise). Use fewer cells (grid_nx, grid_ny, "
+              "grid_nz) or set gas_allow_small_cells: true to run anyway",
+              hmin, hmin / d, d, min_ratio);
+    PetscCall(PetscPrintf(grid.comm(),
+                          "WARNING: gas cells of %g m are only %.3g particle diameters (gas_allow_small_cells is "
+                          "set); porosity and drag fields will be noisy\n",
+                          hmin, hmin / d));
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode GasSolver::setup(const Grid &grid, const Params &P) {
+  PetscFunctionBeginUser;
+  grid_ = &grid;
+  comm_ = grid.comm();
+  cell_ = grid.dm();
+  n_ = grid.n, h_ = grid.h, lo_ = grid.lo, hi_ = grid.hi;
+  for (int d = 0; d < 3; ++d) fhi_[d] = hi_[d] + (hi_[d] == n_[d] ? 1 : 0);
+
+  p_op_ = P.get_real("gas_pressure");
+  rho_ = p_op_ * P.get_real("gas_molar_mass") / (kGasConstant * P.get_real("gas_temperature"));
+  mu_ = P.get_real("gas_viscosity");
+  U_in_ = P.get_real("gas_inflow_velocity");
+  dt_default_ = P.get_real("gas_flow_step");
+  g_ = P.get_real("gas_gravity");
+  law_ = drag::parse_law(P.get_choice("gas_drag"));
+  implicit_ = P.get_choice("gas_drag_scheme") == "implicit";
+  allow_unstable_ = P.get_flag("gas_allow_unstable");
+  no_slip_ = P.get_choice("gas_wall_bc") == "no_slip";
+  upwind_ = P.get_choice("gas_convection") == "upwind";
+  dp_warn_ = P.get_real("gas_dp_warn");
+  if (P.is_declared("dem_diameter"))
+    PetscCall(check_cell_size(grid, P.get_real("dem_diameter"), P.get_flag("gas_allow_small_cells"),
+                              P.get_real("gas_min_cell_diameters")));
+  // The pressure system is scaled to units of one cell's inflow flux, so KSP tolerances and the reported mass
+  // residual read the same whatever the grid and velocity (1 mm/s floor for a closed box).
+  flux_scale_ = 1.0 / (std::max(U_in_, 1e-3) * h_[0] * h_[1]);
+
+  PetscCall(create_dms());
+  PetscCall(DMCreateGlobalVector(cell_, &eps_));
+  PetscCall(VecDuplicate(eps_, &eps_old_));
+  PetscCall(VecDuplicate(eps_, &p_));
+  PetscCall(VecDuplicate(eps_, &dp_));
+  PetscCall(VecDuplicate(eps_, &rhs_));
+  PetscCall(VecSet(eps_, 1.0));
+  PetscCall(VecSet(eps_old_, 1.0));
+  PetscCall(VecSet(p_, 0.0));
+  PetscCall(PetscObjectSetName((PetscObject)eps_, "porosity"));
+  PetscCall(PetscObjectSetName((PetscObject)p_, "pressure"));
+  PetscCall(DMCreateGlobalVector(face_, &u_));
+  PetscCall(VecDuplicate(u_, &ustar_));
+  PetscCall(VecDuplicate(u_, &B_));
+  PetscCall(VecDuplicate(u_, &Bv_));
+  PetscCall(VecSet(u_, 0.0));
+  PetscCall(VecSet(ustar_, 0.0));
+  PetscCall(VecSet(B_, 0.0));
+  PetscCall(VecSet(Bv_, 0.0));
+  PetscCall(PetscObjectSetName((PetscObject)u_, "gas_velocity"));
+  PetscCall(DMCreateLocalVector(cell_, &cell_loc_));
+  PetscCall(DMCreateLocalVector(face_, &face_loc_));
+
+  PetscCall(DMCreateMatrix(pdm_, &A_));
+  PetscCall(MatSetOption(A_, MAT_SYMMETRIC, PETSC_TRUE));
+  PetscCall(MatSetOption(A_, MAT_SYMMETRY_ETERNAL, PETSC_TRUE));
+  PetscCall(MatSetOption(A_, MAT_SPD, PETSC_TRUE));
+
+  // Default solver chosen by measurement (docs/gas.md): CG + GAMG. -pressure_ksp_*/-pressure_pc_* override it.
+  PetscCall(KSPCreate(comm_, &ksp_));
+  PetscCall(KSPSetOptionsPrefix(ksp_, "pressure_"));
+  PetscCall(KSPSetType(ksp_, KSPCG));
+  PC pc;
+  PetscCall(KSPGetPC(ksp_, &pc));
+  PetscCall(PCSetType(pc, PCGAMG));
+  PetscCall(KSPSetTolerances(ksp_, 1e-8, 1e-10, PETSC_DEFAULT, 1000));
+  // The DM lets -pressure_pc_type mg build a geometric hierarchy; the operator stays ours (DM inactive).
+  PetscCall(KSPSetDM(ksp_, pdm_));
+  PetscCall(KSPSetDMActive(ksp_, PETSC_FALSE));
+  PetscCall(KSPSetFromOptions(ksp_));
+  // CG's unpreconditioned norm makes -pressure_ksp_atol a bound on the true mass residual (units: one cell's
+  // inflow flux). Only where the user left the norm alone and the method supports it.
+  PetscBool cg, norm_set;
+  PetscCall(PetscObjectTypeCompare((PetscObject)ksp_, KSPCG, &cg));
+  PetscCall(PetscOptionsHasName(nullptr, "pressure_", "-ksp_norm_type", &norm_set));
+  if (cg && !norm_set) PetscCall(KSPSetNormType(ksp_, KSP_NORM_UNPRECONDITIONED));
+
+  // Padded (ghost-framed) local copies: owned points plus kGhost layers, including outside the domain.
+  I3 a, b;
+  for (int d = 0; d < 3; ++d) a[d] = lo_[d] - kGhost, b[d] = fhi_[d] + kGhost;
+  for (PaddedField *f : {&eps_p_, &p_p_, &dp_p_}) f->resize(a, b);
+  for (int c = 0; c < 3; ++c)
+    for (auto *arr : {&u_p_, &us_p_, &ef_p_, &b_p_}) (*arr)[c].resize(a, b);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode GasSolver::create_dms() {
+  PetscFunctionBeginUser;
+  PetscInt m, nn, p;
+  PetscCall(DMDAGetInfo(cell_, nullptr, nullptr, nullptr, nullptr, &m, &nn, &p, nullptr, nullptr, nullptr, nullptr,
+                        nullptr, nullptr));
+  const PetscInt *lx, *ly, *lz;
+  PetscCall(DMDAGetOwnershipRanges(cell_, &lx, &ly, &lz));
+  std::vector<PetscInt> fx(lx, lx + m), fy(ly, ly + nn), fz(lz, lz + p);
+  fx.back() += 1, fy.back() += 1, fz.back() += 1; // the last process column owns the closing face layer
+  PetscCall(DMDACreate3d(comm_, DM_BOUNDARY_NONE, DM_BOUNDARY_NONE, DM_BOUNDARY_NONE, DMDA_STENCIL_BOX, n_[0] + 1,
+                         n_[1] + 1, n_[2] + 1, m, nn, p, 3, 2, fx.data(), fy.data(), fz.data(), &face_));
+  PetscCall(DMSetUp(face_));
+  PetscCall(DMDASetFieldName(face_, 0, "u"));
+  PetscCall(DMDASetFieldName(face_, 1, "v"));
+  PetscCall(DMDASetFieldName(face_, 2, "w"));
+  PetscInt xs, ys, zs, xm, ym, zm;
+  PetscCall(DMDAGetCorners(face_, &xs, &ys, &zs, &xm, &ym, &zm));
+  PetscCheck(xs == lo_[0] && ys == lo_[1] && zs == lo_[2] && xs + xm == fhi_[0] && ys + ym == fhi_[1] &&
+                 zs + zm == fhi_[2],
+             PETSC_COMM_SELF, PETSC_ERR_PLIB, "face DMDA ownership does not follow the cell DMDA");
+
+  PetscCall(DMDACreate3d(comm_, DM_BOUNDARY_NONE, DM_BOUNDARY_NONE, DM_BOUNDARY_NONE, DMDA_STENCIL_STAR, n_[0], n_[1],
+                         n_[2], m, nn, p, 1, 1, lx, ly, lz, &pdm_));
+  PetscCall(DMSetUp(pdm_));
+  const Box &bx = grid_->box();
+  PetscCall(DMDASetUniformCoordinates(pdm_, bx.lo[0] + 0.5 * h_[0], bx.hi[0] - 0.5 * h_[0], bx.lo[1] + 0.5 * h_[1],
+                                      bx.hi[1] - 0.5 * h_[1], bx.lo[2] + 0.5 * h_[2], bx.hi[2] - 0.5 * h_[2]));
+  PetscCall(DMDACreate3d(comm_, DM_BOUNDARY_NONE, DM_BOUNDARY_NONE, DM_BOUNDARY_NONE, DMDA_STENCIL_BOX, n_[0], n_[1],
+                         n_[2], m, nn, p, 3, 1, lx, ly, lz, &cell3_));
+  PetscCall(DMSetUp(cell3_));
+  PetscCall(DMDASetFieldName(cell3_, 0, "ux"));
+  PetscCall(DMDASetFieldName(cell3_, 1, "uy"));
+  PetscCall(DMDASetFieldName(cell3_, 2, "uz"));
+  PetscCall(DMDASetUniformCoordinates(cell3_, bx.lo[0] + 0.5 * h_[0], bx.hi[0] - 0.5 * h_[0], bx.lo[1] + 0.5 * h_[1],
+                                      bx.hi[1] - 0.5 * h_[1], bx.lo[2] + 0.5 * h_[2], bx.hi[2] - 0.5 * h_[2]));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// ---- ghost-framed copies ---------------------------------------------------------------------------------
+
+PetscErrorCode GasSolver::copy_cell_local(Vec local, PaddedField &out) const {
+  PetscFunctionBeginUser;
+  PetscInt gs[3], gm[3];
+  PetscCall(DMDAGetGhostCorners(cell_, &gs[0], &gs[1], &gs[2], &gm[0], &gm[1], &gm[2]));
+  const PetscScalar ***a;
+  PetscCall(DMDAVecGetArrayRead(cell_, local, &a));
+  I3 b, e;
+  for (int d = 0; d < 3; ++d) b[d] = std::max<int>(out.begin(d), gs[d]), e[d] = std::min<int>(out.end(d), gs[d] + gm[d]);
+  for (int k = b[2]; k < e[2]; ++k)
+    for (int j = b[1]; j < e[1]; ++j)
+      for (int i = b[0]; i < e[0]; ++i) out(i, j, k) = a[k][j][i];
+  PetscCall(DMDAVecRestoreArrayRead(cell_, local, &a));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode GasSolver::copy_face_local(Vec local, std::array<PaddedField, 3> &out) const {
+  PetscFunctionBeginUser;
+  PetscInt gs[3], gm[3];
+  PetscCall(DMDAGetGhostCorners(face_, &gs[0], &gs[1], &gs[2], &gm[0], &gm[1], &gm[2]));
+  const PetscScalar ****a;
+  PetscCall(DMDAVecGetArrayDOFRead(face_, local, &a));
+  for (int c = 0; c < 3; ++c) {
+    PaddedField &f = out[c];
+    I3 b, e;
+    for (int d = 0; d < 3; ++d) {
+      int phys_end = n_[d] + (d == c ? 1 : 0); // padding entries of the face DM are not copied
+      b[d] = std::max<int>(f.begin(d), gs[d]);
+      e[d] = std::min<int>({f.end(d), (int)(gs[d] + gm[d]), phys_end});
+    }
+    for (int k = b[2]; k < e[2]; ++k)
+      for (int j = b[1]; j < e[1]; ++j)
+        for (int i = b[0]; i < e[0]; ++i) f(i, j, k) = a[k][j][i][c];
+  }
+  PetscCall(DMDAVecRestoreArrayDOFRead(face_, local, &a));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// Cell scalars: zero gradient through walls and inflow; at the top either zero gradient (eps) or the Dirichlet
+// value 0 on the boundary face (p, p'), i.e. the ghost is minus the last cell.
+void GasSolver::fill_cell_ghosts(PaddedField &f, bool top_dirichlet) const {
+  ghost_pass(f, 0, n_[0], false, Ghost::Sym, Ghost::Sym);
+  ghost_pass(f, 1, n_[1], false, Ghost::Sym, Ghost::Sym);
+  ghost_pass(f, 2, n_[2], false, Ghost::Sym, top_dirichlet ? Ghost::Anti : Ghost::Sym);
+}
+
+// Velocity component c. Side walls: no penetration (normal component odd about the wall face) and no-slip
+// (tangential odd about the wall) or free-slip (even). Bottom: prescribed inflow, zero tangential velocity.
+// Top: zero-gradient outflow for every component.
+void GasSolver::fill_face_ghosts(int c, PaddedField &f) const {
+  for (int d = 0; d < 2; ++d) {
+    Ghost g = (d == c || no_slip_) ? Ghost::Anti : Ghost::Sym;
+    ghost_pass(f, d, n_[d], d == c, g, g);
+  }
+  if (c == 2) ghost_pass(f, 2, n_[2], true, Ghost::ZeroGrad, Ghost::ZeroGrad);
+  else ghost_pass(f, 2, n_[2], false, Ghost::Anti, Ghost::ZeroGrad);
+}
+
+PetscErrorCode GasSolver::load_ghosted() {
+  PetscFunctionBeginUser;
+  PetscCall(DMGlobalToLocal(cell_, eps_, INSERT_VALUES, cell_loc_));
+  PetscCall(copy_cell_local(cell_loc_, eps_p_));
+  fill_cell_ghosts(eps_p_, false);
+  PetscCall(DMGlobalToLocal(cell_, p_, INSERT_VALUES, cell_loc_));
+  PetscCall(copy_cell_local(cell_loc_, p_p_));
+  fill_cell_ghosts(p_p_, true);
+  PetscCall(DMGlobalToLocal(face_, u_, INSERT_VALUES, face_loc_));
+  PetscCall(copy_face_local(face_loc_, u_p_));
+  for (int c = 0; c < 3; ++c) fill_face_ghosts(c, u_p_[c]);
+  PetscCall(DMGlobalToLocal(face_, B_, INSERT_VALUES, face_loc_));
+  PetscCall(copy_face_local(face_loc_, b_p_));
+  // Face porosity: mean of the two cells sharing the face (the ghost cells make it the adjacent cell's value on
+  // the boundary).
+  for (int c = 0; c < 3; ++c) {
+    PaddedField &ef = ef_p_[c];
+    I3 x;
+    for (x[2] = ef.begin(2); x[2] < ef.end(2); ++x[2])
+      for (x[1] = ef.begin(1); x[1] < ef.end(1); ++x[1])
+        for (x[0] = ef.begin(0); x[0] < ef.end(0); ++x[0]) {
+          if (x[c] == ef.begin(c)) continue;
+          ef(x) = 0.5 * (eps_p_(shift(x, c, -1)) + eps_p_(x));
+        }
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// ---- the flow step ------------------------------------------------------------------------------------------
+
+PetscErrorCode GasSolver::check_inputs(double dt) {
+  PetscFunctionBeginUser;
+  bool bad = false;
+  std::string msg;
+  {
+    const PetscScalar ***e;
+    PetscCall(DMDAVecGetArrayRead(cell_, eps_, &e));
+    for (int k = lo_[2]; k < hi_[2] && !bad; ++k)
+      for (int j = lo_[1]; j < hi_[1] && !bad; ++j)
+        for (int i = lo_[0]; i < hi_[0] && !bad; ++i)
+          if (!(e[k][j][i] > 0.0 && e[k][j][i] <= 1.0)) {
+            bad = true;
+            msg = fmt("gas step %ld: porosity %g in cell (%d,%d,%d) is outside (0, 1]; the particle-to-grid "
+                      "deposit is broken (check dem_diameter and the porosity clipping of the coupling)",
+                      nsteps_, (double)e[k][j][i], i, j, k);
+          }
+    PetscCall(DMDAVecRestoreArrayRead(cell_, eps_, &e));
+  }
+  double max_ratio = 0;
+  {
+    const PetscScalar ****bb, ****bv;
+    PetscCall(DMDAVecGetArrayDOFRead(face_, B_, &bb));
+    PetscCall(DMDAVecGetArrayDOFRead(face_, Bv_, &bv));
+    for (int k = lo_[2]; k < fhi_[2] && !bad; ++k)
+      for (int j = lo_[1]; j < fhi_[1] && !bad; ++j)
+        for (int i = lo_[0]; i < fhi_[0] && !bad; ++i)
+          for (int c = 0; c < 3; ++c) {
+            double B = bb[k][j][i][c], S = bv[k][j][i][c];
+            if (!(B >= 0.0 && finite(B) && finite(S))) {
+              bad = true;
+              msg = fmt("gas step %ld: drag coefficient B = %g or drag source Bv = %g at face (%d,%d,%d) dof %d is "
+                        "negative or not finite; the drag deposit of the coupling is broken",
+                        nsteps_, B, S, i, j, k, c);
+              break;
+            }
+            I3 x{i, j, k};
+            if (x[(c + 1) % 3] < n_[(c + 1) % 3] && x[(c + 2) % 3] < n_[(c + 2) % 3])
+              max_ratio = std::max(max_ratio, B * dt / (ef_p_[c](x) * rho_));
+          }
+    PetscCall(DMDAVecRestoreArrayDOFRead(face_, B_, &bb));
+    PetscCall(DMDAVecRestoreArrayDOFRead(face_, Bv_, &bv));
+  }
+  bool any;
+  std::string first;
+  PetscCall(agree_on_failure(comm_, bad, msg, any, first));
+  PetscCheck(!any, comm_, PETSC_ERR_USER_INPUT, "%s", first.c_str());
+  double gmax;
+  PetscCallMPI(MPI_Allreduce(&max_ratio, &gmax, 1, MPI_DOUBLE, MPI_MAX, comm_));
+  if (!implicit_ && gmax > kExplicitDragLimit) {
+    PetscCheck(allow_unstable_, comm_, PETSC_ERR_USER_INPUT,
+               "gas_drag_scheme: explicit is unstable for this flow step: max B dt/(eps rho_g) = %.3g exceeds %g "
+               "(the explicit drag update multiplies the velocity by 1 - B dt/(eps rho_g) each step). Use "
+               "gas_drag_scheme: implicit (the default), or reduce gas_flow_step below %.3g s; "
+               "gas_allow_unstable: true runs it anyway",
+               gmax, kExplicitDragLimit, dt * kExplicitDragLimit / gmax);
+    if (!warned_unstable_)
+      PetscCall(PetscPrintf(comm_,
+                            "WARNING: gas_drag_scheme explicit with B dt/(eps rho_g) = %.3g > %g: expect the gas "
+                            "velocity to diverge (gas_allow_unstable is set)\n",
+                            gmax, kExplicitDragLimit));
+    warned_unstable_ = true;
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// Momentum predictor on every owned velocity face that is not prescribed (walls, inflow):
+//   u* = [eps rho u^n/dt - conv + visc - eps grad p^n + Bv + eps rho g] / (eps rho/dt + B)     (implicit drag)
+//   u* = [eps rho u^n/dt - conv + visc - eps grad p^n + Bv - B u^n + eps rho g] / (eps rho/dt)  (explicit)
+// conv: first-order upwind of the mass fluxes through the faces of the staggered control volume, in the
+// non-conservative flux form sum_in m_in (u_P - u_nb) / V (bounded, and consistent with continuity).
+// visc: div(eps sigma), sigma = mu (grad u + grad u^T) - 2/3 mu div(u) I, explicit.
+PetscErrorCode GasSolver::predictor(double dt) {
+  PetscFunctionBeginUser;
+  const auto &U = u_p_;
+  const auto &EF = ef_p_;
+  const PaddedField &E = eps_p_, &Pp = p_p_;
+  const double mu = mu_, rho = rho_;
+  auto G = [&](int d, const I3 &y) { return EF[d](y) * U[d](y); };
+  auto div = [&](const I3 &q) {
+    double s = 0;
+    for (int d = 0; d < 3; ++d) s += (U[d](shift(q, d, 1)) - U[d](q)) / h_[d];
+    return s;
+  };
+  auto sigma_nn = [&](int c, const I3 &q) {
+    return E(q) * mu * (2.0 * (U[c](shift(q, c, 1)) - U[c](q)) / h_[c] - (2.0 / 3.0) * div(q));
+  };
+  // Shear stress on the edge at the c-face position of y and the d-face position of y.
+  auto sigma_cd = [&](int c, int d, const I3 &y) {
+    I3 yc = shift(y, c, -1), yd = shift(y, d, -1), ycd = shift(yc, d, -1);
+    double e = 0.25 * (E(y) + E(yc) + E(yd) + E(ycd));
+    return e * mu * ((U[c](y) - U[c](yd)) / h_[d] + (U[d](y) - U[d](yc)) / h_[c]);
+  };
+
+  PetscScalar ****us;
+  const PetscScalar ****bv;
+  PetscCall(DMDAVecGetArrayDOF(face_, ustar_, &us));
+  PetscCall(DMDAVecGetArrayDOFRead(face_, Bv_, &bv));
+  for (int c = 0; c < 3; ++c) {
+    I3 end;
+    for (int d = 0; d < 3; ++d) end[d] = d == c ? fhi_[d] : std::min(fhi_[d], n_[d]);
+    I3 x;
+    for (x[2] = lo_[2]; x[2] < end[2]; ++x[2])
+      for (x[1] = lo_[1]; x[1] < end[1]; ++x[1])
+        for (x[0] = lo_[0]; x[0] < end[0]; ++x[0]) {
+          double &out = us[x[2]][x[1]][x[0]][c];
+          const double ef = EF[c](x);
+          if (c < 2 && (x[c] == 0 || x[c] == n_[c])) { // side wall
+            out = 0.0;
+            continue;
+          }
+          if (c == 2 && x[2] == 0) { // inflow: eps u = U
+            out = U_in_ / ef;
+            continue;
+          }
+          const double uP = U[c](x);
+          double conv = 0.0;
+          if (upwind_) {
+            const I3 xm = shift(x, c, -1), xp = shift(x, c, 1);
+            const double Fp = 0.5 * (G(c, x) + G(c, xp)) / h_[c]; // through the centre of the cell above
+            const double Fm = 0.5 * (G(c, xm) + G(c, x)) / h_[c]; // ... and below, along c
+            if (Fp < 0) conv -= Fp * (uP - U[c](xp));
+            if (Fm > 0) conv += Fm * (uP - U[c](xm));
+            for (int d = 0; d < 3; ++d) {
+              if (d == c) continue;
+              const I3 yu = shift(x, d, 1), yl = shift(x, d, -1);
+              const double Fu = 0.5 * (G(d, shift(xm, d, 1)) + G(d, yu)) / h_[d];
+              const double Fl = 0.5 * (G(d, xm) + G(d, x)) / h_[d];
+              // On a boundary edge the neighbour value is the boundary value (mean of point and ghost).
+              double nu = U[c](yu), nl = U[c](yl);
+              if (x[d] + 1 >= n_[d]) nu = 0.5 * (uP + nu);
+              if (x[d] - 1 < 0) nl = 0.5 * (uP + nl);
+              if (Fu < 0) conv -= Fu * (uP - nu);
+              if (Fl > 0) conv += Fl * (uP - nl);
+            }
+            conv *= rho;
+          }
+          double visc = (sigma_nn(c, x) - sigma_nn(c, shift(x, c, -1))) / h_[c];
+          for (int d = 0; d < 3; ++d)
+            if (d != c) visc += (sigma_cd(c, d, shift(x, d, 1)) - sigma_cd(c, d, x)) / h_[d];
+          const double gradp = (Pp(x) - Pp(shift(x, c, -1))) / h_[c];
+          const double grav = c == 2 ? -ef * rho * g_ : 0.0;
+          const double B = b_p_[c](x);
+          const double m = ef * rho / dt;
+          const double rhs = m * uP - conv + visc - ef * gradp + bv[x[2]][x[1]][x[0]][c] + grav;
+          out = implicit_ ? rhs / (m + B) : (rhs - B * uP) / m;
+        }
+  }
+  PetscCall(DMDAVecRestoreArrayDOF(face_, ustar_, &us));
+  PetscCall(DMDAVecRestoreArrayDOFRead(face_, Bv_, &bv));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// div(eps a grad p') = div(eps u*) + d eps/dt as a flux balance per cell (times V, times flux_scale_):
+//   sum_faces c_f (p'_P - p'_N) = -(sum_out eps_f u*_f A_f + V (eps^{n+1} - eps^n)/dt),  c_f = eps_f a_f A_f / h.
+// Walls and the inflow carry no correction (their velocity is prescribed: Neumann for p'); the top face has
+// p' = 0 half a cell above the last centre, coefficient 2 c_f on the diagonal. SPD.
+PetscErrorCode GasSolver::assemble_pressure(double dt) {
+  PetscFunctionBeginUser;
+  PetscCall(DMGlobalToLocal(face_, ustar_, INSERT_VALUES, face_loc_));
+  PetscCall(copy_face_local(face_loc_, us_p_));
+  auto coef = [&](int d, const I3 &y) {
+    const double ef = ef_p_[d](y);
+    const double a = ef * dt / (ef * rho_ + (implicit_ ? b_p_[d](y) * dt : 0.0));
+    return flux_scale_ * ef * a * (h_[0] * h_[1] * h_[2] / h_[d]) / h_[d];
+  };
+  const double V = h_[0] * h_[1] * h_[2];
+  PetscScalar ***b;
+  const PetscScalar ***eo;
+  PetscCall(DMDAVecGetArray(cell_, rhs_, &b));
+  PetscCall(DMDAVecGetArrayRead(cell_, eps_old_, &eo));
+  I3 q;
+  for (q[2] = lo_[2]; q[2] < hi_[2]; ++q[2])
+    for (q[1] = lo_[1]; q[1] < hi_[1]; ++q[1])
+      for (q[0] = lo_[0]; q[0] < hi_[0]; ++q[0]) {
+        MatStencil row, cols[7];
+        PetscScalar vals[7];
+        row.i = q[0], row.j = q[1], row.k = q[2], row.c = 0;
+        int nc = 1;
+        double diag = 0.0, flux = 0.0;
+        for (int d = 0; d < 3; ++d) {
+          const I3 up = shift(q, d, 1);
+          const double A = V / h_[d];
+          flux += (ef_p_[d](up) * us_p_[d](up) - ef_p_[d](q) * us_p_[d](q)) * A;
+          if (q[d] > 0) {
+            double cf = coef(d, q);
+            diag += cf;
+            I3 nb = shift(q, d, -1);
+            cols[nc].i = nb[0], cols[nc].j = nb[1], cols[nc].k = nb[2], cols[nc].c = 0, vals[nc++] = -cf;
+          }
+          if (q[d] + 1 < n_[d]) {
+            double cf = coef(d, up);
+            diag += cf;
+            cols[nc].i = up[0], cols[nc].j = up[1], cols[nc].k = up[2], cols[nc].c = 0, vals[nc++] = -cf;
+          } else if (d == 2) {
+            diag += 2.0 * coef(d, up); // top: p' = 0 on the boundary face
+          }
+        }
+        cols[0] = row, vals[0] = diag;
+        PetscCall(MatSetValuesStencil(A_, 1, &row, nc, cols, vals, INSERT_VALUES));
+        const double storage = V * (eps_p_(q) - eo[q[2]][q[1]][q[0]]) / dt;
+        b[q[2]][q[1]][q[0]] = -flux_scale_ * (flux + storage);
+      }
+  PetscCall(DMDAVecRestoreArray(cell_, rhs_, &b));
+  PetscCall(DMDAVecRestoreArrayRead(cell_, eps_old_, &eo));
+  PetscCall(MatAssemblyBegin(A_, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatAssemblyEnd(A_, MAT_FINAL_ASSEMBLY));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode GasSolver::correct(double dt) {
+  PetscFunctionBeginUser;
+  PetscCall(DMGlobalToLocal(cell_, dp_, INSERT_VALUES, cell_loc_));
+  PetscCall(copy_cell_local(cell_loc_, dp_p_));
+  fill_cell_ghosts(dp_p_, true);
+  PetscScalar ****u;
+  const PetscScalar ****us;
+  PetscCall(DMDAVecGetArrayDOF(face_, u_, &u));
+  PetscCall(DMDAVecGetArrayDOFRead(face_, ustar_, &us));
+  for (int c = 0; c < 3; ++c) {
+    I3 end;
+    for (int d = 0; d < 3; ++d) end[d] = d == c ? fhi_[d] : std::min(fhi_[d], n_[d]);
+    I3 x;
+    for (x[2] = lo_[2]; x[2] < end[2]; ++x[2])
+      for (x[1] = lo_[1]; x[1] < end[1]; ++x[1])
+        for (x[0] = lo_[0]; x[0] < end[0]; ++x[0]) {
+          double &out = u[x[2]][x[1]][x[0]][c];
+          const double ustar = us[x[2]][x[1]][x[0]][c];
+          if ((c < 2 && (x[c] == 0 || x[c] == n_[c])) || (c == 2 && x[2] == 0)) {
+            out = ustar; // prescribed
+            continue;
+          }
+          const double ef = ef_p_[c](x);
+          const double a = ef * dt / (ef * rho_ + (implicit_ ? b_p_[c](x) * dt : 0.0));
+          out = ustar - a * (dp_p_(x) - dp_p_(shift(x, c, -1))) / h_[c];
+        }
+  }
+  PetscCall(DMDAVecRestoreArrayDOF(face_, u_, &u));
+  PetscCall(DMDAVecRestoreArrayDOFRead(face_, ustar_, &us));
+  PetscCall(VecAXPY(p_, 1.0, dp_));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// Mass residual, volume balance, velocity and pressure ranges, the non-finite guard and the run-time warnings.
+PetscErrorCode GasSolver::diagnostics(double dt) {
+  PetscFunctionBeginUser;
+  PetscCall(DMGlobalToLocal(face_, u_, INSERT_VALUES, face_loc_));
+  PetscCall(copy_face_local(face_loc_, u_p_));
+  const double V = h_[0] * h_[1] * h_[2];
+  double loc[6] = {0, 0, 0, 0, -1e300, 1e300}; // residual, inflow, outflow, storage, pmax, pmin
+  double umax[3] = {0, 0, 0};
+  bool bad = false;
+  std::string msg;
+  const PetscScalar ***eo, ***pp;
+  PetscCall(DMDAVecGetArrayRead(cell_, eps_old_, &eo));
+  PetscCall(DMDAVecGetArrayRead(cell_, p_, &pp));
+  I3 q;
+  for (q[2] = lo_[2]; q[2] < hi_[2]; ++q[2])
+    for (q[1] = lo_[1]; q[1] < hi_[1]; ++q[1])
+      for (q[0] = lo_[0]; q[0] < hi_[0]; ++q[0]) {
+        double flux = 0;
+        for (int d = 0; d < 3; ++d) {
+          const I3 up = shift(q, d, 1);
+          flux += (ef_p_[d](up) * u_p_[d](up) - ef_p_[d](q) * u_p_[d](q)) * V / h_[d];
+        }
+        const double storage = V * (eps_p_(q) - eo[q[2]][q[1]][q[0]]) / dt;
+        loc[0] = std::max(loc[0], std::fabs(flux + storage) * flux_scale_);
+        loc[3] += storage;
+        const double p = pp[q[2]][q[1]][q[0]];
+        loc[4] = std::max(loc[4], p), loc[5] = std::min(loc[5], p);
+        if (!finite(p) && !bad) bad = true, msg = fmt("pressure %g in cell (%d,%d,%d)", p, q[0], q[1], q[2]);
+      }
+  PetscCall(DMDAVecRestoreArrayRead(cell_, eps_old_, &eo));
+  PetscCall(DMDAVecRestoreArrayRead(cell_, p_, &pp));
+  for (int c = 0; c < 3; ++c) {
+    I3 end;
+    for (int d = 0; d < 3; ++d) end[d] = d == c ? fhi_[d] : std::min(fhi_[d], n_[d]);
+    I3 x;
+    for (x[2] = lo_[2]; x[2] < end[2]; ++x[2])
+      for (x[1] = lo_[1]; x[1] < end[1]; ++x[1])
+        for (x[0] = lo_[0]; x[0] < end[0]; ++x[0]) {
+          const double u = u_p_[c](x);
+          if (!finite(u) && !bad)
+            bad = true, msg = fmt("velocity component %d = %g at face (%d,%d,%d)", c, u, x[0], x[1], x[2]);
+          umax[c] = std::max(umax[c], std::fabs(u));
+          if (c == 2 && x[2] == 0) loc[1] += ef_p_[2](x) * u * h_[0] * h_[1];
+          if (c == 2 && x[2] == n_[2]) loc[2] += ef_p_[2](x) * u * h_[0] * h_[1];
+        }
+  }
+  bool any;
+  std::string first;
+  PetscCall(agree_on_failure(comm_, bad, msg, any, first));
+  PetscCheck(!any, comm_, PETSC_ERR_FP,
+             "gas step %ld: the gas flow diverged (non-finite %s). Nothing of this step is kept for output. "
+             "Reduce gas_flow_step, use gas_drag_scheme: implicit, or check the drag fields of the coupling",
+             nsteps_, first.c_str());
+  double mx[3], sums[3], pr[2], ploc[2] = {loc[4], -loc[5]};
+  PetscCallMPI(MPI_Allreduce(umax, mx, 3, MPI_DOUBLE, MPI_MAX, comm_));
+  PetscCallMPI(MPI_Allreduce(&loc[1], sums, 3, MPI_DOUBLE, MPI_SUM, comm_));
+  PetscCallMPI(MPI_Allreduce(ploc, pr, 2, MPI_DOUBLE, MPI_MAX, comm_));
+  double res;
+  PetscCallMPI(MPI_Allreduce(&loc[0], &res, 1, MPI_DOUBLE, MPI_MAX, comm_));
+  stats_.mass_residual = res;
+  stats_.max_velocity = std::max({mx[0], mx[1], mx[2]});
+  stats_.dp_over_p = (pr[0] + pr[1]) / p_op_;
+  balance_.inflow = sums[0], balance_.outflow = sums[1], balance_.storage = sums[2];
+
+  if (stats_.dp_over_p > dp_warn_ && nsteps_ - last_dp_warn_ >= 1000) {
+    last_dp_warn_ = nsteps_;
+    PetscCall(PetscPrintf(comm_,
+                          "WARNING: gas step %ld: the pressure varies by %.3g %% of gas_pressure over the domain "
+                          "(> gas_dp_warn = %g %%): the constant gas density (ideal gas at gas_pressure) no longer "
+                          "holds; results carry an error of that order (repeated at most every 1000 steps)\n",
+                          nsteps_, 100 * stats_.dp_over_p, 100 * dp_warn_));
+  }
+  // Explicit convection and diffusion: positivity of the upwind update needs dt (sum |u_d|/h_d) +
+  // dt 2 (4/3) nu sum 1/h_d^2 <= 1 (the 4/3 from the normal viscous stress).
+  double cfl = 0, dif = 0;
+  for (int d = 0; d < 3; ++d) cfl += dt * mx[d] / h_[d], dif += dt * 2.0 * (4.0 / 3.0) * (mu_ / rho_) / (h_[d] * h_[d]);
+  if ((upwind_ ? cfl : 0.0) + dif > 1.0 && nsteps_ - last_cfl_warn_ >= 1000) {
+    last_cfl_warn_ = nsteps_;
+    PetscCall(PetscPrintf(comm_,
+                          "WARNING: gas step %ld: gas_flow_step = %g s exceeds the explicit convection/diffusion limit "
+                          "(Courant %.3g + diffusion number %.3g > 1); reduce gas_flow_step below %.3g s "
+                          "(repeated at most every 1000 steps)\n",
+                          nsteps_, dt, upwind_ ? cfl : 0.0, dif, dt / ((upwind_ ? cfl : 0.0) + dif)));
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode GasSolver::step(double dt) {
+  PetscFunctionBeginUser;
+  PetscCheck(dt > 0 && finite(dt), comm_, PETSC_ERR_ARG_OUTOFRANGE, "gas step: flow step %g s must be positive (gas_flow_step)", dt);
+  if (first_step_) PetscCall(VecCopy(eps_, eps_old_)); // no history yet: d eps/dt = 0 in the first step
+  first_step_ = false;
+  PetscCall(load_ghosted());
+  PetscCall(check_inputs(dt));
+  PetscCall(predictor(dt));
+  PetscCall(assemble_pressure(dt));
+  PetscCall(KSPSetOperators(ksp_, A_, A_));
+  PetscCall(VecSet(dp_, 0.0));
+  PetscCall(KSPSolve(ksp_, rhs_, dp_));
+  KSPConvergedReason reason;
+  PetscInt its;
+  PetscCall(KSPGetConvergedReason(ksp_, &reason));
+  PetscCall(KSPGetIterationNumber(ksp_, &its));
+  PetscCheck(reason > 0, comm_, PETSC_ERR_NOT_CONVERGED,
+             "gas step %ld: the pressure Poisson solve did not converge (%s after %d iterations). If the flow is "
+             "diverging (non-finite residual), reduce gas_flow_step; otherwise pick another solver with "
+             "-pressure_ksp_type / -pressure_pc_type or raise -pressure_ksp_max_it",
+             nsteps_, KSPConvergedReasons[reason], (int)its);
+  stats_.ksp_iterations = (int)its;
+  PetscCall(correct(dt));
+  PetscCall(diagnostics(dt));
+  PetscCall(VecCopy(eps_, eps_old_));
+  ++nsteps_;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// ---- output and initial conditions --------------------------------------------------------------------------
+
+PetscErrorCode GasSolver::create_cell_velocity(Vec *out) const {
+  PetscFunctionBeginUser;
+  PetscCall(DMCreateGlobalVector(cell3_, out));
+  PetscCall(PetscObjectSetName((PetscObject)*out, "gas_velocity_cell"));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode GasSolver::cell_centred_velocity(Vec out) {
+  PetscFunctionBeginUser;
+  PetscCall(DMGlobalToLocal(face_, u_, INSERT_VALUES, face_loc_));
+  const PetscScalar ****u;
+  PetscScalar ****o;
+  PetscCall(DMDAVecGetArrayDOFRead(face_, face_loc_, &u));
+  PetscCall(DMDAVecGetArrayDOF(cell3_, out, &o));
+  for (int k = lo_[2]; k < hi_[2]; ++k)
+    for (int j = lo_[1]; j < hi_[1]; ++j)
+      for (int i = lo_[0]; i < hi_[0]; ++i) {
+        o[k][j][i][0] = 0.5 * (u[k][j][i][0] + u[k][j][i + 1][0]);
+        o[k][j][i][1] = 0.5 * (u[k][j][i][1] + u[k][j + 1][i][1]);
+        o[k][j][i][2] = 0.5 * (u[k][j][i][2] + u[k + 1][j][i][2]);
+      }
+  PetscCall(DMDAVecRestoreArrayDOFRead(face_, face_loc_, &u));
+  PetscCall(DMDAVecRestoreArrayDOF(cell3_, out, &o));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode GasSolver::set_uniform_flow() {
+  PetscFunctionBeginUser;
+  PetscCall(DMGlobalToLocal(cell_, eps_, INSERT_VALUES, cell_loc_));
+  PetscCall(copy_cell_local(cell_loc_, eps_p_));
+  fill_cell_ghosts(eps_p_, false);
+  PetscCall(VecSet(u_, 0.0));
+  PetscScalar ****u;
+  PetscCall(DMDAVecGetArrayDOF(face_, u_, &u));
+  for (int k = lo_[2]; k < fhi_[2]; ++k)
+    for (int j = lo_[1]; j < std::min(fhi_[1], n_[1]); ++j)
+      for (int i = lo_[0]; i < std::min(fhi_[0], n_[0]); ++i)
+        u[k][j][i][2] = U_in_ / (0.5 * (eps_p_(i, j, k - 1) + eps_p_(i, j, k)));
+  PetscCall(DMDAVecRestoreArrayDOF(face_, u_, &u));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace fb::gas

@@ -1,0 +1,77 @@
+// fluidbed-test: ranks=1,2 timeout=120 labels=gas
+// Plug flow through an empty box with free-slip walls: the exact solution is w = U/eps, u = v = 0, and the
+// discrete one must reproduce it to solver tolerance; every step conserves mass (inflow = outflow + storage).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "test_gas_case.hpp"
+
+using fb::testing::GasCase;
+
+namespace {
+// Grid 8 x 8 x 32 in a 10 x 10 x 40 mm box, air at 1 bar, U = 0.2 m/s. The pressure solver runs to
+// rtol 1e-10 / atol 1e-12 (in units of one cell's inflow flux), so deviations from the exact uniform field and
+// mass residuals are bounded by ~1e-10 relative; 1e-8 leaves room for accumulation over the steps.
+const char *kOpts = "-domain_lx 0.01 -domain_ly 0.01 -domain_lz 0.04 -grid_nx 8 -grid_ny 8 -grid_nz 32 "
+                    "-gas_inflow_velocity 0.2 -gas_wall_bc free_slip -pressure_ksp_rtol 1e-10 "
+                    "-pressure_ksp_atol 1e-12";
+constexpr double kU = 0.2;
+} // namespace
+
+TEST(GasPlugFlow, EmptyBoxStaysUniformAndConservesMass) {
+  GasCase c;
+  ASSERT_EQ(c.make(kOpts), 0);
+  auto &g = c.gas;
+  const int nx = c.grid.n[0], ny = c.grid.n[1];
+  const double Q = kU * 0.01 * 0.01;
+  for (int s = 0; s < 40; ++s) { // from rest: the first projection already makes it uniform
+    ASSERT_EQ(g.step(1e-4), 0);
+    // Deviation from w = U on every z-face, and |u|, |v| on every real face.
+    double dev = fb::testing::max_over_faces(g.face_dm(), g.velocity(), [&](int cc, int i, int j, int k, double v) {
+      if (cc == 2 && i < nx && j < ny) return std::fabs(v - kU) / kU;
+      return std::fabs(v) / kU;
+    });
+    EXPECT_LT(dev, 1e-8) << "step " << s;
+    auto b = g.last_balance();
+    EXPECT_NEAR(b.inflow, Q, 1e-12 * Q);
+    EXPECT_LT(std::fabs(b.outflow - b.inflow) / Q, 1e-9) << "step " << s;
+    EXPECT_LT(g.last_stats().mass_residual, 1e-8) << "step " << s;
+    EXPECT_NEAR(g.last_stats().max_velocity, kU, 1e-8 * kU);
+  }
+  // Steady: the pressure is the hydrostatic gas head only, p(z) = rho g (H - z) at the cell centres.
+  double rho = g.density(), H = 0.04, dz = H / 32;
+  double pmax;
+  VecMax(g.pressure(), nullptr, &pmax);
+  EXPECT_NEAR(pmax, rho * 9.81 * (H - 0.5 * dz), 1e-6 * rho * 9.81 * H);
+  PetscPrintf(PETSC_COMM_WORLD, "plug flow: rho = %.6f kg/m^3, ksp its last step %d, mass residual %.3e\n", rho,
+              g.last_stats().ksp_iterations, g.last_stats().mass_residual);
+}
+
+// Porosity varying in z and in time (a layer loosening): superficial velocity eps w must then vary by exactly
+// the storage, inflow = outflow + sum V d(eps)/dt, and stay uniform across the section.
+TEST(GasPlugFlow, TimeVaryingPorosityMassBalance) {
+  GasCase c;
+  ASSERT_EQ(c.make(kOpts), 0);
+  auto &g = c.gas;
+  const int nx = c.grid.n[0], ny = c.grid.n[1];
+  const double Q = kU * 0.01 * 0.01;
+  auto eps_at = [](int k, int s) { return (k >= 10 && k < 20) ? 0.5 + 0.004 * s : 1.0; };
+  for (int s = 0; s < 30; ++s) {
+    ASSERT_EQ(fb::testing::set_cells(c.grid.dm(), g.porosity(), [&](int, int, int k) { return eps_at(k, s); }), 0);
+    ASSERT_EQ(g.step(1e-4), 0);
+    auto b = g.last_balance();
+    // Layer of 10 cells, 8 x 8 cross-section; d eps/dt = 0.004 / 1e-4 = 40 1/s from the second step on.
+    double storage = s == 0 ? 0.0 : 40.0 * 0.01 * 0.01 * 10 * (0.04 / 32);
+    EXPECT_NEAR(b.storage, storage, 1e-10 * Q);
+    EXPECT_LT(std::fabs(b.inflow - b.outflow - b.storage) / Q, 1e-9) << "step " << s;
+    EXPECT_LT(g.last_stats().mass_residual, 1e-8);
+    // Superficial velocity above the layer: U - storage / area, uniform over the section.
+    double Wtop = (Q - storage) / (0.01 * 0.01);
+    double dev = fb::testing::max_over_faces(g.face_dm(), g.velocity(), [&](int cc, int i, int j, int k, double v) {
+      if (cc == 2 && i < nx && j < ny && k > 20) return std::fabs(v - Wtop) / kU;
+      return 0.0;
+    });
+    EXPECT_LT(dev, 1e-8) << "step " << s;
+  }
+}
