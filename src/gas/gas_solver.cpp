@@ -443,6 +443,8 @@ PetscErrorCode GasSolver::predictor(double dt) {
     return e * mu * ((U[c](y) - U[c](yd)) / h_[d] + (U[d](y) - U[d](yc)) / h_[c]);
   };
 
+  bool bad = false;
+  std::string msg;
   PetscScalar ****us;
   const PetscScalar ****bv;
   PetscCall(DMDAVecGetArrayDOF(face_, ustar_, &us));
@@ -495,10 +497,19 @@ PetscErrorCode GasSolver::predictor(double dt) {
           const double m = ef * rho / dt;
           const double rhs = m * uP - conv + visc - ef * gradp + bv[x[2]][x[1]][x[0]][c] + grav;
           out = implicit_ ? rhs / (m + B) : (rhs - B * uP) / m;
+          if (!finite(out) && !bad)
+            bad = true, msg = fmt("predicted velocity component %d = %g at face (%d,%d,%d)", c, out, x[0], x[1], x[2]);
         }
   }
   PetscCall(DMDAVecRestoreArrayDOF(face_, ustar_, &us));
   PetscCall(DMDAVecRestoreArrayDOFRead(face_, Bv_, &bv));
+  bool any;
+  std::string first;
+  PetscCall(agree_on_failure(comm_, bad, msg, any, first));
+  PetscCheck(!any, comm_, PETSC_ERR_FP,
+             "gas step %ld: the gas flow diverged (non-finite %s). The run stops here so that no non-finite field is written. "
+             "Reduce gas_flow_step, use gas_drag_scheme: implicit, or check the drag fields of the coupling",
+             nsteps_, first.c_str());
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -642,7 +653,7 @@ PetscErrorCode GasSolver::diagnostics(double dt) {
   std::string first;
   PetscCall(agree_on_failure(comm_, bad, msg, any, first));
   PetscCheck(!any, comm_, PETSC_ERR_FP,
-             "gas step %ld: the gas flow diverged (non-finite %s). Nothing of this step is kept for output. "
+             "gas step %ld: the gas flow diverged (non-finite %s). The run stops here so that no non-finite field is written. "
              "Reduce gas_flow_step, use gas_drag_scheme: implicit, or check the drag fields of the coupling",
              nsteps_, first.c_str());
   double mx[3], sums[3], pr[2], ploc[2] = {loc[4], -loc[5]};

@@ -1,0 +1,140 @@
+// fluidbed-test: ranks=1,2 timeout=60 labels=gas
+// The face layout the coupling relies on, the pressure-solver options, and the guards that stop a run with a
+// message naming the key to change (DESIGN.md section 5, item 6).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "test_gas_case.hpp"
+
+using fb::testing::GasCase;
+
+namespace {
+const char *kOpts = "-domain_lx 0.01 -domain_ly 0.01 -domain_lz 0.02 -grid_nx 8 -grid_ny 6 -grid_nz 16 "
+                    "-gas_inflow_velocity 0.2 ";
+bool has(const std::string &m, const char *s) { return m.find(s) != std::string::npos; }
+} // namespace
+
+// Face DM: (nx+1)(ny+1)(nz+1) points, dof 3, each rank owning its cells' lower faces and the last rank per
+// direction the closing layer; the cell-centred velocity of the uniform flow U/eps is (0, 0, U/eps).
+TEST(GasLayout, FaceDmAlignedWithCells) {
+  GasCase c;
+  ASSERT_EQ(c.make(kOpts), 0);
+  PetscInt M, N, P, dof, s;
+  DMDAGetInfo(c.gas.face_dm(), nullptr, &M, &N, &P, nullptr, nullptr, nullptr, &dof, &s, nullptr, nullptr, nullptr,
+              nullptr);
+  EXPECT_EQ(M, 9);
+  EXPECT_EQ(N, 7);
+  EXPECT_EQ(P, 17);
+  EXPECT_EQ(dof, 3);
+  PetscInt xs, ys, zs, xm, ym, zm;
+  DMDAGetCorners(c.gas.face_dm(), &xs, &ys, &zs, &xm, &ym, &zm);
+  const auto &g = c.grid;
+  EXPECT_TRUE(fb::testing::all_ranks(xs == g.lo[0] && ys == g.lo[1] && zs == g.lo[2]));
+  EXPECT_TRUE(fb::testing::all_ranks(xs + xm == g.hi[0] + (g.hi[0] == 8) && ys + ym == g.hi[1] + (g.hi[1] == 6) &&
+                                     zs + zm == g.hi[2] + (g.hi[2] == 16)));
+  ASSERT_EQ(VecSet(c.gas.porosity(), 0.5), 0);
+  ASSERT_EQ(c.gas.set_uniform_flow(), 0);
+  Vec uc;
+  ASSERT_EQ(c.gas.create_cell_velocity(&uc), 0);
+  ASSERT_EQ(c.gas.cell_centred_velocity(uc), 0);
+  PetscInt bs;
+  VecGetBlockSize(uc, &bs);
+  EXPECT_EQ(bs, 3);
+  PetscReal mx[3], mn[3];
+  VecStrideMaxAll(uc, nullptr, mx);
+  VecStrideMinAll(uc, nullptr, mn);
+  EXPECT_EQ(mx[0], 0.0);
+  EXPECT_EQ(mn[1], 0.0);
+  EXPECT_NEAR(mx[2], 0.4, 1e-15);
+  EXPECT_NEAR(mn[2], 0.4, 1e-15);
+  VecDestroy(&uc);
+  // Ideal gas: rho = p M / (R T) = 1e5 * 0.02897 / (8.314462618 * 293.15) = 1.18857 kg/m^3.
+  EXPECT_NEAR(c.gas.density(), 1e5 * 0.02897 / (8.314462618 * 293.15), 1e-12);
+  EXPECT_NEAR(c.gas.density(), 1.18857, 1e-5);
+}
+
+// -pressure_* options reach the KSP (every one of them goes through KSPSetFromOptions with the prefix).
+TEST(GasLayout, PressureSolverOptions) {
+  for (const char *o : {"-pressure_ksp_type gmres -pressure_pc_type jacobi", "-pressure_pc_type hypre",
+                        "-pressure_pc_type bjacobi -pressure_sub_pc_type icc"}) {
+    GasCase c;
+    ASSERT_EQ(c.make(std::string(kOpts) + o), 0);
+    KSPType kt;
+    PCType pt;
+    PC pc;
+    KSPGetType(c.gas.pressure_ksp(), &kt);
+    KSPGetPC(c.gas.pressure_ksp(), &pc);
+    PCGetType(pc, &pt);
+    std::string opt(o);
+    if (has(opt, "gmres")) EXPECT_STREQ(kt, KSPGMRES);
+    else EXPECT_STREQ(kt, KSPCG);
+    if (has(opt, "jacobi") && !has(opt, "bjacobi")) {
+      EXPECT_STREQ(pt, PCJACOBI);
+    }
+    if (has(opt, "hypre")) {
+      EXPECT_STREQ(pt, PCHYPRE);
+    }
+    if (has(opt, "bjacobi")) {
+      EXPECT_STREQ(pt, PCBJACOBI);
+    }
+    for (int s = 0; s < 3; ++s) ASSERT_EQ(c.gas.step(1e-4), 0) << o;
+    EXPECT_LT(c.gas.last_stats().mass_residual, 1e-6) << o;
+  }
+}
+
+TEST(GasGuards, CellsSmallerThanParticlesRefused) {
+  GasCase c;
+  ASSERT_EQ(c.make(kOpts), 0); // cells 1.25 mm
+  auto r = fb::testing::expect_petsc_error([&] { return fb::gas::GasSolver::check_cell_size(c.grid, 1e-3, false); });
+  EXPECT_NE(r, 0);
+  const std::string &m = fb::testing::last_error_message();
+  EXPECT_TRUE(has(m, "grid_nx") && has(m, "grid_ny") && has(m, "grid_nz") && has(m, "gas_allow_small_cells")) << m;
+  EXPECT_EQ(fb::gas::GasSolver::check_cell_size(c.grid, 1e-3, true), 0);  // override: warning only
+  EXPECT_EQ(fb::gas::GasSolver::check_cell_size(c.grid, 5e-4, false), 0); // the seed: 2.5 diameters
+}
+
+TEST(GasGuards, BrokenPorosityStops) {
+  GasCase c;
+  ASSERT_EQ(c.make(kOpts), 0);
+  ASSERT_EQ(VecSetValue(c.gas.porosity(), 5, 1.5, INSERT_VALUES), 0);
+  VecAssemblyBegin(c.gas.porosity());
+  VecAssemblyEnd(c.gas.porosity());
+  auto r = fb::testing::expect_petsc_error([&] { return c.gas.step(1e-4); });
+  EXPECT_NE(r, 0);
+  EXPECT_TRUE(has(fb::testing::last_error_message(), "porosity")) << fb::testing::last_error_message();
+}
+
+TEST(GasGuards, NonFiniteVelocityStops) {
+  GasCase c;
+  ASSERT_EQ(c.make(kOpts), 0);
+  ASSERT_EQ(c.gas.step(1e-4), 0);
+  // A NaN in the old velocity of an interior face (as a diverging run would leave) must stop the next step.
+  {
+    PetscScalar ****u;
+    PetscInt xs, ys, zs, xm, ym, zm;
+    DMDAGetCorners(c.gas.face_dm(), &xs, &ys, &zs, &xm, &ym, &zm);
+    DMDAVecGetArrayDOF(c.gas.face_dm(), c.gas.velocity(), &u);
+    if (3 >= xs && 3 < xs + xm && 3 >= ys && 3 < ys + ym && 5 >= zs && 5 < zs + zm)
+      u[5][3][3][2] = std::numeric_limits<double>::quiet_NaN(); // w on the interior z-face (3, 3, 5)
+    DMDAVecRestoreArrayDOF(c.gas.face_dm(), c.gas.velocity(), &u);
+  }
+  auto r = fb::testing::expect_petsc_error([&] { return c.gas.step(1e-4); });
+  EXPECT_NE(r, 0);
+  const std::string &m = fb::testing::last_error_message();
+  PetscPrintf(PETSC_COMM_WORLD, "guard message: %s\n", m.c_str());
+  EXPECT_TRUE(has(m, "non-finite")) << m;
+  EXPECT_TRUE(has(m, "gas_flow_step")) << m;
+}
+
+// Delta p / p: with the gas at rest-equivalent plug flow the only pressure variation is the hydrostatic head,
+// rho g (H - dz/2) - rho g dz/2 over the cell centres, and the statistic reports exactly that over p.
+TEST(GasGuards, PressureRangeStatistic) {
+  GasCase c;
+  ASSERT_EQ(c.make(std::string(kOpts) + "-gas_wall_bc free_slip -pressure_ksp_rtol 1e-12"), 0);
+  for (int s = 0; s < 3; ++s) ASSERT_EQ(c.gas.step(1e-4), 0);
+  const double rho = c.gas.density(), dz = 0.02 / 16;
+  EXPECT_NEAR(c.gas.last_stats().dp_over_p, rho * 9.81 * (0.02 - dz) / 1e5, 1e-9 * rho * 9.81 * 0.02 / 1e5);
+}
