@@ -1,5 +1,7 @@
 #include "fluidbed/gas/gas_solver.hpp"
 
+#include <petsctime.h>
+
 #include <algorithm>
 #include <climits>
 #include <cstdarg>
@@ -203,9 +205,8 @@ PetscErrorCode GasSolver::setup(const Grid &grid, const Params &P) {
   PetscCall(KSPGetPC(ksp_, &pc));
   PetscCall(PCSetType(pc, PCGAMG));
   PetscCall(KSPSetTolerances(ksp_, 1e-8, 1e-10, PETSC_DEFAULT, 1000));
-  // The DM lets -pressure_pc_type mg build a geometric hierarchy; the operator stays ours (DM inactive).
-  PetscCall(KSPSetDM(ksp_, pdm_));
-  PetscCall(KSPSetDMActive(ksp_, PETSC_FALSE));
+  // No KSPSetDM: PETSc 3.18's DMDA injection is vertex-centred only, so geometric -pressure_pc_type mg on these
+  // cell-centred unknowns fails; the algebraic multigrids (gamg, hypre, ml) need no DM.
   PetscCall(KSPSetFromOptions(ksp_));
   // CG's unpreconditioned norm makes -pressure_ksp_atol a bound on the true mass residual (units: one cell's
   // inflow flux). Only where the user left the norm alone and the method supports it.
@@ -701,7 +702,11 @@ PetscErrorCode GasSolver::step(double dt) {
   PetscCall(assemble_pressure(dt));
   PetscCall(KSPSetOperators(ksp_, A_, A_));
   PetscCall(VecSet(dp_, 0.0));
+  PetscLogDouble t0, t1;
+  PetscCall(PetscTime(&t0));
   PetscCall(KSPSolve(ksp_, rhs_, dp_));
+  PetscCall(PetscTime(&t1));
+  stats_.solve_seconds = t1 - t0;
   KSPConvergedReason reason;
   PetscInt its;
   PetscCall(KSPGetConvergedReason(ksp_, &reason));

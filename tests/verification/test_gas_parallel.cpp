@@ -11,6 +11,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <petsctime.h>
 
 #include "fluidbed/gas/drag.hpp"
 #include "test_gas_case.hpp"
@@ -128,4 +131,67 @@ TEST(GasParallel, SameFieldsOnAnyRankCount) {
     EXPECT_LT(all[0], 1e-8);
     EXPECT_LT(all[1], 1e-8);
   }
+}
+
+// Pressure-solver measurements for docs/gas.md (not part of the suite; run by hand):
+//   FB_BENCH_GRID="20 20 80" FB_BENCH_OPTS="-pressure_pc_type hypre" mpiexec -n 1 build/tests/test_gas_parallel
+//     --gtest_also_run_disabled_tests --gtest_filter='*Bench*'
+// The seed's box at 1 bar: a bed of eps 0.4 in the lower 40 % with two bubbles (eps up to 0.95), Koch-Hill B on
+// the faces, U = 0.265 m/s, 10 flow steps of 1e-4 s; reports KSP iterations and solve time per step.
+TEST(GasBench, DISABLED_PressureSolvers) {
+  int nx = 20, ny = 20, nz = 80;
+  if (const char *g = std::getenv("FB_BENCH_GRID")) std::sscanf(g, "%d %d %d", &nx, &ny, &nz);
+  const char *extra = std::getenv("FB_BENCH_OPTS");
+  char opts[1024];
+  std::snprintf(opts, sizeof opts,
+                "-domain_lx 0.025 -domain_ly 0.025 -domain_lz 0.1 -grid_nx %d -grid_ny %d -grid_nz %d "
+                "-gas_inflow_velocity 0.265 %s",
+                nx, ny, nz, extra ? extra : "");
+  GasCase c;
+  ASSERT_EQ(c.make(opts), 0);
+  auto &g = c.gas;
+  const double hx = 0.025 / nx, hy = 0.025 / ny, hz = 0.1 / nz;
+  auto eps_at = [&](int i, int j, int k) {
+    double x = (i + 0.5) * hx, y = (j + 0.5) * hy, z = (k + 0.5) * hz;
+    if (z > 0.04) return 1.0;
+    double b1 = std::exp(-((x - 0.008) * (x - 0.008) + (y - 0.012) * (y - 0.012) + (z - 0.02) * (z - 0.02)) / 2e-5);
+    double b2 = std::exp(-((x - 0.018) * (x - 0.018) + (y - 0.01) * (y - 0.01) + (z - 0.032) * (z - 0.032)) / 1e-5);
+    return std::min(0.95, 0.4 + 0.55 * (b1 + b2));
+  };
+  ASSERT_EQ(fb::testing::set_cells(c.grid.dm(), g.porosity(), eps_at), 0);
+  auto beta_cell = [&](int i, int j, int k) {
+    i = std::clamp(i, 0, nx - 1), j = std::clamp(j, 0, ny - 1), k = std::clamp(k, 0, nz - 1);
+    double e = eps_at(i, j, k);
+    return fb::drag::beta(fb::drag::Law::KochHill, e, 0.265 / e, kD, g.density(), g.viscosity());
+  };
+  ASSERT_EQ(fb::testing::set_faces(g.face_dm(), g.drag_coefficient(),
+                                   [&](int cc, int i, int j, int k) {
+                                     int m[3] = {i, j, k};
+                                     m[cc] -= 1;
+                                     return 0.5 * (beta_cell(i, j, k) + beta_cell(m[0], m[1], m[2]));
+                                   }),
+            0);
+  ASSERT_EQ(g.set_uniform_flow(), 0);
+  int its = 0;
+  double t_solve = 0, t_step = 0;
+  const int steps = 10;
+  for (int s = 0; s < steps; ++s) {
+    PetscLogDouble t0, t1;
+    PetscTime(&t0);
+    ASSERT_EQ(g.step(1e-4), 0);
+    PetscTime(&t1);
+    if (s == 0) continue; // the first step is the start-up projection
+    its += g.last_stats().ksp_iterations, t_solve += g.last_stats().solve_seconds, t_step += t1 - t0;
+  }
+  KSPType kt;
+  PCType pt;
+  PC pc;
+  KSPGetType(g.pressure_ksp(), &kt);
+  KSPGetPC(g.pressure_ksp(), &pc);
+  PCGetType(pc, &pt);
+  PetscPrintf(PETSC_COMM_WORLD,
+              "bench %dx%dx%d on %d ranks, %s+%s %s: %.1f its/step, solve %.4f s/step, whole step %.4f s, mass "
+              "residual %.2e\n",
+              nx, ny, nz, fb::testing::comm_size(), kt, pt, extra ? extra : "", its / double(steps - 1),
+              t_solve / (steps - 1), t_step / (steps - 1), g.last_stats().mass_residual);
 }

@@ -40,6 +40,7 @@ public:
                               // cell's inflow flux (U_ref = max(gas_inflow_velocity, 1 mm/s))
     double dp_over_p = 0;     // (max p - min p) / gas_pressure over the domain
     double max_velocity = 0;  // max |u|, |v|, |w| over all faces [m/s]
+    double solve_seconds = 0; // wall time of the pressure solve (PC set-up included) [s]
   };
   // Volume balance of the last step [m^3/s]: inflow through z = 0, outflow through the top, and the rate at
   // which gas volume is stored, sum V (eps^{n+1} - eps^n)/dt. Continuity: inflow = outflow + storage.
