@@ -51,6 +51,21 @@ PetscErrorCode agree_on_failure(MPI_Comm comm, bool bad, const std::string &mine
 
 enum class Ghost { Sym, Anti, ZeroGrad };
 
+// Events for -log_view: where a flow step spends its time besides the KSP.
+PetscLogEvent ev_load = -1, ev_predict, ev_assemble, ev_correct, ev_diag;
+PetscErrorCode register_events() {
+  PetscFunctionBeginUser;
+  if (ev_load >= 0) PetscFunctionReturn(PETSC_SUCCESS);
+  PetscClassId cid;
+  PetscCall(PetscClassIdRegister("fluidbed gas", &cid));
+  PetscCall(PetscLogEventRegister("GasLoadGhosts", cid, &ev_load));
+  PetscCall(PetscLogEventRegister("GasPredictor", cid, &ev_predict));
+  PetscCall(PetscLogEventRegister("GasAssembleP", cid, &ev_assemble));
+  PetscCall(PetscLogEventRegister("GasCorrect", cid, &ev_correct));
+  PetscCall(PetscLogEventRegister("GasDiagnostics", cid, &ev_diag));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 // Fills the points of f outside the physical index range [0, last] along direction d. `staggered` means the
 // field sits on the boundary planes along d (a face-normal component, physical 0..n), otherwise it is
 // cell-centred along d (physical 0..n-1) and the boundary lies half a cell outside the first/last point.
@@ -144,6 +159,7 @@ PetscErrorCode GasSolver::check_cell_size(const Grid &grid, double d, bool allow
 
 PetscErrorCode GasSolver::setup(const Grid &grid, const Params &P) {
   PetscFunctionBeginUser;
+  PetscCall(register_events());
   grid_ = &grid;
   comm_ = grid.comm();
   cell_ = grid.dm();
@@ -218,7 +234,7 @@ PetscErrorCode GasSolver::setup(const Grid &grid, const Params &P) {
   // Padded (ghost-framed) local copies: owned points plus kGhost layers, including outside the domain.
   I3 a, b;
   for (int d = 0; d < 3; ++d) a[d] = lo_[d] - kGhost, b[d] = fhi_[d] + kGhost;
-  for (PaddedField *f : {&eps_p_, &p_p_, &dp_p_}) f->resize(a, b);
+  for (PaddedField *f : {&eps_p_, &p_p_, &dp_p_, &div_p_}) f->resize(a, b);
   for (int c = 0; c < 3; ++c)
     for (auto *arr : {&u_p_, &us_p_, &ef_p_, &b_p_}) (*arr)[c].resize(a, b);
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -424,25 +440,23 @@ PetscErrorCode GasSolver::check_inputs(double dt) {
 // visc: div(eps sigma), sigma = mu (grad u + grad u^T) - 2/3 mu div(u) I, explicit.
 PetscErrorCode GasSolver::predictor(double dt) {
   PetscFunctionBeginUser;
-  const auto &U = u_p_;
-  const auto &EF = ef_p_;
-  const PaddedField &E = eps_p_, &Pp = p_p_;
-  const double mu = mu_, rho = rho_;
-  auto G = [&](int d, const I3 &y) { return EF[d](y) * U[d](y); };
-  auto div = [&](const I3 &q) {
-    double s = 0;
-    for (int d = 0; d < 3; ++d) s += (U[d](shift(q, d, 1)) - U[d](q)) / h_[d];
-    return s;
-  };
-  auto sigma_nn = [&](int c, const I3 &q) {
-    return E(q) * mu * (2.0 * (U[c](shift(q, c, 1)) - U[c](q)) / h_[c] - (2.0 / 3.0) * div(q));
-  };
-  // Shear stress on the edge at the c-face position of y and the d-face position of y.
-  auto sigma_cd = [&](int c, int d, const I3 &y) {
-    I3 yc = shift(y, c, -1), yd = shift(y, d, -1), ycd = shift(yc, d, -1);
-    double e = 0.25 * (E(y) + E(yc) + E(yd) + E(ycd));
-    return e * mu * ((U[c](y) - U[c](yd)) / h_[d] + (U[d](y) - U[d](yc)) / h_[c]);
-  };
+  // All padded fields share one shape, so one linear index and the strides st[d] address every field.
+  const PaddedField &shape = eps_p_;
+  const std::ptrdiff_t st[3] = {1, shape.s[0], (std::ptrdiff_t)shape.s[0] * shape.s[1]};
+  const double *E = eps_p_.a.data(), *Pp = p_p_.a.data();
+  const double *U[3] = {u_p_[0].a.data(), u_p_[1].a.data(), u_p_[2].a.data()};
+  const double *EF[3] = {ef_p_[0].a.data(), ef_p_[1].a.data(), ef_p_[2].a.data()};
+  const double *Bf[3] = {b_p_[0].a.data(), b_p_[1].a.data(), b_p_[2].a.data()};
+  const double mu = mu_, rho = rho_, inv_h[3] = {1.0 / h_[0], 1.0 / h_[1], 1.0 / h_[2]};
+  // div(u) at every cell of the frame but the outermost layer (the normal stresses need it).
+  double *DIV = div_p_.a.data();
+  for (int k = shape.begin(2); k < shape.end(2) - 1; ++k)
+    for (int j = shape.begin(1); j < shape.end(1) - 1; ++j) {
+      std::ptrdiff_t q = ((std::ptrdiff_t)(k - shape.o[2]) * shape.s[1] + (j - shape.o[1])) * shape.s[0];
+      for (int i = shape.begin(0); i < shape.end(0) - 1; ++i, ++q)
+        DIV[q] = (U[0][q + st[0]] - U[0][q]) * inv_h[0] + (U[1][q + st[1]] - U[1][q]) * inv_h[1] +
+                 (U[2][q + st[2]] - U[2][q]) * inv_h[2];
+    }
 
   bool bad = false;
   std::string msg;
@@ -451,14 +465,29 @@ PetscErrorCode GasSolver::predictor(double dt) {
   PetscCall(DMDAVecGetArrayDOF(face_, ustar_, &us));
   PetscCall(DMDAVecGetArrayDOFRead(face_, Bv_, &bv));
   for (int c = 0; c < 3; ++c) {
+    const double *Uc = U[c], *EFc = EF[c];
+    const std::ptrdiff_t sc = st[c];
+    const int d1 = (c + 1) % 3, d2 = (c + 2) % 3;
+    const double gz = c == 2 ? -g_ : 0.0;
+    // Normal viscous stress eps sigma_cc at cell q, and shear eps sigma_cd on the edge of face y (lower in d).
+    auto sig_nn = [&](std::ptrdiff_t q) {
+      return E[q] * mu * (2.0 * (Uc[q + sc] - Uc[q]) * inv_h[c] - (2.0 / 3.0) * DIV[q]);
+    };
+    auto sig_cd = [&](int d, std::ptrdiff_t y) {
+      const std::ptrdiff_t sd = st[d];
+      double e = 0.25 * (E[y] + E[y - sc] + E[y - sd] + E[y - sc - sd]);
+      return e * mu * ((Uc[y] - Uc[y - sd]) * inv_h[d] + (U[d][y] - U[d][y - sc]) * inv_h[c]);
+    };
     I3 end;
     for (int d = 0; d < 3; ++d) end[d] = d == c ? fhi_[d] : std::min(fhi_[d], n_[d]);
     I3 x;
     for (x[2] = lo_[2]; x[2] < end[2]; ++x[2])
-      for (x[1] = lo_[1]; x[1] < end[1]; ++x[1])
-        for (x[0] = lo_[0]; x[0] < end[0]; ++x[0]) {
+      for (x[1] = lo_[1]; x[1] < end[1]; ++x[1]) {
+        std::ptrdiff_t p =
+            ((std::ptrdiff_t)(x[2] - shape.o[2]) * shape.s[1] + (x[1] - shape.o[1])) * shape.s[0] + (lo_[0] - shape.o[0]);
+        for (x[0] = lo_[0]; x[0] < end[0]; ++x[0], ++p) {
           double &out = us[x[2]][x[1]][x[0]][c];
-          const double ef = EF[c](x);
+          const double ef = EFc[p];
           if (c < 2 && (x[c] == 0 || x[c] == n_[c])) { // side wall
             out = 0.0;
             continue;
@@ -467,21 +496,20 @@ PetscErrorCode GasSolver::predictor(double dt) {
             out = U_in_ / ef;
             continue;
           }
-          const double uP = U[c](x);
+          const double uP = Uc[p];
           double conv = 0.0;
           if (upwind_) {
-            const I3 xm = shift(x, c, -1), xp = shift(x, c, 1);
-            const double Fp = 0.5 * (G(c, x) + G(c, xp)) / h_[c]; // through the centre of the cell above
-            const double Fm = 0.5 * (G(c, xm) + G(c, x)) / h_[c]; // ... and below, along c
-            if (Fp < 0) conv -= Fp * (uP - U[c](xp));
-            if (Fm > 0) conv += Fm * (uP - U[c](xm));
-            for (int d = 0; d < 3; ++d) {
-              if (d == c) continue;
-              const I3 yu = shift(x, d, 1), yl = shift(x, d, -1);
-              const double Fu = 0.5 * (G(d, shift(xm, d, 1)) + G(d, yu)) / h_[d];
-              const double Fl = 0.5 * (G(d, xm) + G(d, x)) / h_[d];
+            const double Fp = 0.5 * (EFc[p] * Uc[p] + EFc[p + sc] * Uc[p + sc]) * inv_h[c]; // cell above, along c
+            const double Fm = 0.5 * (EFc[p - sc] * Uc[p - sc] + EFc[p] * Uc[p]) * inv_h[c]; // cell below
+            if (Fp < 0) conv -= Fp * (uP - Uc[p + sc]);
+            if (Fm > 0) conv += Fm * (uP - Uc[p - sc]);
+            for (int d : {d1, d2}) {
+              const std::ptrdiff_t sd = st[d];
+              const double *EFd = EF[d], *Ud = U[d];
+              const double Fu = 0.5 * (EFd[p - sc + sd] * Ud[p - sc + sd] + EFd[p + sd] * Ud[p + sd]) * inv_h[d];
+              const double Fl = 0.5 * (EFd[p - sc] * Ud[p - sc] + EFd[p] * Ud[p]) * inv_h[d];
               // On a boundary edge the neighbour value is the boundary value (mean of point and ghost).
-              double nu = U[c](yu), nl = U[c](yl);
+              double nu = Uc[p + sd], nl = Uc[p - sd];
               if (x[d] + 1 >= n_[d]) nu = 0.5 * (uP + nu);
               if (x[d] - 1 < 0) nl = 0.5 * (uP + nl);
               if (Fu < 0) conv -= Fu * (uP - nu);
@@ -489,18 +517,18 @@ PetscErrorCode GasSolver::predictor(double dt) {
             }
             conv *= rho;
           }
-          double visc = (sigma_nn(c, x) - sigma_nn(c, shift(x, c, -1))) / h_[c];
-          for (int d = 0; d < 3; ++d)
-            if (d != c) visc += (sigma_cd(c, d, shift(x, d, 1)) - sigma_cd(c, d, x)) / h_[d];
-          const double gradp = (Pp(x) - Pp(shift(x, c, -1))) / h_[c];
-          const double grav = c == 2 ? -ef * rho * g_ : 0.0;
-          const double B = b_p_[c](x);
+          double visc = (sig_nn(p) - sig_nn(p - sc)) * inv_h[c];
+          visc += (sig_cd(d1, p + st[d1]) - sig_cd(d1, p)) * inv_h[d1];
+          visc += (sig_cd(d2, p + st[d2]) - sig_cd(d2, p)) * inv_h[d2];
+          const double gradp = (Pp[p] - Pp[p - sc]) * inv_h[c];
+          const double B = Bf[c][p];
           const double m = ef * rho / dt;
-          const double rhs = m * uP - conv + visc - ef * gradp + bv[x[2]][x[1]][x[0]][c] + grav;
+          const double rhs = m * uP - conv + visc - ef * gradp + bv[x[2]][x[1]][x[0]][c] + ef * rho * gz;
           out = implicit_ ? rhs / (m + B) : (rhs - B * uP) / m;
           if (!finite(out) && !bad)
             bad = true, msg = fmt("predicted velocity component %d = %g at face (%d,%d,%d)", c, out, x[0], x[1], x[2]);
         }
+      }
   }
   PetscCall(DMDAVecRestoreArrayDOF(face_, ustar_, &us));
   PetscCall(DMDAVecRestoreArrayDOFRead(face_, Bv_, &bv));
@@ -508,8 +536,9 @@ PetscErrorCode GasSolver::predictor(double dt) {
   std::string first;
   PetscCall(agree_on_failure(comm_, bad, msg, any, first));
   PetscCheck(!any, comm_, PETSC_ERR_FP,
-             "gas step %ld: the gas flow diverged (non-finite %s). The run stops here so that no non-finite field is written. "
-             "Reduce gas_flow_step, use gas_drag_scheme: implicit, or check the drag fields of the coupling",
+             "gas step %ld: the gas flow diverged (non-finite %s). The run stops here so that no non-finite field "
+             "is written. Reduce gas_flow_step, use gas_drag_scheme: implicit, or check the drag fields of the "
+             "coupling",
              nsteps_, first.c_str());
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -696,10 +725,16 @@ PetscErrorCode GasSolver::step(double dt) {
   PetscCheck(dt > 0 && finite(dt), comm_, PETSC_ERR_ARG_OUTOFRANGE, "gas step: flow step %g s must be positive (gas_flow_step)", dt);
   if (first_step_) PetscCall(VecCopy(eps_, eps_old_)); // no history yet: d eps/dt = 0 in the first step
   first_step_ = false;
+  PetscCall(PetscLogEventBegin(ev_load, 0, 0, 0, 0));
   PetscCall(load_ghosted());
   PetscCall(check_inputs(dt));
+  PetscCall(PetscLogEventEnd(ev_load, 0, 0, 0, 0));
+  PetscCall(PetscLogEventBegin(ev_predict, 0, 0, 0, 0));
   PetscCall(predictor(dt));
+  PetscCall(PetscLogEventEnd(ev_predict, 0, 0, 0, 0));
+  PetscCall(PetscLogEventBegin(ev_assemble, 0, 0, 0, 0));
   PetscCall(assemble_pressure(dt));
+  PetscCall(PetscLogEventEnd(ev_assemble, 0, 0, 0, 0));
   PetscCall(KSPSetOperators(ksp_, A_, A_));
   PetscCall(VecSet(dp_, 0.0));
   PetscLogDouble t0, t1;
@@ -717,8 +752,12 @@ PetscErrorCode GasSolver::step(double dt) {
              "-pressure_ksp_type / -pressure_pc_type or raise -pressure_ksp_max_it",
              nsteps_, KSPConvergedReasons[reason], (int)its);
   stats_.ksp_iterations = (int)its;
+  PetscCall(PetscLogEventBegin(ev_correct, 0, 0, 0, 0));
   PetscCall(correct(dt));
+  PetscCall(PetscLogEventEnd(ev_correct, 0, 0, 0, 0));
+  PetscCall(PetscLogEventBegin(ev_diag, 0, 0, 0, 0));
   PetscCall(diagnostics(dt));
+  PetscCall(PetscLogEventEnd(ev_diag, 0, 0, 0, 0));
   PetscCall(VecCopy(eps_, eps_old_));
   ++nsteps_;
   PetscFunctionReturn(PETSC_SUCCESS);

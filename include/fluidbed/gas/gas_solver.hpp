@@ -139,7 +139,7 @@ private:
   std::array<int, 3> n_{}, lo_{}, hi_{}, fhi_{};
   std::array<double, 3> h_{};
   static constexpr int kGhost = 2;
-  PaddedField eps_p_, p_p_, dp_p_;               // cell fields with boundary ghosts
+  PaddedField eps_p_, p_p_, dp_p_, div_p_;       // cell fields with boundary ghosts (div_p_: div u, scratch)
   std::array<PaddedField, 3> u_p_, us_p_, ef_p_; // face fields per component; ef = face porosity
   std::array<PaddedField, 3> b_p_;               // drag coefficient per face component
 
