@@ -160,6 +160,7 @@ PetscErrorCode GasSolver::check_cell_size(const Grid &grid, double d, bool allow
 PetscErrorCode GasSolver::setup(const Grid &grid, const Params &P) {
   PetscFunctionBeginUser;
   PetscCall(register_events());
+  PetscCheck(!face_, grid.comm(), PETSC_ERR_ORDER, "GasSolver::setup() called twice; make a new GasSolver instead");
   grid_ = &grid;
   comm_ = grid.comm();
   cell_ = grid.dm();

@@ -8,9 +8,10 @@
 //        dof 0 = u on the x-face at x = lo_x + i dx, between cells (i-1,j,k) and (i,j,k)  (valid for j<ny, k<nz)
 //        dof 1 = v on the y-face at y = lo_y + j dy, between cells (i,j-1,k) and (i,j,k)  (valid for i<nx, k<nz)
 //        dof 2 = w on the z-face at z = lo_z + k dz, between cells (i,j,k-1) and (i,j,k)  (valid for i<nx, j<ny)
-//    The padding entries (dof 0 at j = ny or k = nz, etc.) are not faces and stay 0. The last rank in each
-//    direction owns the one extra point layer (i = nx, ...), every other rank exactly the faces i = its cells'
-//    lower faces, so the face ownership is the cell ownership shifted by nothing.
+//    The padding entries (dof 0 at j = ny or k = nz, etc.) are not faces and stay 0. Face point (i,j,k) is owned
+//    by the rank owning cell (min(i,nx-1), min(j,ny-1), min(k,nz-1)): each rank has its cells' lower faces and
+//    the last rank of a direction also the closing layer (i = nx, ...). Wall faces of velocity() hold 0, the
+//    inflow faces (k = 0, dof 2) U/eps.
 //    velocity() is the INTERSTITIAL gas velocity u (superficial = eps_f u); drag_coefficient() and drag_source()
 //    use the same layout and are written by the coupling layer.
 //
