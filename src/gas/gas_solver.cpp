@@ -123,6 +123,11 @@ void GasSolver::declare(Params &P) {
   P.real("gas_dp_warn", "-",
          "Warn when (max p - min p)/gas_pressure exceeds this: the constant-density assumption then no longer holds",
          0.01, Range::positive());
+  P.integer("gas_amg_rebuild_interval", "steps",
+            "With the default GAMG pressure preconditioner: rebuild its interpolation (aggregates) every this many "
+            "flow steps and reuse it in between (the coarse operators are recomputed every step). A restart from a "
+            "checkpoint taken on a multiple of it continues bit for bit; 1 = always rebuild",
+            20, Range::at_least(1));
   P.passthrough("pressure_", "PETSc options of the pressure Poisson solver, e.g. -pressure_ksp_type cg "
                              "-pressure_pc_type gamg -pressure_ksp_rtol 1e-10");
 }
@@ -179,6 +184,7 @@ PetscErrorCode GasSolver::setup(const Grid &grid, const Params &P) {
   no_slip_ = P.get_choice("gas_wall_bc") == "no_slip";
   upwind_ = P.get_choice("gas_convection") == "upwind";
   dp_warn_ = P.get_real("gas_dp_warn");
+  amg_rebuild_ = P.get_int("gas_amg_rebuild_interval");
   if (P.is_declared("dem_diameter"))
     PetscCall(check_cell_size(grid, P.get_real("dem_diameter"), P.get_flag("gas_allow_small_cells"),
                               P.get_real("gas_min_cell_diameters")));
@@ -231,6 +237,10 @@ PetscErrorCode GasSolver::setup(const Grid &grid, const Params &P) {
   PetscCall(PetscObjectTypeCompare((PetscObject)ksp_, KSPCG, &cg));
   PetscCall(PetscOptionsHasName(nullptr, "pressure_", "-ksp_norm_type", &norm_set));
   if (cg && !norm_set) PetscCall(KSPSetNormType(ksp_, KSP_NORM_UNPRECONDITIONED));
+  PetscBool reuse_set;
+  PetscCall(PetscObjectTypeCompare((PetscObject)pc, PCGAMG, &gamg_));
+  PetscCall(PetscOptionsHasName(nullptr, "pressure_", "-pc_gamg_reuse_interpolation", &reuse_set));
+  if (reuse_set) gamg_ = PETSC_FALSE; // the user decides
 
   // Padded (ghost-framed) local copies: owned points plus kGhost layers, including outside the domain.
   I3 a, b;
@@ -737,6 +747,15 @@ PetscErrorCode GasSolver::step(double dt) {
   PetscCall(assemble_pressure(dt));
   PetscCall(PetscLogEventEnd(ev_assemble, 0, 0, 0, 0));
   PetscCall(KSPSetOperators(ksp_, A_, A_));
+  if (gamg_) {
+    // A GAMG hierarchy carries the aggregates of the matrix it was built on. Rebuilding on a fixed step schedule
+    // (and after setup/resume) keeps it fitted to the changing bed and makes a restart on a schedule step exact.
+    PC pc;
+    PetscCall(KSPGetPC(ksp_, &pc));
+    const bool rebuild = solves_ == 0 || nsteps_ % amg_rebuild_ == 0;
+    PetscCall(PCGAMGSetReuseInterpolation(pc, rebuild ? PETSC_FALSE : PETSC_TRUE));
+  }
+  ++solves_;
   PetscCall(VecSet(dp_, 0.0));
   PetscLogDouble t0, t1;
   PetscCall(PetscTime(&t0));

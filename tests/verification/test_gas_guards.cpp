@@ -138,3 +138,76 @@ TEST(GasGuards, PressureRangeStatistic) {
   const double rho = c.gas.density(), dz = 0.02 / 16;
   EXPECT_NEAR(c.gas.last_stats().dp_over_p, rho * 9.81 * (0.02 - dz) / 1e5, 1e-9 * rho * 9.81 * 0.02 / 1e5);
 }
+
+// Restart: k steps, copy the state into a fresh solver (as a checkpoint would), resume, 6 - k more steps, against
+// 6 steps in one go. The scene changes eps every step so that eps^n matters. With gas_amg_rebuild_interval 3 a
+// restart at step 3 is bitwise; at step 4 the resumed run builds its GAMG aggregates on step 4's matrix instead
+// of reusing step 3's, so it agrees to solver tolerance (rtol 1e-8: 1e-6 relative asserted).
+namespace {
+void restart_case(int k, double *du_rel, double *dp_rel) {
+  auto scene = [](GasCase &c, int s) {
+    return fb::testing::set_cells(c.grid.dm(), c.gas.porosity(), [&](int i, int j, int k) {
+      return 0.6 + 0.3 * std::sin(0.7 * i + 0.3 * j + 0.2 * k + 0.5 * s) * std::sin(0.1 * s + 0.05 * k);
+    });
+  };
+  auto faces = [](GasCase &c) {
+    return fb::testing::set_faces(c.gas.face_dm(), c.gas.drag_coefficient(),
+                                  [](int cc, int i, int j, int k) { return 2000.0 + 100.0 * ((i + 2 * j + 3 * k + cc) % 7); });
+  };
+  GasCase ref, a, b;
+  const std::string opts = std::string(kOpts) + "-gas_amg_rebuild_interval 3";
+  ASSERT_EQ(ref.make(opts), 0);
+  ASSERT_EQ(faces(ref), 0);
+  for (int s = 0; s < 6; ++s) {
+    ASSERT_EQ(scene(ref, s), 0);
+    ASSERT_EQ(ref.gas.step(1e-4), 0);
+  }
+  ASSERT_EQ(a.make(opts), 0);
+  ASSERT_EQ(faces(a), 0);
+  for (int s = 0; s < k; ++s) {
+    ASSERT_EQ(scene(a, s), 0);
+    ASSERT_EQ(a.gas.step(1e-4), 0);
+  }
+  ASSERT_EQ(b.make(opts), 0);
+  ASSERT_EQ(faces(b), 0);
+  VecCopy(a.gas.velocity(), b.gas.velocity());
+  VecCopy(a.gas.pressure(), b.gas.pressure());
+  VecCopy(a.gas.porosity_old(), b.gas.porosity_old());
+  b.gas.resume(a.gas.steps_done());
+  for (int s = k; s < 6; ++s) {
+    ASSERT_EQ(scene(b, s), 0);
+    ASSERT_EQ(b.gas.step(1e-4), 0);
+  }
+  PetscReal du, dp;
+  Vec t;
+  VecDuplicate(ref.gas.velocity(), &t);
+  VecWAXPY(t, -1.0, ref.gas.velocity(), b.gas.velocity());
+  VecNorm(t, NORM_INFINITY, &du);
+  VecDestroy(&t);
+  VecDuplicate(ref.gas.pressure(), &t);
+  VecWAXPY(t, -1.0, ref.gas.pressure(), b.gas.pressure());
+  VecNorm(t, NORM_INFINITY, &dp);
+  VecDestroy(&t);
+  PetscReal umax, pmax;
+  VecNorm(ref.gas.velocity(), NORM_INFINITY, &umax);
+  VecNorm(ref.gas.pressure(), NORM_INFINITY, &pmax);
+  *du_rel = du / umax, *dp_rel = dp / pmax;
+  EXPECT_GT(umax, 0.2); // a flow that really moved
+}
+} // namespace
+
+TEST(GasRestart, ResumeOnScheduleIsBitwise) {
+  double du = -1, dp = -1;
+  restart_case(3, &du, &dp);
+  EXPECT_EQ(du, 0.0);
+  EXPECT_EQ(dp, 0.0);
+}
+
+TEST(GasRestart, ResumeOffScheduleToSolverTolerance) {
+  double du = -1, dp = -1;
+  restart_case(4, &du, &dp);
+  PetscPrintf(PETSC_COMM_WORLD, "restart off schedule: |du|/|u| = %.2e, |dp|/|p| = %.2e\n", du, dp);
+  EXPECT_GE(du, 0.0);
+  EXPECT_LT(du, 1e-6);
+  EXPECT_LT(dp, 1e-6);
+}

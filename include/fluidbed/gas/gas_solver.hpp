@@ -78,6 +78,12 @@ public:
   // cell_dm3() (make one with create_cell_velocity()).
   PetscErrorCode create_cell_velocity(Vec *out) const;
   PetscErrorCode cell_centred_velocity(Vec out);
+  // Restart: after velocity(), pressure(), porosity() and porosity_old() have been loaded from a checkpoint,
+  // continue as if the solver had done `steps_done` steps (porosity_old() is then kept, not reset). The step
+  // itself holds no other state (the pressure solve starts from p' = 0) except the GAMG aggregates, which are
+  // rebuilt every gas_amg_rebuild_interval steps: resumed on a multiple of it, the run continues bit for bit,
+  // elsewhere to solver tolerance.
+  void resume(long steps_done) { nsteps_ = steps_done, first_step_ = false; }
   // Initial condition consistent with the inflow: w = U / eps_f on every z-face, u = v = 0.
   PetscErrorCode set_uniform_flow();
 
@@ -134,6 +140,8 @@ private:
   double rho_ = 0, mu_ = 0, p_op_ = 0, U_in_ = 0, g_ = 9.81, dt_default_ = 1e-4, dp_warn_ = 0.01;
   fb::drag::Law law_ = fb::drag::Law::KochHill;
   bool implicit_ = true, allow_unstable_ = false, no_slip_ = true, upwind_ = true;
+  long amg_rebuild_ = 20, solves_ = 0; // GAMG interpolation rebuild schedule; solves by this object
+  PetscBool gamg_ = PETSC_FALSE;         // default GAMG in use and its reuse left to us
   double flux_scale_ = 1; // 1/(U_ref A_z): pressure system and residuals in units of one cell's inflow flux
 
   // Ownership: cells [lo, hi), faces [lo, fhi) (fhi = hi + 1 on the last rank of a direction).
