@@ -13,7 +13,6 @@ void DemSystem::declare(Params &P) {
   BedInsertion::declare(P);
   P.real("dem_skin", "m", "Verlet-list skin: lists are rebuilt when a particle has moved half of it", 1.0e-4,
          Range::positive());
-  P.real("dem_gravity", "m/s^2", "Gravitational acceleration (along -z)", 9.81, Range::nonnegative());
   P.flag("dem_walls", "Contacts with the six walls of the box (false: particles must stay away from them)", true);
 }
 
@@ -30,7 +29,7 @@ PetscErrorCode DemSystem::setup(MPI_Comm comm, const Params &P, const Grid &grid
                box_.length(0), box_.length(1), box_.length(2), cm_.d);
   skin_ = P.get_real("dem_skin");
   cutoff_ = cm_.d + skin_;
-  gravity_[2] = -P.get_real("dem_gravity");
+  gravity_[2] = -P.get_real("domain_gravity");
   walls_ = P.get_flag("dem_walls");
   PetscCall(map_.create_from_grid(grid, cutoff_));
   PetscCall(exchange_.setup(comm, &map_, cutoff_));

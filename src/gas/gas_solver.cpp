@@ -105,7 +105,6 @@ void GasSolver::declare(Params &P) {
          "Superficial gas velocity through the bottom, eps u = U at z = 0 (seed paper at 1 bar: 0.265)", 0.265,
          Range::nonnegative());
   P.real("gas_flow_step", "s", "Flow time step", 1e-4, Range::positive());
-  P.real("gas_gravity", "m/s^2", "Gravitational acceleration on the gas, acting along -z", 9.81, Range::nonnegative());
   P.choice("gas_drag", "Drag closure beta(eps, Re) used by the coupling", {"koch_hill", "gidaspow", "beetstra"},
            "koch_hill");
   P.choice("gas_drag_scheme",
@@ -177,7 +176,7 @@ PetscErrorCode GasSolver::setup(const Grid &grid, const Params &P) {
   mu_ = P.get_real("gas_viscosity");
   U_in_ = P.get_real("gas_inflow_velocity");
   dt_default_ = P.get_real("gas_flow_step");
-  g_ = P.get_real("gas_gravity");
+  g_ = P.get_real("domain_gravity"); // one gravity for gas and particles (fb::Grid declares it)
   law_ = drag::parse_law(P.get_choice("gas_drag"));
   implicit_ = P.get_choice("gas_drag_scheme") == "implicit";
   allow_unstable_ = P.get_flag("gas_allow_unstable");

@@ -74,7 +74,7 @@ TEST(ParallelInvariance, VerticalLayoutIsBitwiseSerial) {
 
 TEST(Migration, CountIdsAndHistoryConservedAcrossRanks) {
   // A gas of particles at 0.5 m/s without gravity crosses rank boundaries constantly: every rebuild migrates.
-  DemScene S("-domain_lx 0.01 -domain_ly 0.01 -domain_lz 0.01 -grid_nx 8 -grid_ny 8 -grid_nz 8 -dem_gravity 0 "
+  DemScene S("-domain_lx 0.01 -domain_ly 0.01 -domain_lz 0.01 -grid_nx 8 -grid_ny 8 -grid_nz 8 -domain_gravity 0 "
              "-bed_count 1200 -bed_seed 5 -bed_velocity_rms 0.5 -da_processors_x 1 -da_processors_y 1 "
              "-da_processors_z " + std::to_string(fb::testing::comm_size()));
   PetscCallAbort(PETSC_COMM_WORLD, S.create_from_case());

@@ -19,7 +19,7 @@ struct ParticleState {
 
 class DemScene {
 public:
-  // options: e.g. "-domain_lx 0.01 -grid_nx 4 -dem_gravity 0"
+  // options: e.g. "-domain_lx 0.01 -grid_nx 4 -domain_gravity 0"
   explicit DemScene(const std::string &options, MPI_Comm comm = PETSC_COMM_WORLD);
   PetscErrorCode create(const std::vector<ParticleInit> &particles); // grid, dem, add, initialize
   PetscErrorCode create_from_case();                                  // BedInsertion from the bed_* options

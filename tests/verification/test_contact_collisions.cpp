@@ -17,7 +17,7 @@ constexpr int kPhases = 8;
 
 // The seed's particles in a 10 mm box of 4^3 cells (2.5 mm >= cut-off), no gravity.
 const std::string kBase =
-    "-domain_lx 0.01 -domain_ly 0.01 -domain_lz 0.01 -grid_nx 4 -grid_ny 4 -grid_nz 4 -dem_gravity 0 ";
+    "-domain_lx 0.01 -domain_ly 0.01 -domain_lz 0.01 -grid_nx 4 -grid_ny 4 -grid_nz 4 -domain_gravity 0 ";
 
 using Analytic = fb::testing::AnalyticContact;
 

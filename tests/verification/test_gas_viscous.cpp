@@ -51,7 +51,7 @@ double run(int nz) {
   std::snprintf(opts, sizeof opts,
                 "-domain_lx 0.005 -domain_ly 0.005 -domain_lz 0.05 -grid_nx 4 -grid_ny 4 -grid_nz %d "
                 "-gas_inflow_velocity 0.1 -gas_wall_bc free_slip -gas_viscosity 0.01 -gas_convection none "
-                "-gas_gravity 0 -pressure_ksp_rtol 1e-12 -pressure_ksp_atol 1e-14",
+                "-domain_gravity 0 -pressure_ksp_rtol 1e-12 -pressure_ksp_atol 1e-14",
                 nz);
   EXPECT_EQ(c.make(opts), 0);
   auto &g = c.gas;

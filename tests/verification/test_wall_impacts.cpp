@@ -14,7 +14,7 @@ using fb::testing::DemScene;
 
 namespace {
 const std::string kBase =
-    "-domain_lx 0.01 -domain_ly 0.01 -domain_lz 0.01 -grid_nx 4 -grid_ny 4 -grid_nz 4 -dem_gravity 0 ";
+    "-domain_lx 0.01 -domain_ly 0.01 -domain_lz 0.01 -grid_nx 4 -grid_ny 4 -grid_nz 4 -domain_gravity 0 ";
 constexpr int kPhases = 8;
 
 struct WallImpact {

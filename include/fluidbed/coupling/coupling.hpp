@@ -1,0 +1,53 @@
+#pragma once
+// Two-way coupling of the particles and the gas (paper eqs. 2 and 3, DESIGN.md section 2).
+//
+// Per flow step, in the time loop's order:
+//   deposit():     porosity eps = 1 - sum w V_p / V_cell on the cells; per particle beta from the held slip;
+//                  B_f = sum w V_p beta/(1-eps) / V_cell and (Bv)_f on the velocity faces -> GasSolver inputs
+//   (gas.step())   the gas advances with the drag implicit in B
+//   interpolate(): gas velocity u, pressure-gradient force -V grad p and the drag coefficients of
+//                  F = (c0 + c1 |u - v|)(u - v) at every particle, held through the DEM sub-steps
+// The kernel (particle_kernel.hpp) is the same both ways. Fields cross from the DMDA partition to the particle
+// partition through FieldTransfer (PetscSF), built once per block map.
+#include "fluidbed/core/params.hpp"
+#include "fluidbed/dem/dem_system.hpp"
+#include "fluidbed/gas/gas_solver.hpp"
+#include "fluidbed/parallel/field_transfer.hpp"
+
+namespace fb {
+
+class GasParticleCoupling {
+public:
+  struct Stats {
+    long clipped = 0;          // cells whose porosity was raised to coupling_min_porosity (the guard)
+    double eps_min = 1, eps_max = 0, eps_mean = 1;
+    double drag_on_particles[3] = {0, 0, 0}; // sum over particles of the drag at the start of the step [N]
+  };
+  static void declare(Params &P); // gas_enabled, coupling_*
+  PetscErrorCode setup(const Params &P, const Grid &grid, gas::GasSolver &gas, DemSystem &dem);
+  PetscErrorCode rebuild_transfers(); // after the block map changed
+  PetscErrorCode deposit();
+  PetscErrorCode interpolate();
+  const Stats &stats() const { return stats_; }
+  bool two_way() const { return two_way_; }
+  // Momentum check at the current state: drag the particles feel (sum c_p (u_p - v_p)) against the sink the
+  // gas gets (sum over interior faces of V_cell (B u - Bv)), both with the gas velocity u of the gas solver.
+  PetscErrorCode momentum_balance(double particles[3], double gas[3]);
+  // Gauge pressure at the distributor (z = 0), extrapolated from the two lowest cell layers, averaged over the
+  // cross-section: with p = 0 at the top it is the pressure drop over the column [Pa]. Collective.
+  double bed_pressure_drop() const;
+
+private:
+  PetscErrorCode particle_drag(bool deposit_to_faces);
+  const Grid *grid_ = nullptr;
+  gas::GasSolver *gas_ = nullptr;
+  DemSystem *dem_ = nullptr;
+  FieldTransfer cells_, faces_;
+  std::vector<double> solid_, eps_, p_, u_, B_, Bv_; // box arrays
+  Vec solid_vec_ = nullptr;
+  double eps_min_ = 0.2, vcell_ = 0, vp_ = 0;
+  bool two_way_ = true;
+  Stats stats_;
+};
+
+} // namespace fb

@@ -1,0 +1,40 @@
+#pragma once
+// The smooth kernel that couples particles and grid: trilinear volume weighting ("cloud in cell") of a point
+// onto the 8 surrounding nodes of a grid, cell centres for porosity and pressure, face points for each velocity
+// component. The same weights spread a particle's volume and drag onto the grid and interpolate the gas fields
+// back to it, so what the gas gives equals what the particles take (to round-off). Near a wall the weight that
+// would fall on a node outside the box goes to the nearest inside node: the particle's volume stays in the box.
+//
+// Why trilinear, and not the cell the centre is in: with cells 2.5 diameters wide a centroid method makes the
+// porosity jump as a particle crosses a face; the trilinear weight changes continuously (docs/coupling.md).
+#include <array>
+#include <cmath>
+
+#include "fluidbed/core/grid.hpp"
+
+namespace fb {
+
+struct KernelWeights {
+  int i0[3];    // lower node per direction; the upper is i0 + 1 (its weight is 0 when clamped at a wall)
+  double f[3];  // weight of the upper node per direction
+  double w(int a, int b, int c) const {
+    return (a ? f[0] : 1 - f[0]) * (b ? f[1] : 1 - f[1]) * (c ? f[2] : 1 - f[2]);
+  }
+};
+
+// staggered[d]: the nodes sit at lo + i h (faces normal to d, i = 0..n) instead of lo + (i + 1/2) h (centres).
+inline KernelWeights kernel_weights(const Grid &g, const double x[3], const bool staggered[3]) {
+  KernelWeights k;
+  for (int d = 0; d < 3; ++d) {
+    const int last = staggered[d] ? g.n[d] : g.n[d] - 1; // highest node index
+    double s = (x[d] - g.box().lo[d]) / g.h[d] - (staggered[d] ? 0.0 : 0.5);
+    int i = (int)std::floor(s);
+    double f = s - i;
+    if (i < 0) i = 0, f = 0.0;
+    if (i >= last) i = last, f = 0.0; // with f = 0 node i + 1 carries no weight and is never read
+    k.i0[d] = i, k.f[d] = f;
+  }
+  return k;
+}
+
+} // namespace fb

@@ -1,0 +1,285 @@
+#include "fluidbed/coupling/coupling.hpp"
+
+#include <cmath>
+
+#include "fluidbed/coupling/particle_kernel.hpp"
+
+namespace fb {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+const bool kCentred[3] = {false, false, false};
+const bool kFaceX[3] = {true, false, false}, kFaceY[3] = {false, true, false}, kFaceZ[3] = {false, false, true};
+const bool *kFace[3] = {kFaceX, kFaceY, kFaceZ};
+
+// Sum of w * field over the 8 nodes of a kernel stencil in a box array with `dof` values per point.
+inline double gather(const KernelWeights &k, const GridBox &b, const std::vector<double> &a, int dof, int c) {
+  double s = 0;
+  for (int z = 0; z < 2; ++z)
+    for (int y = 0; y < 2; ++y)
+      for (int x = 0; x < 2; ++x) {
+        const double w = k.w(x, y, z);
+        if (w != 0.0) s += w * a[dof * b.index(k.i0[0] + x, k.i0[1] + y, k.i0[2] + z) + c];
+      }
+  return s;
+}
+inline void scatter(const KernelWeights &k, const GridBox &b, std::vector<double> &a, int dof, int c, double v) {
+  for (int z = 0; z < 2; ++z)
+    for (int y = 0; y < 2; ++y)
+      for (int x = 0; x < 2; ++x) {
+        const double w = k.w(x, y, z);
+        if (w != 0.0) a[dof * b.index(k.i0[0] + x, k.i0[1] + y, k.i0[2] + z) + c] += w * v;
+      }
+}
+
+PetscLogEvent ev_deposit = -1, ev_interp;
+} // namespace
+
+void GasParticleCoupling::declare(Params &P) {
+  P.flag("gas_enabled", "Solve the gas phase and couple it to the particles (false: a granular scene, no gas work)",
+         false);
+  P.choice("coupling_mode",
+           "two_way: particles and gas act on each other; one_way: the gas moves the particles but does not see "
+           "them (porosity 1, no drag on the gas)",
+           {"two_way", "one_way"}, std::string("two_way"));
+  P.real("coupling_min_porosity", "-",
+         "Guard: porosity is raised to this value where the kernel sums more solid than fits (counted, reported)",
+         0.2, Range::open(0.0, 1.0));
+}
+
+PetscErrorCode GasParticleCoupling::setup(const Params &P, const Grid &grid, gas::GasSolver &gas, DemSystem &dem) {
+  PetscFunctionBeginUser;
+  if (ev_deposit < 0) {
+    PetscClassId cid;
+    PetscCall(PetscClassIdRegister("fluidbed coupling", &cid));
+    PetscCall(PetscLogEventRegister("CouplingDeposit", cid, &ev_deposit));
+    PetscCall(PetscLogEventRegister("CouplingInterp", cid, &ev_interp));
+  }
+  grid_ = &grid;
+  gas_ = &gas;
+  dem_ = &dem;
+  two_way_ = P.get_choice("coupling_mode") == "two_way";
+  eps_min_ = P.get_real("coupling_min_porosity");
+  vcell_ = grid.h[0] * grid.h[1] * grid.h[2];
+  vp_ = kPi / 6.0 * std::pow(dem.model().d, 3);
+  if (!dem.particles().has_fluid()) dem.particles().enable_fluid();
+  PetscCall(DMCreateGlobalVector(grid.dm(), &solid_vec_));
+  PetscCall(rebuild_transfers());
+  PetscCall(gas.set_uniform_flow());
+  PetscCall(interpolate()); // the particles start with the gas's initial field
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode GasParticleCoupling::rebuild_transfers() {
+  PetscFunctionBeginUser;
+  // margin: particles may sit half a skin outside their blocks, the kernel reaches one node further and the
+  // pressure gradient on a face needs the cell behind it: 3 cells cover all (blocks are >= 1 cell)
+  PetscCall(cells_.build(*grid_, dem_->map(), FieldTransfer::Kind::Cells, 3));
+  PetscCall(faces_.build(*grid_, dem_->map(), FieldTransfer::Kind::Faces, 3));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode GasParticleCoupling::deposit() {
+  PetscFunctionBeginUser;
+  PetscCall(PetscLogEventBegin(ev_deposit, 0, 0, 0, 0));
+  const ParticleStore &S = dem_->particles();
+  const GridBox &cb = cells_.box();
+  // 1. solid volume on the cells -> porosity on the gas partition
+  solid_.assign(cells_.leaf_size(), 0.0);
+  if (two_way_)
+    for (size_t i = 0; i < S.n_local; ++i) {
+      if (!S.owned[i]) continue;
+      const double x[3] = {S.x[0][i], S.x[1][i], S.x[2][i]};
+      scatter(kernel_weights(*grid_, x, kCentred), cb, solid_, 1, 0, vp_);
+    }
+  PetscCall(VecSet(solid_vec_, 0.0));
+  PetscCall(cells_.reduce(solid_, solid_vec_));
+  {
+    const PetscScalar *s;
+    PetscScalar *e;
+    PetscInt n;
+    PetscCall(VecGetLocalSize(solid_vec_, &n));
+    PetscCall(VecGetArrayRead(solid_vec_, &s));
+    PetscCall(VecGetArray(gas_->porosity(), &e));
+    double loc[3] = {0, 1e300, 0}, mx = 0; // clipped, min, sum
+    for (PetscInt c = 0; c < n; ++c) {
+      double eps = 1.0 - s[c] / vcell_;
+      if (eps < eps_min_) eps = eps_min_, loc[0] += 1;
+      e[c] = eps;
+      loc[1] = std::min(loc[1], eps);
+      loc[2] += eps;
+      mx = std::max(mx, eps);
+    }
+    PetscCall(VecRestoreArray(gas_->porosity(), &e));
+    PetscCall(VecRestoreArrayRead(solid_vec_, &s));
+    double g[2], gmin[2] = {loc[1], -mx}, gm[2];
+    const double sums[2] = {loc[0], loc[2]};
+    PetscCallMPI(MPI_Allreduce(sums, g, 2, MPI_DOUBLE, MPI_SUM, grid_->comm()));
+    PetscCallMPI(MPI_Allreduce(gmin, gm, 2, MPI_DOUBLE, MPI_MIN, grid_->comm()));
+    stats_.clipped = (long)g[0];
+    stats_.eps_mean = g[1] / grid_->n_cells();
+    stats_.eps_min = gm[0];
+    stats_.eps_max = -gm[1];
+  }
+  // 2. porosity back at the particles, their drag coefficients, and B, Bv on the faces
+  PetscCall(cells_.bcast(gas_->porosity(), eps_));
+  PetscCall(particle_drag(true));
+  PetscCall(PetscLogEventEnd(ev_deposit, 0, 0, 0, 0));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// beta at every owned particle from its porosity and current slip; the DEM sub-steps re-evaluate it as
+// c0 + c1 |u - v| (exact for Koch-Hill and Ergun, a tangent for Wen-Yu and Beetstra). With deposit_to_faces,
+// also B and Bv for the gas (these use the velocities at the start of the flow step).
+PetscErrorCode GasParticleCoupling::particle_drag(bool deposit_to_faces) {
+  PetscFunctionBeginUser;
+  ParticleStore &S = dem_->particles();
+  const GridBox &cb = cells_.box(), &fb_ = faces_.box();
+  const double d = dem_->model().d, rho = gas_->density(), mu = gas_->viscosity();
+  const auto law = gas_->drag_law();
+  const bool dep = deposit_to_faces && two_way_;
+  if (dep) B_.assign(faces_.leaf_size(), 0.0), Bv_.assign(faces_.leaf_size(), 0.0);
+  double drag[3] = {0, 0, 0};
+  for (size_t i = 0; i < S.n_local; ++i) {
+    if (!S.owned[i]) continue;
+    const double x[3] = {S.x[0][i], S.x[1][i], S.x[2][i]};
+    double eps = gather(kernel_weights(*grid_, x, kCentred), cb, eps_, 1, 0);
+    eps = std::min(eps, 1.0 - 1e-9); // beta / (1 - eps) stays finite for a lone particle
+    const double sx = S.fluid[0][i] - S.v[0][i], sy = S.fluid[1][i] - S.v[1][i], sz = S.fluid[2][i] - S.v[2][i];
+    const double slip = std::sqrt(sx * sx + sy * sy + sz * sz);
+    const drag::SlipDrag sd = drag::prepare(law, eps, d, rho, mu);
+    double c0, c1;
+    const bool affine = law == drag::Law::KochHill || (law == drag::Law::Gidaspow && sd.branch == 0);
+    if (affine) c0 = sd.c0, c1 = sd.c1;
+    else { // tangent of beta(slip) at the current slip
+      const double b0 = sd.beta(slip), ds = 1e-6 + 1e-3 * slip;
+      c1 = (sd.beta(slip + ds) - b0) / ds;
+      c0 = b0 - c1 * slip;
+    }
+    const double k = vp_ / (1.0 - eps);
+    S.fluid[6][i] = k * c0;
+    S.fluid[7][i] = k * c1;
+    const double c = k * (c0 + c1 * slip); // V beta / (1 - eps) [kg/s]
+    drag[0] += c * sx, drag[1] += c * sy, drag[2] += c * sz;
+    if (dep)
+      for (int comp = 0; comp < 3; ++comp) {
+        const KernelWeights kw = kernel_weights(*grid_, x, kFace[comp]);
+        scatter(kw, fb_, B_, 3, comp, c / vcell_);
+        scatter(kw, fb_, Bv_, 3, comp, c * S.v[comp][i] / vcell_);
+      }
+  }
+  PetscCallMPI(MPI_Allreduce(drag, stats_.drag_on_particles, 3, MPI_DOUBLE, MPI_SUM, grid_->comm()));
+  if (deposit_to_faces) {
+    PetscCall(VecSet(gas_->drag_coefficient(), 0.0));
+    PetscCall(VecSet(gas_->drag_source(), 0.0));
+    if (two_way_) {
+      PetscCall(faces_.reduce(B_, gas_->drag_coefficient()));
+      PetscCall(faces_.reduce(Bv_, gas_->drag_source()));
+    }
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode GasParticleCoupling::interpolate() {
+  PetscFunctionBeginUser;
+  PetscCall(PetscLogEventBegin(ev_interp, 0, 0, 0, 0));
+  PetscCall(faces_.bcast(gas_->velocity(), u_));
+  PetscCall(cells_.bcast(gas_->pressure(), p_));
+  PetscCall(cells_.bcast(gas_->porosity(), eps_));
+  ParticleStore &S = dem_->particles();
+  const GridBox &cb = cells_.box(), &fb_ = faces_.box();
+  const auto &n = grid_->n;
+  const auto &h = grid_->h;
+  // pressure gradient on the faces around a particle, from the cell pressures of the box. Side walls carry no
+  // normal gradient (no flux); the inflow face takes the first interior gradient; the top face has p = 0.
+  auto grad_p = [&](int comp, int i, int j, int k) {
+    const int idx[3] = {i, j, k};
+    const int m = idx[comp];
+    auto p_at = [&](int shift) {
+      int q[3] = {i, j, k};
+      q[comp] += shift;
+      return p_[cb.index(q[0], q[1], q[2])];
+    };
+    if (m > 0 && m < n[comp]) return (p_at(0) - p_at(-1)) / h[comp];
+    if (comp < 2) return 0.0;
+    if (m == 0) return n[2] > 1 ? (p_at(1) - p_at(0)) / h[2] : 0.0;
+    return (0.0 - p_at(-1)) / (0.5 * h[2]);
+  };
+  for (size_t i = 0; i < S.n_local; ++i) {
+    if (!S.owned[i]) continue;
+    const double x[3] = {S.x[0][i], S.x[1][i], S.x[2][i]};
+    for (int comp = 0; comp < 3; ++comp) {
+      const KernelWeights kw = kernel_weights(*grid_, x, kFace[comp]);
+      S.fluid[comp][i] = gather(kw, fb_, u_, 3, comp);
+      double g = 0;
+      for (int z = 0; z < 2; ++z)
+        for (int y = 0; y < 2; ++y)
+          for (int xx = 0; xx < 2; ++xx) {
+            const double w = kw.w(xx, y, z);
+            if (w != 0.0) g += w * grad_p(comp, kw.i0[0] + xx, kw.i0[1] + y, kw.i0[2] + z);
+          }
+      S.fluid[3 + comp][i] = -vp_ * g;
+    }
+  }
+  PetscCall(particle_drag(false));
+  PetscCall(PetscLogEventEnd(ev_interp, 0, 0, 0, 0));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode GasParticleCoupling::momentum_balance(double particles[3], double gas[3]) {
+  PetscFunctionBeginUser;
+  // drag on the particles with the held coefficients and the current u at the particles
+  PetscCall(faces_.bcast(gas_->velocity(), u_));
+  const ParticleStore &S = dem_->particles();
+  double loc[3] = {0, 0, 0};
+  for (size_t i = 0; i < S.n_local; ++i) {
+    if (!S.owned[i]) continue;
+    const double x[3] = {S.x[0][i], S.x[1][i], S.x[2][i]};
+    double s[3];
+    for (int c = 0; c < 3; ++c) s[c] = gather(kernel_weights(*grid_, x, kFace[c]), faces_.box(), u_, 3, c) - S.v[c][i];
+    const double slip = std::sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
+    const double k = S.fluid[6][i] + S.fluid[7][i] * slip;
+    for (int c = 0; c < 3; ++c) loc[c] += k * s[c];
+  }
+  PetscCallMPI(MPI_Allreduce(loc, particles, 3, MPI_DOUBLE, MPI_SUM, grid_->comm()));
+  // sink on the gas: V_cell (B u - Bv) summed over every face of the face DMDA
+  const PetscScalar *B, *Bv, *u;
+  PetscInt nl;
+  PetscCall(VecGetLocalSize(gas_->velocity(), &nl));
+  PetscCall(VecGetArrayRead(gas_->drag_coefficient(), &B));
+  PetscCall(VecGetArrayRead(gas_->drag_source(), &Bv));
+  PetscCall(VecGetArrayRead(gas_->velocity(), &u));
+  double g[3] = {0, 0, 0};
+  for (PetscInt q = 0; q < nl; ++q) g[q % 3] += vcell_ * (B[q] * u[q] - Bv[q]);
+  PetscCall(VecRestoreArrayRead(gas_->velocity(), &u));
+  PetscCall(VecRestoreArrayRead(gas_->drag_source(), &Bv));
+  PetscCall(VecRestoreArrayRead(gas_->drag_coefficient(), &B));
+  PetscCallMPI(MPI_Allreduce(g, gas, 3, MPI_DOUBLE, MPI_SUM, grid_->comm()));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace fb
+
+namespace fb {
+
+double GasParticleCoupling::bed_pressure_drop() const {
+  const Grid &g = *grid_;
+  double loc[2] = {0, 0}, glob[2];
+  if (g.lo[2] == 0) {
+    const PetscScalar *p;
+    VecGetArrayRead(gas_->pressure(), &p);
+    const int mx = g.hi[0] - g.lo[0], my = g.hi[1] - g.lo[1];
+    const bool two = g.hi[2] - g.lo[2] > 1;
+    for (int j = 0; j < my; ++j)
+      for (int i = 0; i < mx; ++i) {
+        const double p0 = p[i + mx * j], p1 = two ? p[i + mx * (j + my)] : p0;
+        loc[0] += p0 + 0.5 * (p0 - p1);
+        loc[1] += 1;
+      }
+    VecRestoreArrayRead(gas_->pressure(), &p);
+  }
+  MPI_Allreduce(loc, glob, 2, MPI_DOUBLE, MPI_SUM, g.comm());
+  return glob[1] > 0 ? glob[0] / glob[1] : 0.0;
+}
+
+} // namespace fb
