@@ -1,0 +1,17 @@
+#pragma once
+// Declarations shared between the io sources only (not part of the public API).
+#include "fluidbed/io/snapshot.hpp"
+
+#include <string>
+#include <vector>
+
+namespace fb::io::detail {
+
+std::string particles_xdmf(const std::vector<XdmfEntry> &entries);
+std::string gas_xdmf(const std::vector<XdmfEntry> &entries);
+// Writes the XDMF files of a directory; returns "" or what went wrong (rank-local, no PETSc error).
+std::string write_xdmf(const std::string &dir, const std::vector<XdmfEntry> &entries);
+// mkdir -p; returns "" or what went wrong.
+std::string make_dirs(const std::string &dir);
+
+} // namespace fb::io::detail
