@@ -1,0 +1,658 @@
+// The mixing analysis of whole runs: listing and checking a run's snapshots, streaming them once through the
+// analysis windows (each rank its id range), the porosity PDF, CSV output and the plotting script.
+#include "fluidbed/io/mixing.hpp"
+
+#include "fluidbed/io/h5.hpp"
+#include "fluidbed/io/redistribute.hpp"
+#include "internal.hpp"
+
+#include <dirent.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <numeric>
+#include <sstream>
+
+namespace fb::io::mixing {
+
+namespace {
+
+const char kDirName[3] = {'x', 'y', 'z'};
+
+std::string fmt(double v, const char *f = "%.6g") {
+  char b[48];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+
+PetscErrorCode bcast_string(MPI_Comm comm, std::string *s, int root = 0) {
+  PetscFunctionBeginUser;
+  int len = (int)s->size();
+  PetscCallMPI(MPI_Bcast(&len, 1, MPI_INT, root, comm));
+  s->resize(len);
+  if (len) PetscCallMPI(MPI_Bcast(s->data(), len, MPI_CHAR, root, comm));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+std::string base_name(std::string dir) {
+  while (dir.size() > 1 && dir.back() == '/') dir.pop_back();
+  auto p = dir.rfind('/');
+  std::string b = p == std::string::npos ? dir : dir.substr(p + 1);
+  return b.empty() || b == "." ? "run" : b;
+}
+
+// "snap_000123.h5" -> 123; -1 when the name is not a snapshot.
+int64_t snapshot_index(const std::string &name) {
+  if (name.size() < 9 || name.rfind("snap_", 0) != 0 || name.substr(name.size() - 3) != ".h5") return -1;
+  const std::string digits = name.substr(5, name.size() - 8);
+  if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos) return -1;
+  return std::stoll(digits);
+}
+
+} // namespace
+
+// ---------------------------------------------------------------------------------------------------------------
+PetscErrorCode list_run(MPI_Comm comm, const std::string &dir, std::vector<SnapshotInfo> *snapshots) {
+  PetscFunctionBeginUser;
+  PetscMPIInt rank;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  // Rank 0 lists the directory; every rank then opens the same files (collective metadata reads).
+  std::string names, err;
+  if (rank == 0) {
+    DIR *d = opendir(dir.c_str());
+    if (!d) {
+      err = "run directory '" + dir + "' cannot be read: " + std::strerror(errno);
+    } else {
+      std::vector<std::pair<int64_t, std::string>> found;
+      while (dirent *e = readdir(d)) {
+        int64_t idx = snapshot_index(e->d_name);
+        if (idx >= 0) found.emplace_back(idx, e->d_name);
+      }
+      closedir(d);
+      std::sort(found.begin(), found.end());
+      for (const auto &f : found) names += f.second + "\n";
+    }
+  }
+  PetscCall(bcast_string(comm, &err));
+  PetscCheck(err.empty(), comm, PETSC_ERR_FILE_OPEN, "%s", err.c_str());
+  PetscCall(bcast_string(comm, &names));
+  std::vector<std::pair<int64_t, SnapshotInfo>> list;
+  std::istringstream in(names);
+  for (std::string name; std::getline(in, name);) {
+    SnapshotReader r;
+    PetscCall(r.open(comm, dir + "/" + name, false));
+    list.emplace_back(snapshot_index(name), r.info());
+    PetscCall(r.close());
+  }
+  PetscCheck(!list.empty(), comm, PETSC_ERR_FILE_OPEN,
+             "run directory '%s' holds no snapshots (files snap_NNNNNN.h5 written by fluidbed)", dir.c_str());
+
+  std::stable_sort(list.begin(), list.end(),
+                   [](const auto &a, const auto &b) { return a.second.time < b.second.time; });
+  const SnapshotInfo &s0 = list[0].second;
+  for (size_t i = 1; i < list.size(); ++i) {
+    const SnapshotInfo &a = list[i - 1].second, &b = list[i].second;
+    const char *pa = a.path.c_str(), *pb = b.path.c_str();
+    PetscCheck(b.time != a.time, comm, PETSC_ERR_FILE_UNEXPECTED,
+               "snapshots '%s' and '%s' have the same time t = %.17g s: a duplicated snapshot (a restart that "
+               "rewrote output?); remove one of them",
+               pa, pb, a.time);
+    PetscCheck(list[i].first > list[i - 1].first && b.step >= a.step, comm, PETSC_ERR_FILE_UNEXPECTED,
+               "snapshots out of time order: '%s' (index %lld, step %lld) has t = %.10g s but '%s' (index %lld, step "
+               "%lld) has the later t = %.10g s; a snapshot's time attribute is wrong or files from two runs are mixed",
+               pb, (long long)list[i].first, (long long)b.step, b.time, pa, (long long)list[i - 1].first,
+               (long long)a.step, a.time);
+    PetscCheck(b.n_particles == s0.n_particles, comm, PETSC_ERR_FILE_UNEXPECTED,
+               "the particle count changes from %lld in '%s' to %lld in '%s': the mixing analysis follows the same "
+               "particles through the run",
+               (long long)s0.n_particles, s0.path.c_str(), (long long)b.n_particles, pb);
+    PetscCheck(b.domain_lo == s0.domain_lo && b.domain_hi == s0.domain_hi, comm, PETSC_ERR_FILE_UNEXPECTED,
+               "the domain (domain_lo/domain_hi) of '%s' differs from that of '%s'", pb, s0.path.c_str());
+    PetscCheck(!(b.has_porosity && a.has_porosity) || b.grid_cells == a.grid_cells, comm, PETSC_ERR_FILE_UNEXPECTED,
+               "the gas grid changes between '%s' (%d x %d x %d) and '%s' (%d x %d x %d)", pa, a.grid_cells[0],
+               a.grid_cells[1], a.grid_cells[2], pb, b.grid_cells[0], b.grid_cells[1], b.grid_cells[2]);
+  }
+  snapshots->clear();
+  for (auto &e : list) snapshots->push_back(std::move(e.second));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+namespace {
+
+constexpr int kMinSamples = 6;
+
+// Checks that every position this rank read is finite and near the box; names the first bad particle.
+PetscErrorCode check_positions(MPI_Comm comm, const SnapshotInfo &s, int64_t begin, int64_t n, const double *xyz) {
+  PetscFunctionBeginUser;
+  int64_t bad = INT64_MAX;
+  for (int64_t i = 0; i < n && bad == INT64_MAX; ++i)
+    for (int d = 0; d < 3; ++d) {
+      const double x = xyz[3 * i + d], L = s.domain_hi[d] - s.domain_lo[d];
+      if (!std::isfinite(x) || x < s.domain_lo[d] - L || x > s.domain_hi[d] + L) {
+        bad = begin + i;
+        break;
+      }
+    }
+  int64_t first = INT64_MAX;
+  PetscCallMPI(MPI_Allreduce(&bad, &first, 1, MPI_INT64_T, MPI_MIN, comm));
+  if (first == INT64_MAX) PetscFunctionReturn(PETSC_SUCCESS);
+  double p[3] = {0, 0, 0}, q[3];
+  if (bad == first)
+    for (int d = 0; d < 3; ++d) p[d] = xyz[3 * (bad - begin) + d];
+  PetscCallMPI(MPI_Allreduce(p, q, 3, MPI_DOUBLE, MPI_SUM, comm));
+  SETERRQ(comm, PETSC_ERR_FILE_UNEXPECTED,
+          "snapshot '%s': particle %lld has position (%g, %g, %g), not finite or far outside the domain "
+          "[%g, %g] x [%g, %g] x [%g, %g]",
+          s.path.c_str(), (long long)first, q[0], q[1], q[2], s.domain_lo[0], s.domain_hi[0], s.domain_lo[1],
+          s.domain_hi[1], s.domain_lo[2], s.domain_hi[2]);
+}
+
+struct WindowState {
+  int first = -1, last = -1; // snapshot indices (sorted order) of the window's first and last sample
+  double t0 = 0;
+  std::array<std::vector<uint8_t>, 3> white; // per direction, this rank's particles
+};
+
+} // namespace
+
+PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options &opt, RunResult *out) {
+  PetscFunctionBeginUser;
+  PetscMPIInt rank, size;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  PetscCallMPI(MPI_Comm_size(comm, &size));
+  *out = RunResult();
+  out->dir = dir;
+  out->label = base_name(dir);
+
+  std::vector<SnapshotInfo> snaps;
+  PetscCall(list_run(comm, dir, &snaps));
+  const SnapshotInfo &s0 = snaps.front();
+  out->n_snapshots = (int)snaps.size();
+  out->n_particles = s0.n_particles;
+  out->t_first = s0.time;
+  out->t_last = snaps.back().time;
+  s0.parameter("gas_pressure", &out->gas_pressure);
+  PetscCheck(out->n_particles >= 2, comm, PETSC_ERR_FILE_UNEXPECTED,
+             "run '%s' has %lld particles: the mixing analysis needs at least 2", dir.c_str(),
+             (long long)out->n_particles);
+  PetscCheck(snaps.size() >= (size_t)kMinSamples, comm, PETSC_ERR_FILE_UNEXPECTED,
+             "run '%s' has %zu snapshots: the mixing analysis needs at least %d", dir.c_str(), snaps.size(),
+             kMinSamples);
+  PetscCall(choose_windows(out->t_first, out->t_last, opt.windows, &out->windows, &out->window_note));
+
+  // Which snapshots each window samples: from the first at or after its nominal start, for `length` seconds.
+  const double tol = 1e-9 * std::max(1.0, std::fabs(out->t_last));
+  const int W = (int)out->windows.size(), S = (int)snaps.size();
+  std::vector<WindowState> ws(W);
+  for (int w = 0; w < W; ++w) {
+    const Window &win = out->windows[w];
+    for (int s = 0; s < S && ws[w].first < 0; ++s)
+      if (snaps[s].time >= win.start - tol) ws[w].first = s;
+    PetscCheck(ws[w].first >= 0, comm, PETSC_ERR_PLIB, "window %d has no snapshot", w);
+    ws[w].t0 = snaps[ws[w].first].time;
+    for (int s = ws[w].first; s < S && snaps[s].time <= ws[w].t0 + win.length + tol; ++s) ws[w].last = s;
+    const int n = ws[w].last - ws[w].first + 1;
+    PetscCheck(n >= kMinSamples, comm, PETSC_ERR_USER_INPUT,
+               "run '%s': analysis window %g .. %g s holds only %d snapshot(s); the fit needs at least %d: write "
+               "snapshots more often or use longer windows (-mixing_window_length)",
+               dir.c_str(), win.start, win.end(), n, kMinSamples);
+  }
+  std::vector<int> dirs;
+  for (int d = 0; d < 3; ++d)
+    if (opt.directions[d]) dirs.push_back(d);
+  PetscCheck(!dirs.empty(), comm, PETSC_ERR_USER_INPUT, "no direction to analyse: give -mixing_directions x,y,z");
+  // Result slots, window-major then direction.
+  for (int w = 0; w < W; ++w)
+    for (int d : dirs) {
+      WindowFit f;
+      f.window = w, f.direction = d, f.t_start = ws[w].t0, f.length = out->windows[w].length;
+      out->fits.push_back(f);
+    }
+  auto fit_at = [&](int w, int di) -> WindowFit & { return out->fits[(size_t)w * dirs.size() + di]; };
+
+  // The porosity PDF averages over the analysed period: first window start .. last window end.
+  const int pdf_first = ws.front().first, pdf_last = ws.back().last;
+  const int nx = s0.grid_cells[0], ny = s0.grid_cells[1], nz = s0.grid_cells[2];
+  auto [z0, z1] = z_slab(std::max(nz, 0), rank, size);
+  std::vector<double> eps_sum, eps_buf;
+  bool pdf_grid_known = false;
+
+  if (opt.verbose)
+    PetscCall(PetscPrintf(comm, "fluidbed-mixing: run '%s': %d snapshots, t = %g .. %g s, %lld particles\n  windows: %s\n",
+                          dir.c_str(), S, out->t_first, out->t_last, (long long)out->n_particles,
+                          out->window_note.c_str()));
+
+  const int64_t N = out->n_particles;
+  const IdRange range = id_range(N, rank, size);
+  const int64_t n = range.size();
+  std::vector<int64_t> ids(n);
+  std::iota(ids.begin(), ids.end(), range.begin);
+  std::vector<double> xyz((size_t)n * 3);
+  std::vector<Key> scratch;
+  const FixedPoint fp = fixed_point_for(N);
+  const int64_t n_white = N / 2;
+  std::vector<int64_t> local, global;
+
+  for (int s = 0; s < S; ++s) {
+    std::vector<int> cover; // windows sampling this snapshot
+    for (int w = 0; w < W; ++w)
+      if (s >= ws[w].first && s <= ws[w].last) cover.push_back(w);
+    const bool for_pdf = s >= pdf_first && s <= pdf_last && snaps[s].has_porosity;
+    if (cover.empty() && !for_pdf) continue;
+    const SnapshotInfo &info = snaps[s];
+    SnapshotReader rd;
+    PetscCall(rd.open(comm, info.path, true));
+
+    if (!cover.empty()) {
+      PetscCall(rd.read_positions(range.begin, range.end, xyz.data()));
+      PetscCall(check_positions(comm, info, range.begin, n, xyz.data()));
+      // Colour at window starts: white = the first floor(N/2) particles in (x_d, id) order.
+      for (int w : cover) {
+        if (s != ws[w].first) continue;
+        for (int d : dirs) {
+          Key thr;
+          PetscCall(median_threshold(comm, n, xyz.data() + d, 3, ids.data(), &scratch, &thr));
+          auto &white = ws[w].white[d];
+          white.resize(n);
+          for (int64_t i = 0; i < n; ++i) white[i] = Key{xyz[3 * i + d], ids[i]} < thr ? 1 : 0;
+        }
+      }
+      // Integer sums of u = (x - lo)/L: all particles per direction, white ones per (window, direction).
+      const size_t nd = dirs.size();
+      local.assign(nd * (1 + cover.size()), 0);
+      for (size_t di = 0; di < nd; ++di) {
+        const int d = dirs[di];
+        const double lo = info.domain_lo[d], invL = 1.0 / (info.domain_hi[d] - info.domain_lo[d]);
+        int64_t sa = 0;
+        for (int64_t i = 0; i < n; ++i) sa += fp((xyz[3 * i + d] - lo) * invL);
+        local[di] = sa;
+        for (size_t c = 0; c < cover.size(); ++c) {
+          const auto &white = ws[cover[c]].white[d];
+          int64_t sw = 0;
+          for (int64_t i = 0; i < n; ++i)
+            if (white[i]) sw += fp((xyz[3 * i + d] - lo) * invL);
+          local[nd * (1 + c) + di] = sw;
+        }
+      }
+      global.assign(local.size(), 0);
+      PetscCallMPI(MPI_Allreduce(local.data(), global.data(), (int)local.size(), MPI_INT64_T, MPI_SUM, comm));
+      for (size_t di = 0; di < nd; ++di) {
+        const double mean_all = (double)global[di] / (double)N;
+        PetscCheck(mean_all != 0.0, comm, PETSC_ERR_FILE_UNEXPECTED,
+                   "snapshot '%s': the mean %c position of all particles is at the lower wall, so x_white cannot be "
+                   "normalised by it",
+                   info.path.c_str(), kDirName[dirs[di]]);
+        for (size_t c = 0; c < cover.size(); ++c) {
+          const double mean_white = (double)global[nd * (1 + c) + di] / (double)n_white;
+          WindowFit &f = fit_at(cover[c], (int)di);
+          f.t_abs.push_back(info.time);
+          f.t.push_back(info.time - ws[cover[c]].t0);
+          f.M.push_back(2.0 * (mean_white / mean_all - 0.5));
+        }
+      }
+    }
+
+    if (for_pdf) {
+      const size_t cells = (size_t)(z1 - z0) * ny * nx;
+      if (!pdf_grid_known) eps_sum.assign(cells, 0.0), pdf_grid_known = true;
+      eps_buf.resize(cells);
+      PetscCall(rd.read_porosity(z0, z1, eps_buf.data()));
+      for (size_t c = 0; c < cells; ++c) eps_sum[c] += eps_buf[c];
+      if (out->pdf_snapshots == 0) out->pdf_t0 = info.time;
+      out->pdf_t1 = info.time;
+      ++out->pdf_snapshots;
+    }
+    PetscCall(rd.close());
+  }
+
+  // Fits on rank 0 (TAO on PETSC_COMM_SELF), results broadcast so every rank returns the same report.
+  for (auto &f : out->fits) {
+    double v[7] = {0, 0, 0, 0, 0, 0, 0};
+    std::string note;
+    PetscErrorCode ierr = rank == 0 ? fit_mixing_curve(f.t, f.M, f.length, &f.fit) : PETSC_SUCCESS;
+    PetscCall(h5::collective_check(comm, ierr == PETSC_SUCCESS, "run '" + dir + "': the fit of window " +
+                                                                   std::to_string(f.window) + " failed",
+                                   PETSC_ERR_LIB));
+    if (rank == 0) {
+      v[0] = f.fit.A, v[1] = f.fit.gamma, v[2] = f.fit.omega, v[3] = f.fit.t95, v[4] = f.fit.rms;
+      v[5] = f.fit.iterations, v[6] = f.fit.reason;
+      note = f.fit.note;
+    }
+    PetscCallMPI(MPI_Bcast(v, 7, MPI_DOUBLE, 0, comm));
+    PetscCall(bcast_string(comm, &note));
+    f.fit.A = v[0], f.fit.gamma = v[1], f.fit.omega = v[2], f.fit.t95 = v[3], f.fit.rms = v[4];
+    f.fit.iterations = (int)v[5], f.fit.reason = (int)v[6], f.fit.converged = f.fit.reason > 0;
+    f.fit.note = note;
+  }
+  for (size_t di = 0; di < dirs.size(); ++di) {
+    std::vector<double> t95, A, g, om;
+    for (int w = 0; w < W; ++w) {
+      const Fit &q = fit_at(w, (int)di).fit;
+      t95.push_back(q.t95), A.push_back(q.A), g.push_back(q.gamma), om.push_back(q.omega);
+    }
+    const int d = dirs[di];
+    out->t95[d] = mean_two_sigma(t95), out->A[d] = mean_two_sigma(A);
+    out->gamma[d] = mean_two_sigma(g), out->omega[d] = mean_two_sigma(om);
+  }
+
+  // Porosity PDF: histogram of the per-cell time averages over [0, 1], normalised to unit area.
+  if (out->pdf_snapshots > 0) {
+    const int bins = std::max(opt.pdf_bins, 1);
+    std::vector<int64_t> count(bins, 0), total(bins, 0);
+    int64_t clipped = 0;
+    for (double sum : eps_sum) {
+      const double e = sum / out->pdf_snapshots;
+      int b = (int)std::floor(e * bins);
+      if (b < 0 || b >= bins) {
+        if (e < 0 || e > 1) ++clipped;
+        b = std::clamp(b, 0, bins - 1); // e == 1 exactly belongs to the last bin
+      }
+      ++count[b];
+    }
+    PetscCallMPI(MPI_Allreduce(count.data(), total.data(), bins, MPI_INT64_T, MPI_SUM, comm));
+    int64_t clipped_all = 0;
+    PetscCallMPI(MPI_Allreduce(&clipped, &clipped_all, 1, MPI_INT64_T, MPI_SUM, comm));
+    const double cells = (double)nx * ny * nz, width = 1.0 / bins;
+    out->pdf_edges.resize(bins + 1);
+    out->pdf.resize(bins);
+    for (int b = 0; b <= bins; ++b) out->pdf_edges[b] = b * width;
+    for (int b = 0; b < bins; ++b) out->pdf[b] = total[b] / (cells * width);
+    out->has_pdf = true;
+    out->pdf_note = "time average of " + std::to_string(out->pdf_snapshots) + " porosity fields over " +
+                    fmt(out->pdf_t0) + " .. " + fmt(out->pdf_t1) + " s, " + std::to_string(bins) + " bins";
+    if (clipped_all)
+      out->pdf_note += "; " + std::to_string(clipped_all) + " cells with a mean porosity outside [0, 1] were put in "
+                                                             "the end bins";
+  } else {
+    out->pdf_note = "no /gas/porosity in the analysed snapshots: porosity PDF skipped";
+  }
+
+  if (opt.verbose) {
+    std::string p = out->gas_pressure.empty() ? "" : " (gas_pressure = " + out->gas_pressure + ")";
+    PetscCall(PetscPrintf(comm, "  t95 over %d windows, mean +- 2 sigma%s:\n", W, p.c_str()));
+    for (int d : dirs)
+      PetscCall(PetscPrintf(comm, "    %c: %.4g +- %.3g s   (A %.3g, gamma %.3g 1/s, omega %.3g rad/s)\n",
+                            kDirName[d], out->t95[d].mean, out->t95[d].two_sigma, out->A[d].mean,
+                            out->gamma[d].mean, out->omega[d].mean));
+    for (const auto &f : out->fits)
+      if (!f.fit.note.empty())
+        PetscCall(PetscPrintf(comm, "    note: window %g s, %c: %s\n", f.t_start, kDirName[f.direction],
+                              f.fit.note.c_str()));
+    PetscCall(PetscPrintf(comm, "  porosity PDF: %s\n", out->pdf_note.c_str()));
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+namespace {
+
+std::string csv(const std::string &s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+std::string num(double v) { return std::isfinite(v) ? fmt(v, "%.10g") : std::string("nan"); }
+
+std::string write_text(const std::string &path, const std::string &text) {
+  std::ofstream f(path);
+  if (!f) return "cannot create '" + path + "': " + std::strerror(errno);
+  f << text;
+  f.close();
+  if (!f) return "cannot write '" + path + "' (disk full?)";
+  return "";
+}
+
+std::string run_csv_text(const RunResult &r, std::map<std::string, std::string> *files) {
+  std::string wcsv = "window,direction,t_start,t_end,n_samples,A,gamma,omega,t95,rms,converged,note\n";
+  std::array<std::string, 3> mcsv;
+  std::array<bool, 3> used{false, false, false};
+  for (const auto &f : r.fits) {
+    const int d = f.direction;
+    used[d] = true;
+    wcsv += std::to_string(f.window) + "," + kDirName[d] + "," + num(f.t_start) + "," + num(f.t_start + f.length) +
+            "," + std::to_string(f.t.size()) + "," + num(f.fit.A) + "," + num(f.fit.gamma) + "," +
+            num(f.fit.omega) + "," + num(f.fit.t95) + "," + num(f.fit.rms) + "," + (f.fit.converged ? "1" : "0") +
+            "," + csv(f.fit.note) + "\n";
+    if (mcsv[d].empty()) mcsv[d] = "window,t_abs,t,M,M_fit\n";
+    for (size_t j = 0; j < f.t.size(); ++j)
+      mcsv[d] += std::to_string(f.window) + "," + num(f.t_abs[j]) + "," + num(f.t[j]) + "," + num(f.M[j]) + "," +
+                 num(model(f.fit.A, f.fit.gamma, f.fit.omega, f.t[j])) + "\n";
+  }
+  (*files)["mixing_windows.csv"] = wcsv;
+  for (int d = 0; d < 3; ++d)
+    if (used[d]) (*files)[std::string("mixing_M_") + kDirName[d] + ".csv"] = mcsv[d];
+  if (r.has_pdf) {
+    std::string p = "bin_lo,bin_hi,bin_centre,pdf\n";
+    for (size_t b = 0; b < r.pdf.size(); ++b)
+      p += num(r.pdf_edges[b]) + "," + num(r.pdf_edges[b + 1]) + "," +
+           num(0.5 * (r.pdf_edges[b] + r.pdf_edges[b + 1])) + "," + num(r.pdf[b]) + "\n";
+    (*files)["porosity_pdf.csv"] = p;
+  }
+  std::string info = "key,value\n";
+  info += "run," + csv(r.dir) + "\nlabel," + csv(r.label) + "\ngas_pressure," + csv(r.gas_pressure) + "\n";
+  info += "n_particles," + std::to_string(r.n_particles) + "\nn_snapshots," + std::to_string(r.n_snapshots) + "\n";
+  info += "t_first," + num(r.t_first) + "\nt_last," + num(r.t_last) + "\nwindows," + csv(r.window_note) + "\n";
+  info += "porosity_pdf," + csv(r.pdf_note) + "\n";
+  (*files)["run_info.csv"] = info;
+  return "";
+}
+
+} // namespace
+
+PetscErrorCode write_run_csv(MPI_Comm comm, const RunResult &r, const std::string &out_dir) {
+  PetscFunctionBeginUser;
+  PetscMPIInt rank;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  std::string err;
+  if (rank == 0) {
+    const std::string dir = out_dir + "/" + r.label;
+    err = detail::make_dirs(dir);
+    std::map<std::string, std::string> files;
+    run_csv_text(r, &files);
+    for (const auto &kv : files)
+      if (err.empty()) err = write_text(dir + "/" + kv.first, kv.second);
+  }
+  PetscCall(h5::collective_check(comm, err.empty(), "fluidbed-mixing output: " + err, PETSC_ERR_FILE_WRITE));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode write_summary_csv(MPI_Comm comm, const std::vector<RunResult> &runs, const std::string &out_dir) {
+  PetscFunctionBeginUser;
+  PetscMPIInt rank;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  std::string err;
+  if (rank == 0) {
+    std::string s = "label,run,gas_pressure,direction,n_windows,t95_mean,t95_2sigma,A_mean,gamma_mean,omega_mean,"
+                    "n_particles\n";
+    for (const auto &r : runs)
+      for (int d = 0; d < 3; ++d) {
+        if (r.t95[d].n == 0) continue;
+        s += csv(r.label) + "," + csv(r.dir) + "," + csv(r.gas_pressure) + "," + kDirName[d] + "," +
+             std::to_string(r.t95[d].n) + "," + num(r.t95[d].mean) + "," + num(r.t95[d].two_sigma) + "," +
+             num(r.A[d].mean) + "," + num(r.gamma[d].mean) + "," + num(r.omega[d].mean) + "," +
+             std::to_string(r.n_particles) + "\n";
+      }
+    err = detail::make_dirs(out_dir);
+    if (err.empty()) err = write_text(out_dir + "/t95_summary.csv", s);
+  }
+  PetscCall(h5::collective_check(comm, err.empty(), "fluidbed-mixing output: " + err, PETSC_ERR_FILE_WRITE));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+namespace {
+
+// Runs the plotting script on rank 0; a missing python3 or matplotlib is reported, never an error.
+PetscErrorCode plot(MPI_Comm comm, const Options &opt, const std::vector<RunResult> &runs) {
+  PetscFunctionBeginUser;
+  PetscMPIInt rank;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  if (rank != 0) PetscFunctionReturn(PETSC_SUCCESS);
+  std::string python = opt.python;
+  if (python.empty()) python = access("/usr/bin/python3", X_OK) == 0 ? "/usr/bin/python3" : "python3";
+  std::string script = opt.plot_script.empty() ? std::string(FLUIDBED_SOURCE_DIR) + "/tools/plot_mixing.py"
+                                               : opt.plot_script;
+  if (access(script.c_str(), R_OK) != 0) {
+    PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                          "fluidbed-mixing: plotting script '%s' not found (-mixing_plot_script PATH); plots skipped, "
+                          "the CSV files are in '%s'\n",
+                          script.c_str(), opt.out_dir.c_str()));
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+  auto quote = [](const std::string &s) {
+    std::string q = "'";
+    for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    return q + "'";
+  };
+  const std::string probe = quote(python) + " -c 'import matplotlib' > /dev/null 2>&1";
+  if (std::system(probe.c_str()) != 0) {
+    PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                          "fluidbed-mixing: %s with matplotlib is not available (install python3-matplotlib, or give "
+                          "-mixing_python PATH); plots skipped, the CSV files are in '%s'\n",
+                          python.c_str(), opt.out_dir.c_str()));
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+  std::string cmd = quote(python) + " " + quote(script) + " " + quote(opt.out_dir);
+  for (const auto &r : runs) cmd += " " + quote(r.label);
+  if (std::system(cmd.c_str()) != 0)
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "fluidbed-mixing: the plotting script failed (%s); the CSV files are in '%s'\n",
+                          cmd.c_str(), opt.out_dir.c_str()));
+  else if (opt.verbose)
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "fluidbed-mixing: plots written to '%s'\n", opt.out_dir.c_str()));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace
+
+PetscErrorCode run_tool(MPI_Comm comm, const Options &opt, std::vector<RunResult> *results) {
+  PetscFunctionBeginUser;
+  PetscCheck(!opt.runs.empty(), comm, PETSC_ERR_USER_INPUT,
+             "no run given: fluidbed-mixing -run DIR [-run DIR2 ...] (or the directories before any option)");
+  results->clear();
+  std::map<std::string, int> seen;
+  for (const auto &dir : opt.runs) {
+    RunResult r;
+    PetscCall(analyse_run(comm, dir, opt, &r));
+    if (seen[r.label]++) r.label += "_" + std::to_string(seen[r.label]); // two runs named alike
+    PetscCall(write_run_csv(comm, r, opt.out_dir));
+    results->push_back(std::move(r));
+  }
+  PetscCall(write_summary_csv(comm, *results, opt.out_dir));
+  if (opt.verbose) PetscCall(PetscPrintf(comm, "fluidbed-mixing: CSV files written to '%s'\n", opt.out_dir.c_str()));
+  if (opt.plot) PetscCall(plot(comm, opt, *results));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+PetscErrorCode options_from_command_line(MPI_Comm comm, int argc, char **argv, Options *opt) {
+  PetscFunctionBeginUser;
+  // Run directories: leading positional arguments, and the value of every -run (comma lists allowed).
+  opt->runs.clear();
+  auto add_list = [&](const std::string &v) {
+    std::stringstream ss(v);
+    for (std::string item; std::getline(ss, item, ',');)
+      if (!item.empty()) opt->runs.push_back(item);
+  };
+  int i = 1;
+  for (; i < argc && argv[i][0] != '-'; ++i) opt->runs.push_back(argv[i]);
+  for (; i < argc; ++i)
+    if (std::strcmp(argv[i], "-run") == 0) {
+      PetscCheck(i + 1 < argc && argv[i + 1][0] != '-', comm, PETSC_ERR_USER_INPUT,
+                 "-run needs a directory: -run DIR");
+      add_list(argv[++i]);
+    }
+  PetscBool has;
+  PetscCall(PetscOptionsHasName(nullptr, nullptr, "-run", &has)); // marks -run as used for -options_left
+
+  char buf[PETSC_MAX_PATH_LEN];
+  PetscBool set;
+  PetscReal v;
+  PetscInt k;
+  PetscOptionsBegin(comm, nullptr, "fluidbed-mixing: solids mixing analysis (Godlieb et al. 2007, eqs. 4-7)",
+                    nullptr);
+  v = opt->windows.length;
+  PetscCall(PetscOptionsReal("-mixing_window_length", "Analysis window length [s] (default: paper's 2 s, or 20% of a "
+                             "shorter run)", nullptr, v, &v, &set));
+  if (set) {
+    PetscCheck(v > 0, comm, PETSC_ERR_USER_INPUT, "-mixing_window_length %g: it must be positive [s]", (double)v);
+    opt->windows.length = v;
+  }
+  v = opt->windows.start;
+  PetscCall(PetscOptionsReal("-mixing_window_start", "Start of the first window [s] (default: 1 s, or 10% into a "
+                             "shorter run)", nullptr, v, &v, &set));
+  if (set) {
+    PetscCheck(v >= 0, comm, PETSC_ERR_USER_INPUT, "-mixing_window_start %g: it must be >= 0 [s]", (double)v);
+    opt->windows.start = v;
+  }
+  v = opt->windows.stride;
+  PetscCall(PetscOptionsReal("-mixing_window_stride", "Time between window starts [s] (default: 1 s, or 10% of a "
+                             "shorter run)", nullptr, v, &v, &set));
+  if (set) {
+    PetscCheck(v > 0, comm, PETSC_ERR_USER_INPUT, "-mixing_window_stride %g: it must be positive [s]", (double)v);
+    opt->windows.stride = v;
+  }
+  k = opt->windows.max_count;
+  PetscCall(PetscOptionsInt("-mixing_windows", "Maximum number of windows (default: 8 with the default windows, "
+                            "else all that fit)", nullptr, k, &k, &set));
+  if (set) opt->windows.max_count = (int)k;
+  PetscCall(PetscOptionsString("-mixing_directions", "Directions to analyse, a comma list of x, y, z", nullptr,
+                               "x,y,z", buf, sizeof buf, &set));
+  if (set) {
+    opt->directions = {false, false, false};
+    std::stringstream ss(buf);
+    for (std::string item; std::getline(ss, item, ',');) {
+      int d = item == "x" || item == "0" ? 0 : item == "y" || item == "1" ? 1 : item == "z" || item == "2" ? 2 : -1;
+      PetscCheck(d >= 0, comm, PETSC_ERR_USER_INPUT,
+                 "-mixing_directions: unknown direction '%s'; give a comma list of x, y, z", item.c_str());
+      opt->directions[d] = true;
+    }
+  }
+  PetscCall(PetscOptionsString("-mixing_out", "Output directory for CSV and PNG files", nullptr,
+                               opt->out_dir.c_str(), buf, sizeof buf, &set));
+  if (set) opt->out_dir = buf;
+  k = opt->pdf_bins;
+  PetscCall(PetscOptionsInt("-mixing_pdf_bins", "Bins of the porosity PDF over [0, 1]", nullptr, k, &k, &set));
+  if (set) {
+    PetscCheck(k >= 1, comm, PETSC_ERR_USER_INPUT, "-mixing_pdf_bins %d: it must be at least 1", (int)k);
+    opt->pdf_bins = (int)k;
+  }
+  PetscBool b = opt->plot ? PETSC_TRUE : PETSC_FALSE;
+  PetscCall(PetscOptionsBool("-mixing_plot", "Run the plotting script (tools/plot_mixing.py)", nullptr, b, &b, &set));
+  opt->plot = b;
+  PetscCall(PetscOptionsString("-mixing_plot_script", "Plotting script", nullptr, opt->plot_script.c_str(), buf,
+                               sizeof buf, &set));
+  if (set) opt->plot_script = buf;
+  PetscCall(PetscOptionsString("-mixing_python", "Python interpreter with matplotlib (default /usr/bin/python3)",
+                               nullptr, opt->python.c_str(), buf, sizeof buf, &set));
+  if (set) opt->python = buf;
+  PetscOptionsEnd();
+
+  // A misspelt -mixing_ option would otherwise be ignored silently.
+  const char *known[] = {"mixing_window_length", "mixing_window_start", "mixing_window_stride", "mixing_windows",
+                         "mixing_directions",    "mixing_out",          "mixing_pdf_bins",      "mixing_plot",
+                         "mixing_plot_script",   "mixing_python"};
+  PetscInt nleft;
+  char **names, **vals;
+  PetscCall(PetscOptionsLeftGet(nullptr, &nleft, &names, &vals));
+  std::string unknown;
+  for (PetscInt q = 0; q < nleft; ++q) {
+    std::string name = names[q];
+    if (name.rfind("mixing_", 0) != 0 || name.rfind("mixing_fit_", 0) == 0) continue;
+    if (std::find(std::begin(known), std::end(known), name) == std::end(known)) unknown += " -" + name;
+  }
+  PetscCall(PetscOptionsLeftRestore(nullptr, &nleft, &names, &vals));
+  PetscCheck(unknown.empty(), comm, PETSC_ERR_USER_INPUT,
+             "unknown option(s)%s; fluidbed-mixing -help lists the -mixing_* options", unknown.c_str());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace fb::io::mixing

@@ -1,0 +1,27 @@
+// fluidbed-mixing: 95 % mixing times and porosity PDFs from fluidbed snapshot directories.
+//   mpiexec -n 4 fluidbed-mixing -run out/1bar -run out/16bar -mixing_out mixing
+// See docs/mixing.md for the method, the options and the output files.
+#include "fluidbed/io/mixing.hpp"
+
+#include <petscsys.h>
+
+static const char help[] =
+    "fluidbed-mixing: solids mixing analysis of fluidbed runs (Godlieb, Deen & Kuipers 2007, eqs. 4-7).\n"
+    "Usage: fluidbed-mixing DIR [DIR2 ...] [options]   or   fluidbed-mixing -run DIR [-run DIR2 ...] [options]\n"
+    "Writes OUT/t95_summary.csv and per run OUT/<run>/{mixing_windows,mixing_M_<dir>,porosity_pdf,run_info}.csv,\n"
+    "then plots them with tools/plot_mixing.py (matplotlib) when available.\n"
+    "Fit solver: TAO with prefix -mixing_fit_ (default -mixing_fit_tao_type brgn).\n\n";
+
+int main(int argc, char **argv) {
+  PetscCall(PetscInitialize(&argc, &argv, nullptr, help));
+  fb::io::mixing::Options opt;
+  PetscCall(fb::io::mixing::options_from_command_line(PETSC_COMM_WORLD, argc, argv, &opt));
+  PetscBool help_only = PETSC_FALSE;
+  PetscCall(PetscOptionsHasHelp(nullptr, &help_only));
+  if (!help_only) {
+    std::vector<fb::io::mixing::RunResult> results;
+    PetscCall(fb::io::mixing::run_tool(PETSC_COMM_WORLD, opt, &results));
+  }
+  PetscCall(PetscFinalize());
+  return 0;
+}

@@ -1,0 +1,154 @@
+#!/usr/bin/python3
+"""Plots of fluidbed-mixing output (docs/mixing.md), after Godlieb, Deen & Kuipers (2007):
+
+  OUT/mixing_M_<run>.png  mixing number M(t) of every window with its fit (paper Fig. 3), one panel a direction
+  OUT/t95_vs_run.png      t95 per direction against the operating pressure (or the run), 2-sigma bars (Fig. 4)
+  OUT/porosity_pdf.png    PDFs of the time-averaged porosity of all runs (Fig. 2)
+
+Usage: plot_mixing.py OUT [RUN_LABEL ...]   (default: every OUT/<label>/ holding run_info.csv)
+Reads only the CSV files the tool wrote, so it can be re-run by hand to restyle the figures.
+"""
+import csv
+import os
+import sys
+
+try:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+except ImportError:
+    sys.stderr.write("plot_mixing.py: matplotlib is not installed (apt-get install python3-matplotlib); "
+                     "no plots made, the CSV files are unchanged\n")
+    sys.exit(3)
+
+DIRECTION_NAMES = {"x": "horizontal x", "y": "horizontal y", "z": "vertical z"}
+
+
+def read_csv(path):
+    if not os.path.exists(path):
+        return []
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def run_info(out, label):
+    return {r["key"]: r["value"] for r in read_csv(os.path.join(out, label, "run_info.csv"))}
+
+
+def pressure_bar(text):
+    """gas_pressure from the case parameters [Pa] in bar, or None."""
+    try:
+        return float(text) / 1e5
+    except (TypeError, ValueError):
+        return None
+
+
+def plot_mixing_numbers(out, label):
+    dirs = [d for d in "xyz" if os.path.exists(os.path.join(out, label, "mixing_M_%s.csv" % d))]
+    if not dirs:
+        return
+    fig, axes = plt.subplots(len(dirs), 1, figsize=(7, 2.6 * len(dirs)), sharex=True, squeeze=False)
+    windows = {(r["window"], r["direction"]): r for r in read_csv(os.path.join(out, label, "mixing_windows.csv"))}
+    for ax, d in zip(axes[:, 0], dirs):
+        rows = read_csv(os.path.join(out, label, "mixing_M_%s.csv" % d))
+        by_window = {}
+        for r in rows:
+            by_window.setdefault(r["window"], []).append(r)
+        cmap = plt.get_cmap("viridis")
+        n = max(len(by_window), 1)
+        for i, (w, rs) in enumerate(sorted(by_window.items(), key=lambda kv: int(kv[0]))):
+            t = [float(r["t"]) for r in rs]
+            m = [float(r["M"]) for r in rs]
+            mf = [float(r["M_fit"]) for r in rs]
+            c = cmap(i / max(n - 1, 1))
+            info = windows.get((w, d), {})
+            lab = "window %s: t95 = %.3g s" % (info.get("t_start", w), float(info.get("t95", "nan")))
+            ax.plot(t, m, ".", ms=2.5, color=c, alpha=0.7)
+            ax.plot(t, mf, "-", lw=1.2, color=c, label=lab)
+        ax.axhline(1.0, color="k", lw=0.6, ls=":")
+        ax.set_ylabel("M (%s)" % DIRECTION_NAMES[d])
+        ax.legend(fontsize=6, ncol=2, loc="lower right")
+    axes[-1, 0].set_xlabel("t from window start [s]")
+    p = pressure_bar(run_info(out, label).get("gas_pressure"))
+    fig.suptitle("Mixing number and fit M = 1 - A exp(-gamma t) cos(omega t): %s%s"
+                 % (label, "" if p is None else " (%.3g bar)" % p), fontsize=9)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "mixing_M_%s.png" % label), dpi=150)
+    plt.close(fig)
+
+
+def plot_t95(out, labels):
+    rows = [r for r in read_csv(os.path.join(out, "t95_summary.csv")) if r["label"] in labels]
+    if not rows:
+        return
+    pressures = {r["label"]: pressure_bar(r["gas_pressure"]) for r in rows}
+    by_pressure = all(v is not None for v in pressures.values()) and len(set(pressures.values())) == len(labels)
+    xpos = {lab: (pressures[lab] if by_pressure else i) for i, lab in enumerate(labels)}
+    fig, ax = plt.subplots(figsize=(6, 4))
+    marker = {"x": "o", "y": "s", "z": "^"}
+    shift = {"x": -0.02, "y": 0.0, "z": 0.02}
+    for d in "xyz":
+        rs = [r for r in rows if r["direction"] == d]
+        if not rs:
+            continue
+        rs.sort(key=lambda r: xpos[r["label"]])
+        x = [xpos[r["label"]] * (1 + shift[d]) if by_pressure else xpos[r["label"]] + shift[d] * 5 for r in rs]
+        y = [float(r["t95_mean"]) for r in rs]
+        e = [float(r["t95_2sigma"]) for r in rs]
+        ax.errorbar(x, y, yerr=e, marker=marker[d], capsize=3, label=DIRECTION_NAMES[d])
+    if by_pressure:
+        ax.set_xlabel("operating pressure [bar]")
+        if max(xpos.values()) / max(min(xpos.values()), 1e-12) > 5:
+            ax.set_xscale("log")
+    else:
+        ax.set_xticks(range(len(labels)))
+        ax.set_xticklabels(labels, rotation=30, ha="right", fontsize=8)
+        ax.set_xlabel("run")
+    ax.set_ylabel("t95 [s] (error bars: 2 sigma over the windows)")
+    ax.set_ylim(bottom=0)
+    ax.legend()
+    ax.set_title("95 % mixing time", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "t95_vs_run.png"), dpi=150)
+    plt.close(fig)
+
+
+def plot_pdfs(out, labels):
+    fig, ax = plt.subplots(figsize=(6, 4))
+    any_pdf = False
+    for lab in labels:
+        rows = read_csv(os.path.join(out, lab, "porosity_pdf.csv"))
+        if not rows:
+            continue
+        any_pdf = True
+        p = pressure_bar(run_info(out, lab).get("gas_pressure"))
+        ax.plot([float(r["bin_centre"]) for r in rows], [float(r["pdf"]) for r in rows], "-",
+                label=lab if p is None else "%s (%.3g bar)" % (lab, p))
+    if not any_pdf:
+        plt.close(fig)
+        return
+    ax.set_xlabel("time-averaged porosity [-]")
+    ax.set_ylabel("PDF [-]")
+    ax.set_xlim(0, 1)
+    ax.legend(fontsize=8)
+    ax.set_title("PDF of the time-averaged porosity", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "porosity_pdf.png"), dpi=150)
+    plt.close(fig)
+
+
+def main(argv):
+    if len(argv) < 2:
+        sys.stderr.write(__doc__)
+        return 2
+    out = argv[1]
+    labels = argv[2:] or sorted(d for d in os.listdir(out) if os.path.exists(os.path.join(out, d, "run_info.csv")))
+    for lab in labels:
+        plot_mixing_numbers(out, lab)
+    plot_t95(out, labels)
+    plot_pdfs(out, labels)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
