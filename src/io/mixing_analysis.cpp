@@ -105,8 +105,9 @@ PetscErrorCode list_run(MPI_Comm comm, const std::string &dir, std::vector<Snaps
                "rewrote output?); remove one of them",
                pa, pb, a.time);
     PetscCheck(list[i].first > list[i - 1].first && b.step >= a.step, comm, PETSC_ERR_FILE_UNEXPECTED,
-               "snapshots out of time order: '%s' (index %lld, step %lld) has t = %.10g s but '%s' (index %lld, step "
-               "%lld) has the later t = %.10g s; a snapshot's time attribute is wrong or files from two runs are mixed",
+               "snapshots out of time order: '%s' (index %lld, step %lld, t = %.10g s) is later in time than '%s' "
+               "(index %lld, step %lld, t = %.10g s) but comes before it in index or step order; a time attribute is "
+               "wrong or files of two runs are mixed",
                pb, (long long)list[i].first, (long long)b.step, b.time, pa, (long long)list[i - 1].first,
                (long long)a.step, a.time);
     PetscCheck(b.n_particles == s0.n_particles, comm, PETSC_ERR_FILE_UNEXPECTED,
@@ -226,7 +227,7 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
   bool pdf_grid_known = false;
 
   if (opt.verbose)
-    PetscCall(PetscPrintf(comm, "fluidbed-mixing: run '%s': %d snapshots, t = %g .. %g s, %lld particles\n  windows: %s\n",
+    PetscCall(PetscPrintf(comm, "fluidbed-mixing: run '%s': %d snapshots, t = %.6g .. %.6g s, %lld particles\n  windows: %s\n",
                           dir.c_str(), S, out->t_first, out->t_last, (long long)out->n_particles,
                           out->window_note.c_str()));
 
@@ -384,7 +385,7 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
                             out->gamma[d].mean, out->omega[d].mean));
     for (const auto &f : out->fits)
       if (!f.fit.note.empty())
-        PetscCall(PetscPrintf(comm, "    note: window %g s, %c: %s\n", f.t_start, kDirName[f.direction],
+        PetscCall(PetscPrintf(comm, "    note: window %.6g s, %c: %s\n", f.t_start, kDirName[f.direction],
                               f.fit.note.c_str()));
     PetscCall(PetscPrintf(comm, "  porosity PDF: %s\n", out->pdf_note.c_str()));
   }

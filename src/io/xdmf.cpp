@@ -5,6 +5,7 @@
 
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 
@@ -13,9 +14,13 @@ namespace fb::io {
 namespace detail {
 
 namespace {
+// The shortest text that reads back as the same double (0.025, not 0.025000000000000001).
 std::string num(double v) {
   char b[40];
-  std::snprintf(b, sizeof b, "%.17g", v);
+  for (int prec = 15; prec <= 17; ++prec) {
+    std::snprintf(b, sizeof b, "%.*g", prec, v);
+    if (std::strtod(b, nullptr) == v) break;
+  }
   return b;
 }
 
@@ -60,7 +65,10 @@ std::string particles_xdmf(const std::vector<XdmfEntry> &entries) {
     const std::string n = std::to_string(e.n_particles), n3 = n + " 3";
     s += "      <Grid Name=\"" + stem(e.file) + "\" GridType=\"Uniform\">\n";
     s += "        <Time Value=\"" + num(e.time) + "\"/>\n";
-    s += "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" + n + "\" NodesPerElement=\"1\"/>\n";
+    // One vertex cell per particle; the id column (0..N-1 in row order) is exactly the connectivity, so
+    // ParaView gets cells (Surface/Glyph representations work) without storing anything extra.
+    s += "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" + n + "\" NodesPerElement=\"1\">\n          " +
+         data_item(n, true, e.file, "/particles/id") + "\n        </Topology>\n";
     s += "        <Geometry GeometryType=\"XYZ\">\n          " + data_item(n3, false, e.file, "/particles/position") +
          "\n        </Geometry>\n";
     s += "        <Attribute Name=\"id\" AttributeType=\"Scalar\" Center=\"Node\">\n          " +

@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <array>
 #include <cstdlib>
 #include <random>
@@ -33,8 +34,12 @@ struct TempDir {
     MPI_Bcast(buf, sizeof buf, MPI_CHAR, 0, PETSC_COMM_WORLD);
     path = buf;
   }
-  ~TempDir() {
+  ~TempDir() { // FLUIDBED_TEST_KEEP=1 keeps the files for inspection
     MPI_Barrier(PETSC_COMM_WORLD);
+    if (std::getenv("FLUIDBED_TEST_KEEP")) {
+      if (comm_rank() == 0) std::printf("kept %s\n", path.c_str());
+      return;
+    }
     if (comm_rank() == 0 && !path.empty()) {
       int rc = std::system(("rm -rf " + path).c_str());
       (void)rc;

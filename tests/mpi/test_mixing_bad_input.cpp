@@ -1,0 +1,192 @@
+// fluidbed-test: ranks=1,2,3 timeout=60 labels=io
+// Runs the mixing analysis cannot use: snapshots out of time order or duplicated, a particle count that changes,
+// a truncated snapshot, an empty or missing directory, windows with too few samples, a non-finite position,
+// misspelt options. Each stops with a message naming the file (or option) and what is wrong.
+#include "test_mixing_support.hpp"
+
+#include <hdf5.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <functional>
+
+using namespace fb::io::mixing;
+using fb::testing::all_ranks;
+using fb::testing::comm_rank;
+using fb::testing::expect_petsc_error;
+using fb::testing::last_error_message;
+using fb::testing::ScopedOptions;
+using fb::testing::mixing::Held;
+using fb::testing::mixing::TempDir;
+
+namespace {
+
+// A small valid run: S snapshots 0.1 s apart, N particles; `tweak` may change the particles of snapshot j.
+PetscErrorCode write_run(const std::string &dir, int S, int64_t N,
+                         const std::function<void(int, Held &, int64_t &)> &tweak = nullptr) {
+  PetscFunctionBeginUser;
+  fb::Box box;
+  box.hi = {1, 1, 1};
+  fb::io::SnapshotSeries series;
+  PetscCall(series.open(PETSC_COMM_WORLD, dir));
+  for (int j = 0; j < S; ++j) {
+    Held h;
+    int64_t n = N;
+    h.deal(n, 40 + j);
+    for (size_t i = 0; i < h.id.size(); ++i)
+      for (int d = 0; d < 3; ++d) h.x[d][i] = 0.05 + 0.9 * ((h.id[i] * 7 + j * 3 + d) % 11) / 10.0;
+    if (tweak) tweak(j, h, n);
+    PetscCall(series.write(0.1 * j, 10 * j, h.view(n), nullptr, {}, nullptr, &box));
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+void set_time(const std::string &path, double t) {
+  MPI_Barrier(PETSC_COMM_WORLD);
+  if (comm_rank() == 0) {
+    hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    hid_t a = H5Aopen(f, "time", H5P_DEFAULT);
+    H5Awrite(a, H5T_NATIVE_DOUBLE, &t);
+    H5Aclose(a);
+    H5Fclose(f);
+  }
+  MPI_Barrier(PETSC_COMM_WORLD);
+}
+
+// One window over the whole 8-snapshot run (the defaults would give windows of one or two snapshots).
+Options quiet() {
+  Options o;
+  o.verbose = false, o.plot = false;
+  o.windows.start = 0.0, o.windows.length = 0.7, o.windows.stride = 1.0;
+  return o;
+}
+
+// The analysis must fail on every rank with a message containing each of `parts`.
+void expect_fails(const std::string &dir, const Options &o, const std::vector<std::string> &parts) {
+  RunResult r;
+  PetscErrorCode ierr = expect_petsc_error([&] { return analyse_run(PETSC_COMM_WORLD, dir, o, &r); });
+  EXPECT_TRUE(all_ranks(ierr != 0)) << "analysis of '" << dir << "' did not fail";
+  for (const auto &p : parts) EXPECT_NE(last_error_message().find(p), std::string::npos) << p << " in: " << last_error_message();
+}
+
+} // namespace
+
+TEST(MixingBadInput, SnapshotOutOfTimeOrder) {
+  TempDir tmp;
+  const std::string run = tmp.path + "/run";
+  ASSERT_EQ(write_run(run, 8, 16), 0);
+  RunResult ok;
+  ASSERT_EQ(analyse_run(PETSC_COMM_WORLD, run, quiet(), &ok), 0); // fine before the damage
+  set_time(run + "/snap_000003.h5", 0.45);                         // later than snap_000004 (t = 0.4)
+  expect_fails(run, quiet(), {"snapshots out of time order", run + "/snap_000003.h5", run + "/snap_000004.h5"});
+}
+
+TEST(MixingBadInput, DuplicatedSnapshotTime) {
+  TempDir tmp;
+  const std::string run = tmp.path + "/run";
+  ASSERT_EQ(write_run(run, 8, 16), 0);
+  set_time(run + "/snap_000005.h5", 0.4);
+  expect_fails(run, quiet(), {"have the same time", run + "/snap_000004.h5", run + "/snap_000005.h5"});
+}
+
+TEST(MixingBadInput, ParticleCountChanges) {
+  TempDir tmp;
+  const std::string run = tmp.path + "/run";
+  // Snapshot 5 has one particle fewer (the highest id is dropped, so it is still a valid snapshot).
+  ASSERT_EQ(write_run(run, 8, 16,
+                      [](int j, Held &h, int64_t &n) {
+                        if (j != 5) return;
+                        n = 15;
+                        for (size_t i = 0; i < h.id.size(); ++i)
+                          if (h.id[i] == 15) {
+                            h.id.erase(h.id.begin() + i);
+                            for (int d = 0; d < 3; ++d)
+                              h.x[d].erase(h.x[d].begin() + i), h.v[d].erase(h.v[d].begin() + i),
+                                  h.w[d].erase(h.w[d].begin() + i);
+                            break;
+                          }
+                      }),
+            0);
+  expect_fails(run, quiet(), {"particle count changes from 16", "to 15", run + "/snap_000005.h5"});
+}
+
+TEST(MixingBadInput, TruncatedSnapshotInTheRun) {
+  TempDir tmp;
+  const std::string run = tmp.path + "/run";
+  ASSERT_EQ(write_run(run, 8, 16), 0);
+  const std::string victim = run + "/snap_000006.h5";
+  MPI_Barrier(PETSC_COMM_WORLD);
+  if (comm_rank() == 0) {
+    EXPECT_EQ(truncate(victim.c_str(), 1000), 0);
+  }
+  MPI_Barrier(PETSC_COMM_WORLD);
+  expect_fails(run, quiet(), {victim, "truncated"});
+}
+
+TEST(MixingBadInput, EmptyAndMissingDirectories) {
+  TempDir tmp;
+  expect_fails(tmp.path, quiet(), {tmp.path, "holds no snapshots"});
+  expect_fails(tmp.path + "/nope", quiet(), {tmp.path + "/nope", "cannot be read"});
+}
+
+TEST(MixingBadInput, WindowWithTooFewSnapshots) {
+  TempDir tmp;
+  const std::string run = tmp.path + "/run";
+  ASSERT_EQ(write_run(run, 8, 16), 0);
+  Options o = quiet();
+  o.windows.start = 0.0, o.windows.length = 0.3; // 4 samples
+  expect_fails(run, o, {run, "holds only 4 snapshot(s)", "-mixing_window_length"});
+  o.windows.length = 5.0;
+  expect_fails(run, o, {"no window fits"});
+}
+
+TEST(MixingBadInput, NonFinitePosition) {
+  TempDir tmp;
+  const std::string run = tmp.path + "/run";
+  ASSERT_EQ(write_run(run, 8, 16,
+                      [](int j, Held &h, int64_t &) {
+                        for (size_t i = 0; i < h.id.size(); ++i)
+                          if (j == 2 && h.id[i] == 9) h.x[1][i] = NAN;
+                      }),
+            0);
+  expect_fails(run, quiet(), {run + "/snap_000002.h5", "particle 9 has position", "nan"});
+}
+
+TEST(MixingBadInput, MisspeltOptionsAndDirections) {
+  Options o;
+  {
+    ScopedOptions so("-mixing_windw_length 2");
+    char prog[] = "fluidbed-mixing", dir[] = "runA";
+    char *argv[] = {prog, dir, nullptr};
+    PetscErrorCode ierr = expect_petsc_error([&] { return options_from_command_line(PETSC_COMM_WORLD, 2, argv, &o); });
+    EXPECT_NE(ierr, 0);
+    EXPECT_NE(last_error_message().find("unknown option(s) -mixing_windw_length"), std::string::npos)
+        << last_error_message();
+  }
+  {
+    ScopedOptions so("-mixing_directions x,w");
+    char prog[] = "fluidbed-mixing";
+    char *argv[] = {prog, nullptr};
+    PetscErrorCode ierr = expect_petsc_error([&] { return options_from_command_line(PETSC_COMM_WORLD, 1, argv, &o); });
+    EXPECT_NE(ierr, 0);
+    EXPECT_NE(last_error_message().find("unknown direction 'w'"), std::string::npos) << last_error_message();
+  }
+  {
+    // Positional directories, -run (repeated and comma lists) and window options all arrive.
+    ScopedOptions so("-mixing_window_length 1.5 -mixing_directions z -mixing_out res");
+    char prog[] = "fluidbed-mixing", a[] = "runA", b[] = "runB", r1[] = "-run", c[] = "runC,runD", r2[] = "-run",
+         e[] = "runE";
+    char *argv[] = {prog, a, b, r1, c, r2, e, nullptr};
+    Options q;
+    ASSERT_EQ(options_from_command_line(PETSC_COMM_WORLD, 7, argv, &q), 0);
+    EXPECT_EQ(q.runs, (std::vector<std::string>{"runA", "runB", "runC", "runD", "runE"}));
+    EXPECT_EQ(q.windows.length, 1.5);
+    EXPECT_EQ(q.directions, (std::array<bool, 3>{false, false, true}));
+    EXPECT_EQ(q.out_dir, "res");
+  }
+  std::vector<RunResult> res;
+  Options none = quiet();
+  PetscErrorCode ierr = expect_petsc_error([&] { return run_tool(PETSC_COMM_WORLD, none, &res); });
+  EXPECT_NE(ierr, 0);
+  EXPECT_NE(last_error_message().find("no run given"), std::string::npos);
+}
