@@ -64,6 +64,42 @@ PetscErrorCode write_gas_field(const h5::File &f, const Grid &g, Vec v, int dof,
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+// The file itself: attributes, /parameters, the particles of this rank's id range, the gas fields.
+PetscErrorCode write_file(MPI_Comm comm, const std::string &tmp, double time, int64_t step, int64_t n_global,
+                          const Box &b, std::array<int, 3> cells, const ParamList &params, IdRange range,
+                          const std::vector<int64_t> &ids, const std::vector<double> &pos,
+                          const std::vector<double> &vel, const std::vector<double> &ang, const GasView *gas) {
+  PetscFunctionBeginUser;
+  const int64_t n_own = range.size();
+  const Grid *grid = gas ? gas->grid : nullptr;
+  h5::File f;
+  PetscCall(f.create(comm, tmp));
+  PetscCall(h5::write_attribute(f, "/", "format", std::string(kSnapshotFormat)));
+  PetscCall(h5::write_attribute(f, "/", "time", &time, 1));
+  PetscCall(h5::write_attribute(f, "/", "step", &step, 1));
+  PetscCall(h5::write_attribute(f, "/", "n_particles", &n_global, 1));
+  PetscCall(h5::write_attribute(f, "/", "domain_lo", b.lo.data(), 3));
+  PetscCall(h5::write_attribute(f, "/", "domain_hi", b.hi.data(), 3));
+  PetscCall(h5::write_attribute(f, "/", "grid_cells", cells.data(), 3));
+  PetscCall(h5::create_group(f, "/parameters"));
+  for (const auto &kv : params) PetscCall(h5::write_attribute(f, "/parameters", kv.first, kv.second));
+
+  PetscCall(h5::create_group(f, "/particles"));
+  PetscCall(h5::write_rows(f, "/particles/id", n_global, 0, range.begin, n_own, ids.data()));
+  PetscCall(h5::write_rows(f, "/particles/position", n_global, 3, range.begin, n_own, pos.data()));
+  PetscCall(h5::write_rows(f, "/particles/velocity", n_global, 3, range.begin, n_own, vel.data()));
+  PetscCall(h5::write_rows(f, "/particles/angular_velocity", n_global, 3, range.begin, n_own, ang.data()));
+
+  if (grid && (gas->porosity || gas->pressure || gas->velocity_cc)) {
+    PetscCall(h5::create_group(f, "/gas"));
+    if (gas->porosity) PetscCall(write_gas_field(f, *grid, gas->porosity, 1, "porosity"));
+    if (gas->pressure) PetscCall(write_gas_field(f, *grid, gas->pressure, 1, "pressure"));
+    if (gas->velocity_cc) PetscCall(write_gas_field(f, *grid, gas->velocity_cc, 3, "velocity"));
+  }
+  PetscCall(f.close());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 } // namespace
 
 PetscErrorCode write_snapshot(MPI_Comm comm, const std::string &path, double time, int64_t step,
@@ -108,35 +144,14 @@ PetscErrorCode write_snapshot(MPI_Comm comm, const std::string &path, double tim
   }
 
   const std::string tmp = path + ".part";
-  {
-    h5::File f;
-    PetscCall(f.create(comm, tmp));
-    PetscCall(h5::write_attribute(f, "/", "format", std::string(kSnapshotFormat)));
-    PetscCall(h5::write_attribute(f, "/", "time", &time, 1));
-    PetscCall(h5::write_attribute(f, "/", "step", &step, 1));
-    PetscCall(h5::write_attribute(f, "/", "n_particles", &p.n_global, 1));
-    PetscCall(h5::write_attribute(f, "/", "domain_lo", b.lo.data(), 3));
-    PetscCall(h5::write_attribute(f, "/", "domain_hi", b.hi.data(), 3));
-    PetscCall(h5::write_attribute(f, "/", "grid_cells", cells.data(), 3));
-    PetscCall(h5::create_group(f, "/parameters"));
-    for (const auto &kv : params) PetscCall(h5::write_attribute(f, "/parameters", kv.first, kv.second));
-
-    PetscCall(h5::create_group(f, "/particles"));
-    PetscCall(h5::write_rows(f, "/particles/id", p.n_global, 0, out.range.begin, n_own, ids.data()));
-    PetscCall(h5::write_rows(f, "/particles/position", p.n_global, 3, out.range.begin, n_own, pos.data()));
-    PetscCall(h5::write_rows(f, "/particles/velocity", p.n_global, 3, out.range.begin, n_own, vel.data()));
-    PetscCall(h5::write_rows(f, "/particles/angular_velocity", p.n_global, 3, out.range.begin, n_own, ang.data()));
-
-    if (grid && (gas->porosity || gas->pressure || gas->velocity_cc)) {
-      PetscCall(h5::create_group(f, "/gas"));
-      if (gas->porosity) PetscCall(write_gas_field(f, *grid, gas->porosity, 1, "porosity"));
-      if (gas->pressure) PetscCall(write_gas_field(f, *grid, gas->pressure, 1, "pressure"));
-      if (gas->velocity_cc) PetscCall(write_gas_field(f, *grid, gas->velocity_cc, 3, "velocity"));
-    }
-    PetscCall(f.close());
-  }
+  PetscErrorCode ierr = write_file(comm, tmp, time, step, p.n_global, b, cells, params, out.range, ids, pos, vel, ang,
+                                   grid ? gas : nullptr);
   PetscMPIInt rank;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  if (ierr) { // leave no half-written file behind; the error itself is already collective
+    if (rank == 0) std::remove(tmp.c_str());
+    PetscCall(ierr);
+  }
   std::string err;
   if (rank == 0 && std::rename(tmp.c_str(), path.c_str()) != 0)
     err = "cannot rename '" + tmp + "' to '" + path + "': " + std::strerror(errno);

@@ -362,3 +362,31 @@ TEST(DiskSpace, EstimateAndStatvfs) {
   EXPECT_FALSE(ds.enough);
   EXPECT_NE(ds.message.find("WARNING"), std::string::npos);
 }
+
+TEST(GasFields, AVecWithTheWrongLayoutIsNamed) {
+  TempDir tmp;
+  fb::Grid grid;
+  fb::Box box;
+  box.hi = {1, 1, 1};
+  ASSERT_EQ(grid.create(PETSC_COMM_WORLD, box, {6, 5, 4}), 0);
+  Vec scalar; // a dof-1 Vec passed as the velocity
+  ASSERT_EQ(DMCreateGlobalVector(grid.dm(), &scalar), 0);
+  Scatter s = scatter(10, 1);
+  GasView gas{&grid, nullptr, nullptr, scalar};
+  const std::string path = tmp.path + "/snap_000000.h5";
+  PetscErrorCode ierr =
+      expect_petsc_error([&] { return write_snapshot(PETSC_COMM_WORLD, path, 0.0, 0, s.view(10), &gas, {}); });
+  EXPECT_NE(ierr, 0);
+  EXPECT_NE(last_error_message().find("gas field velocity cannot be written"), std::string::npos)
+      << last_error_message();
+  EXPECT_NE(last_error_message().find("with dof 1, expected the grid's 6x5x4 cells with dof 3"), std::string::npos)
+      << last_error_message();
+  MPI_Barrier(PETSC_COMM_WORLD);
+  EXPECT_EQ(access((path + ".part").c_str(), F_OK), -1) << "a half-written file was left behind";
+  EXPECT_EQ(access(path.c_str(), F_OK), -1);
+  VecDestroy(&scalar);
+  // No geometry at all.
+  ierr = expect_petsc_error([&] { return write_snapshot(PETSC_COMM_WORLD, path, 0.0, 0, s.view(10), nullptr, {}); });
+  EXPECT_NE(ierr, 0);
+  EXPECT_NE(last_error_message().find("no geometry"), std::string::npos) << last_error_message();
+}
