@@ -56,14 +56,48 @@ int64_t snapshot_index(const std::string &name) {
   return std::stoll(digits);
 }
 
+// What the run listing needs of a snapshot, as plain data (exchanged between ranks as bytes).
+struct Meta {
+  int64_t file = 0, index = 0, step = 0, n_particles = 0;
+  double time = 0, lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+  int64_t cells[3] = {0, 0, 0};
+  uint8_t gas[3] = {0, 0, 0};
+};
+
+std::string g_captured;
+PetscErrorCode capture(MPI_Comm, int, const char *, const char *, PetscErrorCode n, PetscErrorType p,
+                       const char *mess, void *) {
+  if (p == PETSC_ERROR_INITIAL && mess) g_captured = mess;
+  return n;
+}
+
+// Opens and validates one snapshot on this rank alone; a failure returns its message instead of printing it.
+PetscErrorCode inspect(const std::string &path, Meta *m, std::string *err) {
+  g_captured.clear();
+  PetscPushErrorHandler(capture, nullptr);
+  SnapshotReader r;
+  PetscErrorCode ierr = r.open(PETSC_COMM_SELF, path, false);
+  if (!ierr) {
+    const SnapshotInfo &s = r.info();
+    m->time = s.time, m->step = s.step, m->n_particles = s.n_particles;
+    for (int d = 0; d < 3; ++d) m->lo[d] = s.domain_lo[d], m->hi[d] = s.domain_hi[d], m->cells[d] = s.grid_cells[d];
+    m->gas[0] = s.has_porosity, m->gas[1] = s.has_pressure, m->gas[2] = s.has_velocity;
+    ierr = r.close();
+  }
+  PetscPopErrorHandler();
+  if (ierr) *err = g_captured.empty() ? "snapshot '" + path + "' cannot be read" : g_captured;
+  return ierr;
+}
+
 } // namespace
 
 // ---------------------------------------------------------------------------------------------------------------
 PetscErrorCode list_run(MPI_Comm comm, const std::string &dir, std::vector<SnapshotInfo> *snapshots) {
   PetscFunctionBeginUser;
-  PetscMPIInt rank;
+  PetscMPIInt rank, size;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
-  // Rank 0 lists the directory; every rank then opens the same files (collective metadata reads).
+  PetscCallMPI(MPI_Comm_size(comm, &size));
+  // Rank 0 lists the directory and shares the names.
   std::string names, err;
   if (rank == 0) {
     DIR *d = opendir(dir.c_str());
@@ -83,16 +117,56 @@ PetscErrorCode list_run(MPI_Comm comm, const std::string &dir, std::vector<Snaps
   PetscCall(bcast_string(comm, &err));
   PetscCheck(err.empty(), comm, PETSC_ERR_FILE_OPEN, "%s", err.c_str());
   PetscCall(bcast_string(comm, &names));
-  std::vector<std::pair<int64_t, SnapshotInfo>> list;
+  std::vector<std::string> files;
   std::istringstream in(names);
-  for (std::string name; std::getline(in, name);) {
-    SnapshotReader r;
-    PetscCall(r.open(comm, dir + "/" + name, false));
-    list.emplace_back(snapshot_index(name), r.info());
-    PetscCall(r.close());
-  }
-  PetscCheck(!list.empty(), comm, PETSC_ERR_FILE_OPEN,
+  for (std::string name; std::getline(in, name);) files.push_back(name);
+  PetscCheck(!files.empty(), comm, PETSC_ERR_FILE_OPEN,
              "run directory '%s' holds no snapshots (files snap_NNNNNN.h5 written by fluidbed)", dir.c_str());
+
+  // The metadata of every file: rank r inspects files r, r+P, ... alone (no collective open per file), then the
+  // ranks exchange what they found. A bad file stops everybody with the message of the first bad file.
+  std::vector<Meta> mine;
+  std::string first_err;
+  int64_t first_bad = INT64_MAX;
+  for (size_t i = rank; i < files.size(); i += size) {
+    Meta m;
+    std::string err;
+    if (inspect(dir + "/" + files[i], &m, &err)) {
+      if ((int64_t)i < first_bad) first_bad = (int64_t)i, first_err = err;
+      continue;
+    }
+    m.index = snapshot_index(files[i]);
+    m.file = (int64_t)i;
+    mine.push_back(m);
+  }
+  int64_t bad_all = INT64_MAX;
+  PetscCallMPI(MPI_Allreduce(&first_bad, &bad_all, 1, MPI_INT64_T, MPI_MIN, comm));
+  if (bad_all != INT64_MAX) {
+    PetscCall(bcast_string(comm, &first_err, (int)(bad_all % size)));
+    SETERRQ(comm, PETSC_ERR_FILE_UNEXPECTED, "%s", first_err.c_str());
+  }
+  std::vector<Meta> metas(files.size());
+  {
+    std::vector<int> counts(size), displs(size + 1, 0);
+    int n_mine = (int)(mine.size() * sizeof(Meta));
+    PetscCallMPI(MPI_Allgather(&n_mine, 1, MPI_INT, counts.data(), 1, MPI_INT, comm));
+    for (int r = 0; r < size; ++r) displs[r + 1] = displs[r] + counts[r];
+    std::vector<Meta> gathered(files.size());
+    PetscCallMPI(MPI_Allgatherv(mine.data(), n_mine, MPI_BYTE, gathered.data(), counts.data(), displs.data(),
+                                MPI_BYTE, comm));
+    for (const auto &m : gathered) metas[m.file] = m;
+  }
+  std::vector<std::pair<int64_t, SnapshotInfo>> list;
+  for (size_t i = 0; i < files.size(); ++i) {
+    const Meta &m = metas[i];
+    SnapshotInfo info;
+    info.path = dir + "/" + files[i];
+    info.time = m.time, info.step = m.step, info.n_particles = m.n_particles;
+    for (int d = 0; d < 3; ++d)
+      info.domain_lo[d] = m.lo[d], info.domain_hi[d] = m.hi[d], info.grid_cells[d] = (int)m.cells[d];
+    info.has_porosity = m.gas[0], info.has_pressure = m.gas[1], info.has_velocity = m.gas[2];
+    list.emplace_back(m.index, std::move(info));
+  }
 
   std::stable_sort(list.begin(), list.end(),
                    [](const auto &a, const auto &b) { return a.second.time < b.second.time; });
@@ -122,6 +196,11 @@ PetscErrorCode list_run(MPI_Comm comm, const std::string &dir, std::vector<Snaps
   }
   snapshots->clear();
   for (auto &e : list) snapshots->push_back(std::move(e.second));
+  // The case parameters (operating pressure, ...) of the first snapshot.
+  SnapshotReader r;
+  PetscCall(r.open(comm, snapshots->front().path, false));
+  snapshots->front().parameters = r.info().parameters;
+  PetscCall(r.close());
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -213,6 +213,10 @@ PetscErrorCode solve_from(const std::vector<double> &t, const std::vector<double
 
 } // namespace
 
+namespace {
+std::string fmt(double v);
+}
+
 PetscErrorCode fit_mixing_curve(const std::vector<double> &t, const std::vector<double> &M, double window_length,
                                 Fit *fit) {
   PetscFunctionBeginUser;
@@ -244,6 +248,9 @@ PetscErrorCode fit_mixing_curve(const std::vector<double> &t, const std::vector<
   auto add = [&](const std::string &s) { fit->note += (fit->note.empty() ? "" : "; ") + s; };
   if (!fit->converged) add("TAO did not report convergence (reason " + std::to_string(fit->reason) + ")");
   if (window_length > 0 && fit->t95 > window_length) add("t95 lies beyond the window (extrapolated)");
+  const double dt = t[1] - t[0];
+  if (fit->t95 > 0 && fit->t95 < dt)
+    add("t95 is shorter than the snapshot interval (" + fmt(dt) + " s): not resolved, write snapshots more often");
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

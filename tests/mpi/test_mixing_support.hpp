@@ -78,8 +78,8 @@ struct Held {
 struct Synthetic {
   int64_t N = 400;        // multiple of 8
   int K = 3;              // cycles (windows)
-  int J = 40;             // samples per cycle
-  double dt = 0.025;      // sample spacing [s]
+  int J = 24;             // samples per cycle
+  double dt = 0.04;       // sample spacing [s]
   fb::Box box;            // lower wall away from 0, to test the shift
   std::array<int, 3> cells{6, 6, 6};
   Synthetic() {

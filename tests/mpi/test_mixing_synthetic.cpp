@@ -140,9 +140,26 @@ TEST(MixingSynthetic, ToolWritesCsvFilesAndPlots) {
     EXPECT_NE(sum.find("p4bar,"), std::string::npos);
     EXPECT_NE(sum.find(",400000,z,3,"), std::string::npos) << sum;
     const bool have_mpl = std::system("/usr/bin/python3 -c 'import matplotlib' > /dev/null 2>&1") == 0;
+    EXPECT_EQ(access((o.out_dir + "/p4bar_2/mixing_windows.csv").c_str(), R_OK), 0);
     if (have_mpl) {
       for (const char *png : {"mixing_M_p4bar.png", "t95_vs_run.png", "porosity_pdf.png"})
         EXPECT_EQ(access((o.out_dir + "/" + png).c_str(), R_OK), 0) << png;
     }
+  }
+}
+
+TEST(MixingSynthetic, MissingPythonKeepsTheCsvFiles) {
+  Fixture &fx = fixture();
+  ASSERT_FALSE(fx.run.empty());
+  Options o = fx.syn.options(fx.tmp.path + "/nopython");
+  o.plot = true;
+  o.python = "/nonexistent/python3";
+  o.directions = {false, false, true};
+  o.runs = {fx.run};
+  std::vector<RunResult> res;
+  ASSERT_EQ(run_tool(PETSC_COMM_WORLD, o, &res), 0); // says so, no error
+  if (comm_rank() == 0) {
+    EXPECT_EQ(access((o.out_dir + "/t95_summary.csv").c_str(), R_OK), 0);
+    EXPECT_NE(access((o.out_dir + "/t95_vs_run.png").c_str(), R_OK), 0);
   }
 }

@@ -57,6 +57,7 @@ TEST(Fit, NoisyDataWithinAFewPercent) {
   EXPECT_LT(rel(f.gamma, 1.7), 0.05);
   EXPECT_LT(rel(f.omega, 9.2), 0.02);
   EXPECT_NEAR(f.rms, 0.02, 0.004);
+  EXPECT_TRUE(f.converged) << "TAO reason " << f.reason << " after " << f.iterations << " iterations";
 }
 
 TEST(Fit, InitialGuessIsNearTheTruth) {
@@ -145,4 +146,12 @@ TEST(FixedPoint, BitsLeaveHeadroomForTheSums) {
     EXPECT_LT(std::log2((double)n) + f.bits + 1, 62.5) << n;
     EXPECT_GE(f.bits, 30) << n;
   }
+}
+
+TEST(Fit, MixingFasterThanTheSnapshotsIsFlagged) {
+  std::vector<double> t, M;
+  sample(1.0, 80.0, 5.0, 1.0, 0.05, &t, &M); // t95 ~ 0.037 s < 0.05 s between snapshots
+  Fit f;
+  ASSERT_EQ(fit_mixing_curve(t, M, 1.0, &f), 0);
+  EXPECT_NE(f.note.find("shorter than the snapshot interval"), std::string::npos) << f.note;
 }
