@@ -319,7 +319,7 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
   std::vector<Key> scratch;
   const FixedPoint fp = fixed_point_for(N);
   const int64_t n_white = N / 2;
-  std::vector<int64_t> local, global;
+  std::vector<int64_t> local, global, q(n); // q: this snapshot's fixed-point coordinates along one direction
 
   for (int s = 0; s < S; ++s) {
     std::vector<int> cover; // windows sampling this snapshot
@@ -352,13 +352,12 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
         const int d = dirs[di];
         const double lo = info.domain_lo[d], invL = 1.0 / (info.domain_hi[d] - info.domain_lo[d]);
         int64_t sa = 0;
-        for (int64_t i = 0; i < n; ++i) sa += fp((xyz[3 * i + d] - lo) * invL);
+        for (int64_t i = 0; i < n; ++i) sa += (q[i] = fp((xyz[3 * i + d] - lo) * invL));
         local[di] = sa;
         for (size_t c = 0; c < cover.size(); ++c) {
           const auto &white = ws[cover[c]].white[d];
           int64_t sw = 0;
-          for (int64_t i = 0; i < n; ++i)
-            if (white[i]) sw += fp((xyz[3 * i + d] - lo) * invL);
+          for (int64_t i = 0; i < n; ++i) sw += white[i] ? q[i] : 0;
           local[nd * (1 + c) + di] = sw;
         }
       }

@@ -65,6 +65,11 @@ PetscErrorCode exchange(MPI_Comm comm, int64_t n_global, const PayloadIn &in, Pa
   PetscCheck(!any_bad, comm, PETSC_ERR_ARG_NULL,
              "%s: invalid particle view (negative count, or a null id/row/record pointer with particles present)",
              what.c_str());
+  int64_t nmin = 0, nmax = 0;
+  PetscCallMPI(MPI_Allreduce(&n_global, &nmin, 1, MPI_INT64_T, MPI_MIN, comm));
+  PetscCallMPI(MPI_Allreduce(&n_global, &nmax, 1, MPI_INT64_T, MPI_MAX, comm));
+  PetscCheck(nmin == nmax, comm, PETSC_ERR_ARG_WRONG, "%s: ranks disagree on the global particle count (%lld .. %lld)",
+             what.c_str(), (long long)nmin, (long long)nmax);
   const int w = in.width, rw = in.record_width;
   int widths[2] = {w, rw}, wmax[2], wmin[2];
   PetscCallMPI(MPI_Allreduce(widths, wmax, 2, MPI_INT, MPI_MAX, comm));
