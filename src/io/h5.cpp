@@ -301,6 +301,7 @@ std::string read_string(hid_t a, std::string *out) {
   if (H5Tis_variable_str(type.get()) > 0) {
     Id mem(H5Tcopy(H5T_C_S1));
     H5Tset_size(mem.get(), H5T_VARIABLE);
+    H5Tset_cset(mem.get(), H5Tget_cset(type.get())); // ASCII or UTF-8 (h5py): HDF5 does not convert between them
     char *s = nullptr;
     if (H5Aread(a, mem.get(), &s) < 0) return "cannot be read (" + error_stack() + ")";
     *out = s ? s : "";
@@ -312,6 +313,7 @@ std::string read_string(hid_t a, std::string *out) {
   Id mem(H5Tcopy(H5T_C_S1));
   H5Tset_size(mem.get(), size);
   H5Tset_strpad(mem.get(), H5Tget_strpad(type.get()));
+  H5Tset_cset(mem.get(), H5Tget_cset(type.get()));
   if (H5Aread(a, mem.get(), buf.data()) < 0) return "cannot be read (" + error_stack() + ")";
   *out = std::string(buf.data(), strnlen(buf.data(), size));
   return "";

@@ -9,6 +9,7 @@
 #include "fluidbed/io/snapshot_reader.hpp"
 #include "test_util.hpp"
 
+#include <hdf5.h>
 #include <petscdmda.h>
 #include <unistd.h>
 
@@ -389,4 +390,38 @@ TEST(GasFields, AVecWithTheWrongLayoutIsNamed) {
   ierr = expect_petsc_error([&] { return write_snapshot(PETSC_COMM_WORLD, path, 0.0, 0, s.view(10), nullptr, {}); });
   EXPECT_NE(ierr, 0);
   EXPECT_NE(last_error_message().find("no geometry"), std::string::npos) << last_error_message();
+}
+
+TEST(Parameters, VariableLengthStringsAsWrittenByH5pyAreRead) {
+  TempDir tmp;
+  fb::Box box;
+  box.hi = {1, 1, 1};
+  Scatter s = scatter(8, 2);
+  const std::string path = tmp.path + "/snap_000000.h5";
+  ASSERT_EQ(write_snapshot(PETSC_COMM_WORLD, path, 0.5, 5, s.view(8), nullptr, {{"a", "fixed"}}, &box), 0);
+  MPI_Barrier(PETSC_COMM_WORLD);
+  if (comm_rank() == 0) { // what h5py does for a str attribute: a variable-length UTF-8 string
+    hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    hid_t g = H5Gopen2(f, "/parameters", H5P_DEFAULT);
+    hid_t t = H5Tcopy(H5T_C_S1);
+    H5Tset_size(t, H5T_VARIABLE);
+    H5Tset_cset(t, H5T_CSET_UTF8);
+    hid_t sp = H5Screate(H5S_SCALAR);
+    hid_t a = H5Acreate2(g, "gas_pressure", t, sp, H5P_DEFAULT, H5P_DEFAULT);
+    const char *v = "1.6e6";
+    H5Awrite(a, t, &v);
+    H5Aclose(a), H5Sclose(sp), H5Tclose(t), H5Gclose(g), H5Fclose(f);
+  }
+  MPI_Barrier(PETSC_COMM_WORLD);
+  SnapshotReader r;
+  ASSERT_EQ(r.open(PETSC_COMM_WORLD, path), 0);
+  std::string v;
+  EXPECT_TRUE(r.info().parameter("gas_pressure", &v));
+  EXPECT_EQ(v, "1.6e6");
+  EXPECT_TRUE(r.info().parameter("a", &v));
+  EXPECT_EQ(v, "fixed");
+  EXPECT_FALSE(r.info().parameter("nope", &v));
+  EXPECT_EQ(r.info().grid_cells, (std::array<int, 3>{0, 0, 0}));
+  EXPECT_FALSE(r.info().has_porosity);
+  EXPECT_EQ(r.close(), 0);
 }
