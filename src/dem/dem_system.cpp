@@ -1,9 +1,10 @@
 #include "fluidbed/dem/dem_system.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
-#include "fluidbed/parallel/id_check.hpp"
+#include "fluidbed/io/redistribute.hpp"
 
 namespace fb {
 
@@ -14,6 +15,7 @@ void DemSystem::declare(Params &P) {
   P.real("dem_skin", "m", "Verlet-list skin: lists are rebuilt when a particle has moved half of it", 1.0e-4,
          Range::positive());
   P.flag("dem_walls", "Contacts with the six walls of the box (false: particles must stay away from them)", true);
+  P.flag("dem_frozen", "Hold the particles fixed where they are inserted (packed-bed studies: no DEM work)", false);
 }
 
 PetscErrorCode DemSystem::setup(MPI_Comm comm, const Params &P, const Grid &grid, double flow_step) {
@@ -31,6 +33,7 @@ PetscErrorCode DemSystem::setup(MPI_Comm comm, const Params &P, const Grid &grid
   cutoff_ = cm_.d + skin_;
   gravity_[2] = -P.get_real("domain_gravity");
   walls_ = P.get_flag("dem_walls");
+  frozen_ = P.get_flag("dem_frozen");
   PetscCall(map_.create_from_grid(grid, cutoff_));
   PetscCall(exchange_.setup(comm, &map_, cutoff_));
   nl_.configure(box_, cutoff_);
@@ -202,7 +205,7 @@ PetscErrorCode DemSystem::check_ids(const char *when) const {
   ids.reserve(P_.n_owned);
   for (size_t i = 0; i < P_.n_local; ++i)
     if (P_.owned[i]) ids.push_back(P_.id[i]);
-  PetscCall(check_particle_ids(comm_, n_global_, (int64_t)ids.size(), ids.data(), when));
+  PetscCall(io::check_particle_ids(comm_, n_global_, (int64_t)ids.size(), ids.data(), std::string("particle bookkeeping ") + when));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -244,6 +247,72 @@ PetscErrorCode DemSystem::stats(DemStats *s) const {
   s->owned_min = -gc[1];
   s->ghosts = gc[0];
   s->rebuilds = rebuilds_;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace fb
+
+namespace fb {
+
+PetscErrorCode DemSystem::save_state(std::vector<int64_t> &ids, std::vector<double> &rows,
+                                     std::vector<int64_t> &rec_count, std::vector<double> &recs) {
+  PetscFunctionBeginUser;
+  nl_.save_history(P_, records_); // the springs of the current lists as per-particle records
+  const int W = state_width(), nf = (int)P_.fluid.size();
+  ids.clear(), rows.clear(), rec_count.clear(), recs.clear();
+  for (size_t i = 0; i < P_.n_local; ++i) {
+    if (!P_.owned[i]) continue;
+    ids.push_back(P_.id[i]);
+    for (const auto *a : {&P_.x, &P_.v, &P_.w, &P_.f, &P_.t, &P_.x_ref})
+      for (int c = 0; c < 3; ++c) rows.push_back((*a)[c][i]);
+    for (int c = 0; c < 9; ++c) rows.push_back(P_.wall_xi[9 * i + c]);
+    for (int c = 0; c < nf; ++c) rows.push_back(P_.fluid[c][i]);
+    rec_count.push_back(P_.rec_count[i]);
+    for (int32_t r = P_.rec_begin[i]; r < P_.rec_begin[i] + P_.rec_count[i]; ++r) {
+      recs.push_back(std::bit_cast<double>(records_.partner[r]));
+      for (int c = 0; c < 3; ++c) recs.push_back(records_.xi[3 * (size_t)r + c]);
+    }
+  }
+  (void)W;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode DemSystem::load_state(int64_t n_global, int64_t n, const int64_t *ids, const double *rows,
+                                     const int64_t *rec_count, const double *recs) {
+  PetscFunctionBeginUser;
+  const int W = state_width(), nf = (int)P_.fluid.size();
+  n_global_ = n_global;
+  P_.resize(0);
+  P_.reserve(n + n / 4 + 64);
+  P_.resize(n);
+  records_.clear();
+  size_t q = 0;
+  for (int64_t i = 0; i < n; ++i) {
+    const double *r = rows + (size_t)i * W;
+    P_.id[i] = ids[i];
+    int k = 0;
+    for (auto *a : {&P_.x, &P_.v, &P_.w, &P_.f, &P_.t, &P_.x_ref})
+      for (int c = 0; c < 3; ++c) (*a)[c][i] = r[k++];
+    for (int c = 0; c < 9; ++c) P_.wall_xi[9 * i + c] = r[k++];
+    for (int c = 0; c < nf; ++c) P_.fluid[c][i] = r[k++];
+    for (int c = 0; c < 3; ++c) P_.f_prev[c][i] = P_.t_prev[c][i] = 0.0;
+    P_.owned[i] = 1;
+    P_.rec_begin[i] = (int32_t)records_.size();
+    P_.rec_count[i] = (int32_t)rec_count[i];
+    for (int64_t m = 0; m < rec_count[i]; ++m, q += kRecordWidth)
+      records_.push(std::bit_cast<int64_t>(recs[q]), recs + q + 1);
+  }
+  P_.n_owned = (size_t)n;
+  // migrate to the owners of x_ref, ghost, sort and list as at the rebuild the state was taken after; the
+  // lists take the springs from the records (no save_history from the empty old lists)
+  nl_.offset.clear();
+  PetscCall(exchange_.migrate(P_, records_));
+  PetscCall(exchange_.exchange_ghosts(P_));
+  nl_.sort(P_, new_of_old_);
+  exchange_.renumber(new_of_old_);
+  nl_.build(P_);
+  nl_.restore_history(P_, records_);
+  PetscCall(check_ids("after loading a checkpoint"));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -69,8 +69,20 @@ public:
   long rebuilds() const { return rebuilds_; }
   const ForceTally &tally() const { return tally_; }
   MPI_Comm comm() const { return comm_; }
+  bool frozen() const { return frozen_; } // dem_frozen: the time loop skips the DEM
   const double *gravity() const { return gravity_; }
   PetscErrorCode remap(const std::vector<int> &owners); // new block -> rank map; migrates at once
+
+  // Checkpoint state of the owned particles (between steps): per particle a row of state_width() doubles
+  // (x, v, w, f, t, x_ref, wall springs, held fluid data) and its contact records (partner id, spring) as seen
+  // from it. load_state() takes any such set (e.g. an id range read from a file), sends every particle to its
+  // owner and rebuilds the lists from x_ref: the run continues bit for bit on the same rank count.
+  int state_width() const { return 27 + (int)P_.fluid.size(); }
+  PetscErrorCode save_state(std::vector<int64_t> &ids, std::vector<double> &rows, std::vector<int64_t> &rec_count,
+                            std::vector<double> &recs);
+  PetscErrorCode load_state(int64_t n_global, int64_t n, const int64_t *ids, const double *rows,
+                            const int64_t *rec_count, const double *recs);
+  static constexpr int kRecordWidth = 4; // partner id (as a double-width integer), spring[3]
 
 private:
   MPI_Comm comm_ = MPI_COMM_NULL;
@@ -87,7 +99,7 @@ private:
   double dt_ = 0, skin_ = 0, cutoff_ = 0;
   int n_sub_ = 1;
   double gravity_[3] = {0, 0, 0};
-  bool walls_ = true;
+  bool walls_ = true, frozen_ = false;
   int64_t n_global_ = 0;
   long rebuilds_ = 0;
 };

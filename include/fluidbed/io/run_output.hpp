@@ -1,0 +1,71 @@
+#pragma once
+// What a run leaves on disk: snapshots (parallel HDF5 + XDMF, snapshot.hpp) at output_interval, checkpoints at
+// checkpoint_interval, at the end, and when the batch system asks (SIGTERM, SIGUSR1, SIGINT), and the restart
+// from a checkpoint. The time loop calls after_step() once per macro step; nothing else here touches the loop.
+//
+// Checkpoint (format "fluidbed-checkpoint-1", docs/output.md): particles in id order with every per-particle
+// state the run needs (x, v, w, f, t, x_ref, wall springs, held gas data) and their contact history as ragged
+// records; the gas state (u on the faces, p, eps, eps of the step before); time, steps and the case. It is
+// written to a temporary name and renamed, and DIR/checkpoint.latest (also renamed into place) names the newest
+// complete one, so a kill during the write never destroys the last good checkpoint.
+#include <csignal>
+#include <string>
+
+#include "fluidbed/coupling/coupling.hpp"
+#include "fluidbed/dem/dem_system.hpp"
+#include "fluidbed/gas/gas_solver.hpp"
+#include "fluidbed/io/snapshot.hpp"
+
+namespace fb::io {
+
+inline constexpr const char *kCheckpointFormat = "fluidbed-checkpoint-1";
+
+struct RunClock {
+  double t = 0;       // simulated time [s]
+  long dem_steps = 0; // DEM steps done
+  long macro = 0;     // macro steps done (flow steps, or DEM steps in a granular scene)
+};
+
+class RunOutput {
+public:
+  static void declare(Params &P);
+  // gas may be null (granular scene). Prints the output plan (sizes, disk) and installs the signal handlers.
+  PetscErrorCode setup(MPI_Comm comm, const Params &P, const Grid &grid, DemSystem &dem, gas::GasSolver *gas,
+                       double macro_dt, long n_macro);
+  // -restart PATH (a checkpoint file, or a directory holding checkpoint.latest): loads it and sets the clock.
+  // Returns false in *restarted when no restart was asked for.
+  PetscErrorCode restart(RunClock *clock, bool *restarted);
+  // A new run's first snapshot (t = 0), when snapshots are on.
+  PetscErrorCode start(const RunClock &clock) { return snap_every_ > 0 ? write_snapshot(clock) : PETSC_SUCCESS; }
+  // After every macro step: a snapshot or checkpoint when due; on a signal a checkpoint and *stop = true.
+  PetscErrorCode after_step(const RunClock &clock, bool *stop);
+  // At the end of the run: the final checkpoint (and snapshot, if output is on and the last was not at t).
+  PetscErrorCode finish(const RunClock &clock);
+
+  PetscErrorCode write_checkpoint(const RunClock &clock, std::string *path = nullptr);
+  PetscErrorCode write_snapshot(const RunClock &clock);
+  const std::string &dir() const { return dir_; }
+  // The signal that asked the run to stop (0: none), set asynchronously by the handler.
+  static volatile std::sig_atomic_t signal_received;
+
+private:
+  PetscErrorCode gas_view(GasView *v);
+  MPI_Comm comm_ = MPI_COMM_NULL;
+  const Params *P_ = nullptr;
+  const Grid *grid_ = nullptr;
+  DemSystem *dem_ = nullptr;
+  gas::GasSolver *gas_ = nullptr;
+  SnapshotSeries series_;
+  std::string dir_, restart_;
+  long snap_every_ = 0, ckpt_every_ = 0; // in macro steps (0: never)
+  int keep_ = 2;
+  bool gas_fields_ = true, final_checkpoint_ = true;
+  long last_snapshot_macro_ = -1;
+  Vec ucc_ = nullptr; // cell-centred gas velocity for snapshots
+  std::vector<std::string> written_checkpoints_;
+  // scratch for the particle views and checkpoint payloads (kept: no reallocation at every output)
+  std::vector<int64_t> ids_, rec_count_;
+  std::vector<double> xs_[3], vs_[3], ws_[3], rows_, recs_;
+};
+
+} // namespace fb::io

@@ -1,0 +1,344 @@
+#include "fluidbed/io/run_output.hpp"
+
+#include <sys/stat.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "fluidbed/io/h5.hpp"
+#include "fluidbed/io/redistribute.hpp"
+
+namespace fb::io {
+
+volatile std::sig_atomic_t RunOutput::signal_received = 0;
+
+namespace {
+extern "C" void on_stop_signal(int sig) { RunOutput::signal_received = sig; }
+
+const char *signal_name(int s) {
+  switch (s) {
+  case SIGTERM: return "SIGTERM";
+  case SIGUSR1: return "SIGUSR1";
+  case SIGINT: return "SIGINT";
+  default: return "a signal";
+  }
+}
+
+bool is_directory(const std::string &p) {
+  struct stat st;
+  return stat(p.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+std::string checkpoint_name(long macro) {
+  char b[64];
+  std::snprintf(b, sizeof b, "checkpoint_%09ld.h5", macro);
+  return b;
+}
+
+// The owned box of a DMDA in (z, y, x) order, and its global size.
+PetscErrorCode dmda_box(DM dm, h5::Box3 *global, h5::Box3 *lo, h5::Box3 *count) {
+  PetscFunctionBeginUser;
+  PetscInt M, N, P, xs, ys, zs, xm, ym, zm;
+  PetscCall(DMDAGetInfo(dm, nullptr, &M, &N, &P, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr,
+                        nullptr, nullptr));
+  PetscCall(DMDAGetCorners(dm, &xs, &ys, &zs, &xm, &ym, &zm));
+  *global = {(hsize_t)P, (hsize_t)N, (hsize_t)M};
+  *lo = {(hsize_t)zs, (hsize_t)ys, (hsize_t)xs};
+  *count = {(hsize_t)zm, (hsize_t)ym, (hsize_t)xm};
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode write_field(const h5::File &f, const std::string &name, DM dm, int dof, Vec v) {
+  PetscFunctionBeginUser;
+  h5::Box3 g, lo, cnt;
+  PetscCall(dmda_box(dm, &g, &lo, &cnt));
+  const PetscScalar *a;
+  PetscCall(VecGetArrayRead(v, &a));
+  PetscCall(h5::write_block(f, name, g, dof, lo, cnt, a));
+  PetscCall(VecRestoreArrayRead(v, &a));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode read_field(const h5::File &f, const std::string &name, DM dm, int dof, Vec v) {
+  PetscFunctionBeginUser;
+  h5::Box3 g, lo, cnt;
+  PetscCall(dmda_box(dm, &g, &lo, &cnt));
+  PetscScalar *a;
+  PetscCall(VecGetArray(v, &a));
+  PetscCall(h5::read_block(f, name, g, dof, lo, cnt, a));
+  PetscCall(VecRestoreArray(v, &a));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+} // namespace
+
+void RunOutput::declare(Params &P) {
+  P.text("output_dir", "path", "Directory for snapshots and checkpoints ('': out/<case_name>)", std::string(""));
+  P.real("output_interval", "s", "Simulated time between snapshots (0: no snapshots)", 0.0, Range::nonnegative());
+  P.flag("output_gas", "Write the gas fields (porosity, pressure, velocity) into the snapshots", true);
+  P.real("checkpoint_interval", "s", "Simulated time between checkpoints (0: only at the end and on a signal)", 0.0,
+         Range::nonnegative());
+  P.integer("checkpoint_keep", "-", "Checkpoints kept on disk (older ones are removed)", 2, Range::at_least(1));
+  P.flag("checkpoint_at_end", "Write a checkpoint when the run ends", true);
+  P.text("restart", "path", "Continue from a checkpoint file, or from the newest one in a directory", std::string(""));
+}
+
+PetscErrorCode RunOutput::setup(MPI_Comm comm, const Params &P, const Grid &grid, DemSystem &dem,
+                                gas::GasSolver *gas, double macro_dt, long n_macro) {
+  PetscFunctionBeginUser;
+  comm_ = comm, P_ = &P, grid_ = &grid, dem_ = &dem, gas_ = gas;
+  dir_ = P.get_text("output_dir").empty() ? "out/" + P.get_text("case_name") : P.get_text("output_dir");
+  restart_ = P.get_text("restart");
+  keep_ = (int)P.get_int("checkpoint_keep");
+  gas_fields_ = gas && P.get_flag("output_gas");
+  final_checkpoint_ = P.get_flag("checkpoint_at_end");
+  auto every = [&](double interval) {
+    return interval > 0 ? std::max<long>(1, std::lround(interval / macro_dt)) : 0L;
+  };
+  snap_every_ = every(P.get_real("output_interval"));
+  ckpt_every_ = every(P.get_real("checkpoint_interval"));
+  if (gas && ckpt_every_ > 0) {
+    // on the gas solver's preconditioner schedule a restart continues bit for bit (gas_solver.hpp, resume())
+    const long amg = P.get_int("gas_amg_rebuild_interval");
+    ckpt_every_ = (ckpt_every_ + amg - 1) / amg * amg;
+  }
+  PetscMPIInt rank;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  PetscErrorCode mk = rank == 0 ? make_directories(dir_) : PETSC_SUCCESS;
+  int ok = mk == PETSC_SUCCESS, all_ok;
+  PetscCallMPI(MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, comm));
+  PetscCheck(all_ok, comm, PETSC_ERR_FILE_OPEN, "cannot create the output directory '%s': choose another with -output_dir",
+             dir_.c_str());
+  if (snap_every_ > 0) {
+    PetscCall(series_.open(comm, dir_));
+    const long n_snap = n_macro / snap_every_ + 1;
+    const uint64_t bytes = estimate_snapshot_bytes(dem.n_global(), grid.n, gas_fields_, gas_fields_, gas_fields_,
+                                                   P.values_as_text().size());
+    DiskSpace ds;
+    PetscCall(check_disk_space(comm, dir_, bytes, n_snap, &ds));
+    PetscCall(PetscPrintf(comm, "  output: a snapshot every %.4g s (%ld macro steps) in %s/; %s\n",
+                          snap_every_ * macro_dt, snap_every_, dir_.c_str(), ds.message.c_str()));
+    if (!ds.enough)
+      PetscCall(PetscPrintf(comm, "  WARNING: the planned snapshots do not fit on the disk of %s: raise "
+                                  "output_interval or free space\n",
+                            dir_.c_str()));
+  } else PetscCall(PetscPrintf(comm, "  output: no snapshots (output_interval 0)\n"));
+  PetscCall(PetscPrintf(comm, "  checkpoints in %s/: %s%s; SIGTERM/SIGUSR1/SIGINT write one and stop cleanly\n",
+                        dir_.c_str(),
+                        ckpt_every_ ? ("every " + std::to_string(ckpt_every_ * macro_dt) + " s").c_str() : "none periodic",
+                        final_checkpoint_ ? ", one at the end" : ""));
+  if (gas_fields_) PetscCall(gas->create_cell_velocity(&ucc_));
+  std::signal(SIGTERM, on_stop_signal);
+  std::signal(SIGUSR1, on_stop_signal);
+  std::signal(SIGINT, on_stop_signal);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode RunOutput::gas_view(GasView *v) {
+  PetscFunctionBeginUser;
+  v->grid = grid_;
+  v->porosity = gas_->porosity();
+  v->pressure = gas_->pressure();
+  PetscCall(gas_->cell_centred_velocity(ucc_));
+  v->velocity_cc = ucc_;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode RunOutput::write_snapshot(const RunClock &clock) {
+  PetscFunctionBeginUser;
+  const ParticleStore &S = dem_->particles();
+  ids_.clear();
+  for (int c = 0; c < 3; ++c) xs_[c].clear(), vs_[c].clear(), ws_[c].clear();
+  for (size_t i = 0; i < S.n_local; ++i) {
+    if (!S.owned[i]) continue;
+    ids_.push_back(S.id[i]);
+    for (int c = 0; c < 3; ++c) xs_[c].push_back(S.x[c][i]), vs_[c].push_back(S.v[c][i]), ws_[c].push_back(S.w[c][i]);
+  }
+  ParticleView pv;
+  pv.n_global = dem_->n_global();
+  pv.n_local = (int64_t)ids_.size();
+  pv.id = ids_.data();
+  for (int c = 0; c < 3; ++c) pv.x[c] = xs_[c].data(), pv.v[c] = vs_[c].data(), pv.w[c] = ws_[c].data();
+  GasView gv;
+  if (gas_fields_) PetscCall(gas_view(&gv));
+  const Box box = grid_->box();
+  PetscCall(series_.write(clock.t, clock.dem_steps, pv, gas_fields_ ? &gv : nullptr, P_->values_as_text(), nullptr,
+                          &box));
+  last_snapshot_macro_ = clock.macro;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode RunOutput::write_checkpoint(const RunClock &clock, std::string *out_path) {
+  PetscFunctionBeginUser;
+  const std::string name = checkpoint_name(clock.macro), path = dir_ + "/" + name, tmp = path + ".part";
+  PetscCall(dem_->save_state(ids_, rows_, rec_count_, recs_));
+  const int W = dem_->state_width();
+  PayloadIn in;
+  in.n_local = (int64_t)ids_.size();
+  in.id = ids_.data();
+  in.width = W;
+  in.rows = rows_.data();
+  in.record_width = DemSystem::kRecordWidth;
+  in.record_count = rec_count_.data();
+  in.records = recs_.data();
+  PayloadOut out;
+  const int64_t N = dem_->n_global();
+  PetscCall(redistribute_by_id(comm_, N, in, &out, "checkpoint at step " + std::to_string(clock.dem_steps)));
+  PetscMPIInt size, rank;
+  PetscCallMPI(MPI_Comm_size(comm_, &size));
+  PetscCallMPI(MPI_Comm_rank(comm_, &rank));
+  {
+    h5::File f;
+    PetscCall(f.create(comm_, tmp));
+    PetscCall(h5::write_attribute(f, "/", "format", std::string(kCheckpointFormat)));
+    PetscCall(h5::write_attribute(f, "/", "time", &clock.t, 1));
+    const int64_t ints[5] = {clock.dem_steps, clock.macro, N, (int64_t)size, (int64_t)W};
+    PetscCall(h5::write_attribute(f, "/", "dem_steps", &ints[0], 1));
+    PetscCall(h5::write_attribute(f, "/", "macro_steps", &ints[1], 1));
+    PetscCall(h5::write_attribute(f, "/", "n_particles", &ints[2], 1));
+    PetscCall(h5::write_attribute(f, "/", "n_ranks", &ints[3], 1));
+    PetscCall(h5::write_attribute(f, "/", "state_width", &ints[4], 1));
+    PetscCall(h5::create_group(f, "/parameters"));
+    for (const auto &kv : P_->values_as_text()) PetscCall(h5::write_attribute(f, "/parameters", kv.first, kv.second));
+    PetscCall(h5::create_group(f, "/particles"));
+    PetscCall(h5::write_rows(f, "/particles/state", N, W, out.range.begin, out.range.size(), out.rows.data()));
+    PetscCall(h5::write_ragged(f, "/particles/contacts", N, out.range.begin, out.range.size(), out.record_count.data(),
+                               DemSystem::kRecordWidth, out.records.data()));
+    if (gas_) {
+      PetscCall(h5::create_group(f, "/gas"));
+      const int64_t gsteps = gas_->steps_done();
+      PetscCall(h5::write_attribute(f, "/gas", "steps_done", &gsteps, 1));
+      PetscCall(write_field(f, "/gas/porosity", gas_->cell_dm(), 1, gas_->porosity()));
+      PetscCall(write_field(f, "/gas/porosity_old", gas_->cell_dm(), 1, gas_->porosity_old()));
+      PetscCall(write_field(f, "/gas/pressure", gas_->cell_dm(), 1, gas_->pressure()));
+      PetscCall(write_field(f, "/gas/face_velocity", gas_->face_dm(), 3, gas_->velocity()));
+    }
+    PetscCall(f.close());
+  }
+  // publish: rename the complete file, then point checkpoint.latest at it (also by rename), then prune
+  int ok = 1;
+  if (rank == 0) {
+    ok = std::rename(tmp.c_str(), path.c_str()) == 0;
+    if (ok) {
+      const std::string latest = dir_ + "/checkpoint.latest";
+      std::ofstream(latest + ".tmp") << name << "\n";
+      ok = std::rename((latest + ".tmp").c_str(), latest.c_str()) == 0;
+    }
+  }
+  PetscCallMPI(MPI_Bcast(&ok, 1, MPI_INT, 0, comm_));
+  PetscCheck(ok, comm_, PETSC_ERR_FILE_WRITE, "cannot rename the checkpoint %s into place (disk full? permissions?)",
+             tmp.c_str());
+  if (written_checkpoints_.empty() || written_checkpoints_.back() != path) written_checkpoints_.push_back(path);
+  while ((int)written_checkpoints_.size() > keep_) {
+    if (rank == 0) std::remove(written_checkpoints_.front().c_str());
+    written_checkpoints_.erase(written_checkpoints_.begin());
+  }
+  PetscCall(PetscPrintf(comm_, "checkpoint: %s (t = %.6f s, step %ld)\n", path.c_str(), clock.t, clock.dem_steps));
+  if (out_path) *out_path = path;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode RunOutput::after_step(const RunClock &clock, bool *stop) {
+  PetscFunctionBeginUser;
+  *stop = false;
+  if (snap_every_ > 0 && clock.macro % snap_every_ == 0) PetscCall(write_snapshot(clock));
+  if (ckpt_every_ > 0 && clock.macro % ckpt_every_ == 0) PetscCall(write_checkpoint(clock));
+  // signals arrive per rank: agree (cheaply, every 8 macro steps) so that all ranks stop at the same step
+  if (clock.macro % 8 == 0) {
+    int mine = (int)signal_received, any = 0;
+    PetscCallMPI(MPI_Allreduce(&mine, &any, 1, MPI_INT, MPI_MAX, comm_));
+    if (any) {
+      PetscCall(PetscPrintf(comm_, "received %s at t = %.6f s: writing a checkpoint and stopping\n", signal_name(any),
+                            clock.t));
+      if (snap_every_ > 0 && last_snapshot_macro_ != clock.macro) PetscCall(write_snapshot(clock));
+      std::string path;
+      PetscCall(write_checkpoint(clock, &path));
+      PetscCall(PetscPrintf(comm_, "stopped cleanly; continue with: -restart %s\n", dir_.c_str()));
+      *stop = true;
+    }
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode RunOutput::finish(const RunClock &clock) {
+  PetscFunctionBeginUser;
+  if (snap_every_ > 0 && last_snapshot_macro_ != clock.macro) PetscCall(write_snapshot(clock));
+  if (final_checkpoint_ && !(ckpt_every_ > 0 && clock.macro % ckpt_every_ == 0)) PetscCall(write_checkpoint(clock));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
+  PetscFunctionBeginUser;
+  *restarted = false;
+  if (restart_.empty()) PetscFunctionReturn(PETSC_SUCCESS);
+  std::string path = restart_;
+  PetscMPIInt rank, size;
+  PetscCallMPI(MPI_Comm_rank(comm_, &rank));
+  PetscCallMPI(MPI_Comm_size(comm_, &size));
+  if (is_directory(path)) {
+    char name[4096] = {0};
+    int found = 0;
+    if (rank == 0) {
+      std::ifstream in(path + "/checkpoint.latest");
+      std::string s;
+      if (in >> s) found = 1, std::snprintf(name, sizeof name, "%s", s.c_str());
+    }
+    PetscCallMPI(MPI_Bcast(&found, 1, MPI_INT, 0, comm_));
+    PetscCallMPI(MPI_Bcast(name, sizeof name, MPI_CHAR, 0, comm_));
+    PetscCheck(found, comm_, PETSC_ERR_FILE_OPEN,
+               "restart: %s is a directory without checkpoint.latest; give a checkpoint file with -restart FILE",
+               path.c_str());
+    path += std::string("/") + name;
+  }
+  h5::File f;
+  PetscCall(f.open_read(comm_, path));
+  std::string format;
+  PetscCall(h5::read_attribute(f, "/", "format", &format));
+  PetscCheck(format == kCheckpointFormat, comm_, PETSC_ERR_FILE_UNEXPECTED,
+             "restart: %s is not a fluidbed checkpoint (format '%s', expected '%s')", path.c_str(), format.c_str(),
+             kCheckpointFormat);
+  int64_t steps, macro, N, ranks, W;
+  PetscCall(h5::read_attribute(f, "/", "time", &clock->t, 1));
+  PetscCall(h5::read_attribute(f, "/", "dem_steps", &steps, 1));
+  PetscCall(h5::read_attribute(f, "/", "macro_steps", &macro, 1));
+  PetscCall(h5::read_attribute(f, "/", "n_particles", &N, 1));
+  PetscCall(h5::read_attribute(f, "/", "n_ranks", &ranks, 1));
+  PetscCall(h5::read_attribute(f, "/", "state_width", &W, 1));
+  PetscCheck(W == dem_->state_width(), comm_, PETSC_ERR_FILE_UNEXPECTED,
+             "restart: %s holds %lld values per particle, this run needs %d (a checkpoint %s gas data into a run "
+             "%s gas: match gas_enabled)",
+             path.c_str(), (long long)W, dem_->state_width(), W > 27 ? "with" : "without",
+             dem_->state_width() > 27 ? "with" : "without");
+  PetscCheck((bool)gas_ == h5::link_exists(f, "/gas"), comm_, PETSC_ERR_FILE_UNEXPECTED,
+             "restart: %s %s gas fields but this run has gas_enabled %s", path.c_str(),
+             gas_ ? "has no" : "has", gas_ ? "true" : "false");
+  clock->dem_steps = steps, clock->macro = macro;
+  const IdRange range = id_range(N, rank, size);
+  rows_.resize((size_t)range.size() * W);
+  PetscCall(h5::read_rows(f, "/particles/state", (int)W, range.begin, range.size(), rows_.data()));
+  std::vector<int64_t> counts;
+  PetscCall(h5::read_ragged(f, "/particles/contacts", range.begin, range.size(), DemSystem::kRecordWidth, &counts,
+                            &recs_));
+  ids_.resize(range.size());
+  for (int64_t k = 0; k < range.size(); ++k) ids_[k] = range.begin + k;
+  PetscCall(dem_->load_state(N, range.size(), ids_.data(), rows_.data(), counts.data(), recs_.data()));
+  if (gas_) {
+    int64_t gsteps;
+    PetscCall(h5::read_attribute(f, "/gas", "steps_done", &gsteps, 1));
+    PetscCall(read_field(f, "/gas/porosity", gas_->cell_dm(), 1, gas_->porosity()));
+    PetscCall(read_field(f, "/gas/porosity_old", gas_->cell_dm(), 1, gas_->porosity_old()));
+    PetscCall(read_field(f, "/gas/pressure", gas_->cell_dm(), 1, gas_->pressure()));
+    PetscCall(read_field(f, "/gas/face_velocity", gas_->face_dm(), 3, gas_->velocity()));
+    gas_->resume(gsteps);
+  }
+  PetscCall(f.close());
+  if (snap_every_ > 0) PetscCall(series_.open(comm_, dir_, clock->macro / snap_every_ + 1));
+  PetscCall(PetscPrintf(comm_, "restart: %s at t = %.6f s, step %lld (written on %lld ranks, read on %d%s)\n",
+                        path.c_str(), clock->t, (long long)steps, (long long)ranks, (int)size,
+                        ranks == size ? ": continues bit for bit" : ": continues to round-off"));
+  *restarted = true;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace fb::io

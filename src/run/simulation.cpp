@@ -1,0 +1,220 @@
+// The whole run, top to bottom: read the case, set up the grid, the DEM, the gas and the output, then the time
+// loop. Physics lives in the modules (include/fluidbed/...); here is only the order in which they are called.
+#include "fluidbed/run/simulation.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+#include "fluidbed/core/grid.hpp"
+#include "fluidbed/core/params.hpp"
+#include "fluidbed/core/progress.hpp"
+#include "fluidbed/coupling/coupling.hpp"
+#include "fluidbed/dem/dem_system.hpp"
+#include "fluidbed/gas/gas_solver.hpp"
+#include "fluidbed/io/run_output.hpp"
+
+namespace fb {
+
+namespace {
+void declare_run(Params &P) {
+  P.text("case_name", "-", "Name of the case (for output and logs)", std::string("fluidbed"));
+  P.real("run_time", "s", "Simulated time to run", 0.1, Range::positive());
+  P.real("run_progress_interval", "s", "Wall time between progress lines (0: none)", 5.0, Range::nonnegative());
+  P.real("run_average_start", "s", "Start of the time averages in the summary (bed pressure drop); 0: half the run",
+         0.0, Range::nonnegative());
+  P.integer("run_id_check_interval", "steps", "DEM steps between global particle count/id checks (Debug: every rebuild)",
+            10000, Range::at_least(1));
+}
+
+} // namespace
+
+PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const RunHooks *hooks, RunSummary *summary) {
+  PetscFunctionBeginUser;
+  PetscMPIInt size;
+  PetscCallMPI(MPI_Comm_size(comm, &size));
+
+  // ---- case ----
+  Params P;
+  declare_run(P);
+  Grid::declare(P);
+  DemSystem::declare(P);
+  gas::GasSolver::declare(P);
+  GasParticleCoupling::declare(P);
+  io::RunOutput::declare(P);
+  P.passthrough("case", "the case file itself (-case PATH)");
+  if (!case_file.empty()) PetscCall(P.load_case_file(comm, case_file));
+  PetscBool help = PETSC_FALSE;
+  PetscCall(PetscOptionsHasHelp(nullptr, &help));
+  PetscCall(P.read(comm));
+  if (help) PetscFunctionReturn(PETSC_SUCCESS);
+  PetscCheck(!case_file.empty() || P.is_set("bed_count") || P.is_set("bed_file") || P.is_set("restart"), comm,
+             PETSC_ERR_USER_INPUT,
+             "no case given: run 'fluidbed -case cases/demo.yaml' (or give the keys as options; -help lists them)");
+
+  // ---- set-up ----
+  const bool with_gas = P.get_flag("gas_enabled"); // a granular scene does not create the gas solver at all
+  Grid grid;
+  PetscCall(grid.create(comm, P));
+  DemSystem dem;
+  const double flow_dt = with_gas ? P.get_real("gas_flow_step") : 0.0;
+  PetscCall(dem.setup(comm, P, grid, flow_dt));
+  const bool restarting = !P.get_text("restart").empty();
+  if (!restarting) { // a new bed; a restart reads its particles from the checkpoint instead
+    std::vector<ParticleInit> initial;
+    PetscCall(BedInsertion::create(comm, P, dem.model(), grid.box(), initial));
+    PetscCall(dem.add_particles(initial));
+    PetscCall(dem.initialize());
+  }
+  gas::GasSolver gas;
+  GasParticleCoupling coupling;
+  if (with_gas) {
+    PetscCall(gas.setup(grid, P));
+    PetscCall(coupling.setup(P, grid, gas, dem));
+  }
+
+  // A macro step is one flow step with its DEM sub-steps, or one DEM step in a granular scene.
+  const int n_sub = with_gas ? dem.substeps() : 1;
+  const double macro_dt = n_sub * dem.dt();
+  const auto &cm = dem.model();
+  const double t_end = P.get_real("run_time");
+  const long n_macro = (long)std::ceil(t_end / macro_dt - 1e-9);
+  PetscCall(PetscPrintf(comm,
+                        "fluidbed %s | case '%s' (%s) | %d ranks, process grid %d x %d x %d\n"
+                        "  box %.4g x %.4g x %.4g m, gas grid %d x %d x %d, %d x %d x %d ownership blocks\n"
+                        "  %lld particles, d = %.4g m, rho = %.4g kg/m^3; k_n = %.4g N/m, e_n = %.3g, e_t = %.3g, mu = %.3g\n"
+                        "  t_c = %.4g s, DEM dt = %.4g s (%.3g steps per collision), %ld DEM steps to t = %.4g s\n",
+                        FLUIDBED_VERSION, P.get_text("case_name").c_str(),
+                        case_file.empty() ? "options only" : case_file.c_str(), size, grid.procs[0], grid.procs[1],
+                        grid.procs[2], grid.box().length(0), grid.box().length(1), grid.box().length(2), grid.n[0],
+                        grid.n[1], grid.n[2], dem.map().nb[0], dem.map().nb[1], dem.map().nb[2],
+                        (long long)dem.n_global(), cm.d, cm.rho, cm.pp.kn, cm.e_n, cm.e_t, cm.mu, cm.pp.t_contact,
+                        dem.dt(), cm.pp.t_contact / dem.dt(), n_macro * n_sub, t_end));
+  if (with_gas)
+    PetscCall(PetscPrintf(comm,
+                          "  gas: p = %.4g Pa, rho = %.4g kg/m^3, mu = %.3g Pa s, U = %.4g m/s, drag %s (%s), flow step "
+                          "%.3g s with %d DEM sub-steps, coupling %s\n",
+                          gas.operating_pressure(), gas.density(), gas.viscosity(), gas.inflow_velocity(),
+                          drag::law_name(gas.drag_law()), gas.implicit_drag() ? "implicit" : "explicit", flow_dt,
+                          n_sub, coupling.two_way() ? "two-way" : "one-way"));
+  else PetscCall(PetscPrintf(comm, "  granular scene: no gas phase (gas_enabled: false)\n"));
+
+  io::RunOutput output;
+  PetscCall(output.setup(comm, P, grid, dem, with_gas ? &gas : nullptr, macro_dt, n_macro));
+  io::RunClock clock;
+  bool restarted = false;
+  PetscCall(output.restart(&clock, &restarted));
+  if (!restarted) PetscCall(output.start(clock));
+
+  PetscLogStage stage_dem, stage_gas, stage_coupling, stage_output;
+  PetscCall(PetscLogStageRegister("DEM", &stage_dem));
+  PetscCall(PetscLogStageRegister("Gas", &stage_gas));
+  PetscCall(PetscLogStageRegister("Coupling", &stage_coupling));
+  PetscCall(PetscLogStageRegister("Output", &stage_output));
+
+  // ---- time loop ----
+  Progress progress(comm, P.get_real("run_progress_interval"), t_end - clock.t, (long)dem.n_global());
+  const long id_check = std::max<long>(1, P.get_int("run_id_check_interval") / n_sub);
+  const long macro0 = clock.macro, steps0 = clock.dem_steps;
+  long last_steps = steps0;
+  const double avg_start = P.get_real("run_average_start") > 0 ? P.get_real("run_average_start") : 0.5 * t_end;
+  double dp_sum = 0;
+  long dp_n = 0;
+  double last_wall = 0;
+  DemStats st;
+  for (long macro = macro0 + 1; macro <= n_macro; ++macro) {
+    if (with_gas) { // gas first, with the drag implicit; then the particles feel the new gas field
+      PetscCall(PetscLogStagePush(stage_coupling));
+      PetscCall(coupling.deposit());
+      PetscCall(PetscLogStagePop());
+      PetscCall(PetscLogStagePush(stage_gas));
+      PetscCall(gas.step(flow_dt));
+      PetscCall(PetscLogStagePop());
+      PetscCall(PetscLogStagePush(stage_coupling));
+      PetscCall(coupling.interpolate());
+      PetscCall(PetscLogStagePop());
+    }
+    PetscCall(PetscLogStagePush(stage_dem));
+    for (int sub = 0; sub < n_sub && !dem.frozen(); ++sub) {
+      dem.kick_drift();
+      PetscCall(dem.update_neighbours());
+      dem.compute_forces();
+      dem.kick();
+    }
+    PetscCall(PetscLogStagePop());
+    clock.dem_steps += n_sub;
+    clock.macro = macro;
+    clock.t = macro * macro_dt;
+    const double t = clock.t;
+    const long dem_steps = clock.dem_steps;
+
+    if (macro % id_check == 0) PetscCall(dem.check_ids("during the run"));
+    bool stop = false;
+    PetscCall(PetscLogStagePush(stage_output));
+    PetscCall(output.after_step(clock, &stop));
+    PetscCall(PetscLogStagePop());
+    if (with_gas && t > avg_start) dp_sum += coupling.bed_pressure_drop(), ++dp_n;
+    if (hooks && hooks->after_macro_step) hooks->after_macro_step(clock);
+    if (progress.due(macro)) {
+      PetscCall(dem.stats(&st));
+      const double now = progress.elapsed();
+      const double rate = dem.n_global() * (double)(dem_steps - last_steps) / std::max(1e-9, now - last_wall);
+      last_steps = dem_steps, last_wall = now;
+      std::string gas_part;
+      if (with_gas) {
+        char b[160];
+        std::snprintf(b, sizeof b, "  dp_bed %.4g Pa  eps %.3f..%.3f  ksp %d", coupling.bed_pressure_drop(),
+                      coupling.stats().eps_min, coupling.stats().eps_max, gas.last_stats().ksp_iterations);
+        gas_part = b;
+      }
+      PetscCall(PetscPrintf(comm,
+                            "step %8ld  t %.5f s (%5.1f %%)  %.3g particle-steps/s (%.3g /core)  contacts/particle "
+                            "%.2f  KE %.3e J%s  ETA %s\n",
+                            dem_steps, t, 100.0 * t / t_end, rate, rate / size,
+                            2.0 * st.pair_contacts / std::max<double>(1, st.n_global), st.ke_translational,
+                            gas_part.c_str(), progress.eta(t - macro0 * macro_dt).c_str()));
+    }
+    if (stop) break;
+  }
+  PetscCall(output.finish(clock));
+  const long n_steps = clock.dem_steps - steps0;
+  const double t = clock.t;
+
+  // ---- summary ----
+  PetscCall(dem.check_ids("at the end of the run"));
+  PetscCall(dem.stats(&st));
+  const double wall = progress.elapsed(), rate = progress.particle_steps_per_second(n_steps);
+  const double weight = dem.n_global() * cm.mass * std::fabs(dem.gravity()[2]);
+  const double area = grid.box().length(0) * grid.box().length(1);
+  const double buoyant = weight * (with_gas ? 1.0 - gas.density() / cm.rho : 1.0);
+  PetscCall(PetscPrintf(comm,
+                        "done: %ld steps, t = %.5f s in %s wall (%.3g particle-steps/s, %.3g per core)\n"
+                        "  particles %lld (owned per rank %ld..%ld, ghosts %ld), list rebuilds %ld\n"
+                        "  contacts per particle %.2f, wall contacts %ld, largest overlap %.2e d\n"
+                        "  kinetic energy %.3e J (rotation %.3e J), highest centre z = %.4g m\n"
+                        "  force on the floor %.5g N = %.4f x the bed weight N m g (%.5g N)\n",
+                        n_steps, t, format_duration(wall).c_str(), rate, rate / size, (long long)st.n_global,
+                        st.owned_min, st.owned_max, st.ghosts, st.rebuilds,
+                        2.0 * st.pair_contacts / std::max<double>(1, st.n_global), st.wall_contacts, st.max_overlap,
+                        st.ke_translational, st.ke_rotational, st.z_max, st.floor_force,
+                        weight > 0 ? st.floor_force / weight : 0.0, weight));
+  if (with_gas && dp_n > 0)
+    PetscCall(PetscPrintf(comm,
+                          "  bed pressure drop (mean over t > %.4g s) %.5g Pa; bed weight less buoyancy per area %.5g Pa "
+                          "(ratio %.4f); largest dp/p %.2e\n",
+                          avg_start, dp_sum / dp_n, buoyant / area, dp_sum / dp_n / (buoyant / area),
+                          gas.last_stats().dp_over_p));
+  if (summary) {
+    summary->clock = clock;
+    summary->dem = st;
+    summary->wall_seconds = wall;
+    summary->bed_pressure_drop = dp_n > 0 ? dp_sum / dp_n : 0.0;
+    summary->bed_weight_per_area = buoyant / area;
+    summary->output_dir = output.dir();
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+
+} // namespace fb
