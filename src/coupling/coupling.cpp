@@ -59,6 +59,7 @@ PetscErrorCode GasParticleCoupling::setup(const Params &P, const Grid &grid, gas
   gas_ = &gas;
   dem_ = &dem;
   two_way_ = P.get_choice("coupling_mode") == "two_way";
+  gravity_ = P.get_real("domain_gravity");
   eps_min_ = P.get_real("coupling_min_porosity");
   vcell_ = grid.h[0] * grid.h[1] * grid.h[2];
   vp_ = kPi / 6.0 * std::pow(dem.model().d, 3);
@@ -221,6 +222,11 @@ PetscErrorCode GasParticleCoupling::interpolate() {
       S.fluid[3 + comp][i] = -vp_ * g;
     }
   }
+  double pf[3] = {0, 0, 0};
+  for (size_t i = 0; i < S.n_local; ++i)
+    if (S.owned[i])
+      for (int c = 0; c < 3; ++c) pf[c] += S.fluid[3 + c][i];
+  PetscCallMPI(MPI_Allreduce(pf, stats_.pressure_on_particles, 3, MPI_DOUBLE, MPI_SUM, grid_->comm()));
   PetscCall(particle_drag(false));
   PetscCall(PetscLogEventEnd(ev_interp, 0, 0, 0, 0));
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -279,7 +285,9 @@ double GasParticleCoupling::bed_pressure_drop() const {
     VecRestoreArrayRead(gas_->pressure(), &p);
   }
   MPI_Allreduce(loc, glob, 2, MPI_DOUBLE, MPI_SUM, g.comm());
-  return glob[1] > 0 ? glob[0] / glob[1] : 0.0;
+  // less the gas's own hydrostatic head over the column, so that a bed at rest reads (W - buoyancy) / A
+  const double head = gas_->density() * gravity_ * g.box().length(2);
+  return glob[1] > 0 ? glob[0] / glob[1] - head : 0.0;
 }
 
 } // namespace fb

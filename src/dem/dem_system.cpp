@@ -211,7 +211,7 @@ PetscErrorCode DemSystem::check_ids(const char *when) const {
 
 PetscErrorCode DemSystem::stats(DemStats *s) const {
   PetscFunctionBeginUser;
-  double sum[10] = {0}, mx[4] = {0, 0, -1e300, 0};
+  double sum[14] = {0}, mx[4] = {0, 0, -1e300, 0};
   const double m = cm_.mass, I = cm_.inertia;
   for (size_t i = 0; i < P_.n_local; ++i) {
     if (!P_.owned[i]) continue;
@@ -221,14 +221,16 @@ PetscErrorCode DemSystem::stats(DemStats *s) const {
     sum[1] += 0.5 * I * w2;
     mx[1] = std::max(mx[1], std::sqrt(v2));
     mx[2] = std::max(mx[2], P_.x[2][i]);
+    for (int c = 0; c < 3; ++c) sum[10 + c] += P_.v[c][i];
+    sum[13] += P_.x[2][i];
   }
   for (int k = 0; k < 6; ++k) sum[2 + k] = tally_.wall_normal[k];
   sum[8] = (double)tally_.pair_contacts;
   sum[9] = (double)tally_.wall_contacts;
   mx[0] = tally_.max_overlap;
   mx[3] = (double)P_.n_owned;
-  double gs[10], gm[4];
-  PetscCallMPI(MPI_Allreduce(sum, gs, 10, MPI_DOUBLE, MPI_SUM, comm_));
+  double gs[14], gm[4];
+  PetscCallMPI(MPI_Allreduce(sum, gs, 14, MPI_DOUBLE, MPI_SUM, comm_));
   PetscCallMPI(MPI_Allreduce(mx, gm, 4, MPI_DOUBLE, MPI_MAX, comm_));
   long counts[2] = {(long)exchange_.n_ghosts(), -(long)P_.n_owned}, gc[2];
   PetscCallMPI(MPI_Allreduce(&counts[0], &gc[0], 1, MPI_LONG, MPI_SUM, comm_));
@@ -243,6 +245,8 @@ PetscErrorCode DemSystem::stats(DemStats *s) const {
   s->max_overlap = gm[0];
   s->max_speed = gm[1];
   s->z_max = gm[2];
+  for (int c = 0; c < 3; ++c) s->mean_velocity[c] = n_global_ ? gs[10 + c] / n_global_ : 0.0;
+  s->mean_z = n_global_ ? gs[13] / n_global_ : 0.0;
   s->owned_max = (long)gm[3];
   s->owned_min = -gc[1];
   s->ghosts = gc[0];

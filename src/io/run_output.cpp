@@ -2,6 +2,7 @@
 
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -305,25 +306,29 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
   PetscCall(h5::read_attribute(f, "/", "n_particles", &N, 1));
   PetscCall(h5::read_attribute(f, "/", "n_ranks", &ranks, 1));
   PetscCall(h5::read_attribute(f, "/", "state_width", &W, 1));
-  PetscCheck(W == dem_->state_width(), comm_, PETSC_ERR_FILE_UNEXPECTED,
-             "restart: %s holds %lld values per particle, this run needs %d (a checkpoint %s gas data into a run "
-             "%s gas: match gas_enabled)",
-             path.c_str(), (long long)W, dem_->state_width(), W > 27 ? "with" : "without",
-             dem_->state_width() > 27 ? "with" : "without");
-  PetscCheck((bool)gas_ == h5::link_exists(f, "/gas"), comm_, PETSC_ERR_FILE_UNEXPECTED,
-             "restart: %s %s gas fields but this run has gas_enabled %s", path.c_str(),
-             gas_ ? "has no" : "has", gas_ ? "true" : "false");
+  // A granular checkpoint may start a coupled run (settle, then fluidize): its particles have no held gas data
+  // (zeroed here; the first flow step fills it) and the gas starts from uniform flow. The other way round the
+  // gas data is dropped.
+  const int Wrun = dem_->state_width(), Wcopy = (int)std::min<int64_t>(W, Wrun);
+  const bool file_gas = h5::link_exists(f, "/gas");
+  if (file_gas != (gas_ != nullptr))
+    PetscCall(PetscPrintf(comm_, "restart: %s was written %s the gas phase, this run has gas_enabled %s: %s\n",
+                          path.c_str(), file_gas ? "with" : "without", gas_ ? "true" : "false",
+                          gas_ ? "the gas starts from uniform inflow" : "the gas state is not used"));
   clock->dem_steps = steps, clock->macro = macro;
   const IdRange range = id_range(N, rank, size);
-  rows_.resize((size_t)range.size() * W);
-  PetscCall(h5::read_rows(f, "/particles/state", (int)W, range.begin, range.size(), rows_.data()));
+  std::vector<double> file_rows((size_t)range.size() * W);
+  PetscCall(h5::read_rows(f, "/particles/state", (int)W, range.begin, range.size(), file_rows.data()));
+  rows_.assign((size_t)range.size() * Wrun, 0.0);
+  for (int64_t k = 0; k < range.size(); ++k)
+    std::copy(file_rows.begin() + k * W, file_rows.begin() + k * W + Wcopy, rows_.begin() + k * Wrun);
   std::vector<int64_t> counts;
   PetscCall(h5::read_ragged(f, "/particles/contacts", range.begin, range.size(), DemSystem::kRecordWidth, &counts,
                             &recs_));
   ids_.resize(range.size());
   for (int64_t k = 0; k < range.size(); ++k) ids_[k] = range.begin + k;
   PetscCall(dem_->load_state(N, range.size(), ids_.data(), rows_.data(), counts.data(), recs_.data()));
-  if (gas_) {
+  if (gas_ && file_gas) {
     int64_t gsteps;
     PetscCall(h5::read_attribute(f, "/gas", "steps_done", &gsteps, 1));
     PetscCall(read_field(f, "/gas/porosity", gas_->cell_dm(), 1, gas_->porosity()));
@@ -336,7 +341,8 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
   if (snap_every_ > 0) PetscCall(series_.open(comm_, dir_, clock->macro / snap_every_ + 1));
   PetscCall(PetscPrintf(comm_, "restart: %s at t = %.6f s, step %lld (written on %lld ranks, read on %d%s)\n",
                         path.c_str(), clock->t, (long long)steps, (long long)ranks, (int)size,
-                        ranks == size ? ": continues bit for bit" : ": continues to round-off"));
+                        ranks == size && file_gas == (gas_ != nullptr) ? ": continues bit for bit"
+                                                                        : ": continues to round-off"));
   *restarted = true;
   PetscFunctionReturn(PETSC_SUCCESS);
 }

@@ -28,6 +28,13 @@ void declare_run(Params &P) {
             10000, Range::at_least(1));
 }
 
+// A -log_view stage, registered once per process (tests run several simulations in one process).
+PetscErrorCode log_stage(const char *name, PetscLogStage *stage) {
+  PetscFunctionBeginUser;
+  PetscCall(PetscLogStageGetId(name, stage));
+  if (*stage < 0) PetscCall(PetscLogStageRegister(name, stage));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
 } // namespace
 
 PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const RunHooks *hooks, RunSummary *summary) {
@@ -107,19 +114,20 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   PetscCall(output.restart(&clock, &restarted));
   if (!restarted) PetscCall(output.start(clock));
 
-  PetscLogStage stage_dem, stage_gas, stage_coupling, stage_output;
-  PetscCall(PetscLogStageRegister("DEM", &stage_dem));
-  PetscCall(PetscLogStageRegister("Gas", &stage_gas));
-  PetscCall(PetscLogStageRegister("Coupling", &stage_coupling));
-  PetscCall(PetscLogStageRegister("Output", &stage_output));
+  PetscLogStage stage_dem, stage_gas, stage_coupling, stage_output; // -log_view splits the run by these
+  PetscCall(log_stage("DEM", &stage_dem));
+  PetscCall(log_stage("Gas", &stage_gas));
+  PetscCall(log_stage("Coupling", &stage_coupling));
+  PetscCall(log_stage("Output", &stage_output));
 
   // ---- time loop ----
   Progress progress(comm, P.get_real("run_progress_interval"), t_end - clock.t, (long)dem.n_global());
   const long id_check = std::max<long>(1, P.get_int("run_id_check_interval") / n_sub);
   const long macro0 = clock.macro, steps0 = clock.dem_steps;
+  const double area = grid.box().length(0) * grid.box().length(1);
   long last_steps = steps0;
   const double avg_start = P.get_real("run_average_start") > 0 ? P.get_real("run_average_start") : 0.5 * t_end;
-  double dp_sum = 0;
+  double dp_sum = 0, floor_sum = 0; // time averages over t > avg_start: bed pressure drop, floor force
   long dp_n = 0;
   double last_wall = 0;
   DemStats st;
@@ -154,7 +162,11 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
     PetscCall(PetscLogStagePush(stage_output));
     PetscCall(output.after_step(clock, &stop));
     PetscCall(PetscLogStagePop());
-    if (with_gas && t > avg_start) dp_sum += coupling.bed_pressure_drop(), ++dp_n;
+    if (with_gas && t > avg_start) {
+      double floor_local = dem.tally().wall_normal[4], floor_force = 0;
+      PetscCallMPI(MPI_Allreduce(&floor_local, &floor_force, 1, MPI_DOUBLE, MPI_SUM, comm));
+      dp_sum += coupling.bed_pressure_drop(), floor_sum += floor_force, ++dp_n;
+    }
     if (hooks && hooks->after_macro_step) hooks->after_macro_step(clock);
     if (progress.due(macro)) {
       PetscCall(dem.stats(&st));
@@ -164,8 +176,10 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
       std::string gas_part;
       if (with_gas) {
         char b[160];
-        std::snprintf(b, sizeof b, "  dp_bed %.4g Pa  eps %.3f..%.3f  ksp %d", coupling.bed_pressure_drop(),
-                      coupling.stats().eps_min, coupling.stats().eps_max, gas.last_stats().ksp_iterations);
+        const auto &cs = coupling.stats();
+        std::snprintf(b, sizeof b, "  dp_bed %.4g Pa (drag %.3g, grad-p %.3g Pa)  eps %.3f..%.3f  ksp %d",
+                      coupling.bed_pressure_drop(), cs.drag_on_particles[2] / area, cs.pressure_on_particles[2] / area,
+                      cs.eps_min, cs.eps_max, gas.last_stats().ksp_iterations);
         gas_part = b;
       }
       PetscCall(PetscPrintf(comm,
@@ -186,7 +200,6 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   PetscCall(dem.stats(&st));
   const double wall = progress.elapsed(), rate = progress.particle_steps_per_second(n_steps);
   const double weight = dem.n_global() * cm.mass * std::fabs(dem.gravity()[2]);
-  const double area = grid.box().length(0) * grid.box().length(1);
   const double buoyant = weight * (with_gas ? 1.0 - gas.density() / cm.rho : 1.0);
   PetscCall(PetscPrintf(comm,
                         "done: %ld steps, t = %.5f s in %s wall (%.3g particle-steps/s, %.3g per core)\n"
@@ -202,14 +215,15 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   if (with_gas && dp_n > 0)
     PetscCall(PetscPrintf(comm,
                           "  bed pressure drop (mean over t > %.4g s) %.5g Pa; bed weight less buoyancy per area %.5g Pa "
-                          "(ratio %.4f); largest dp/p %.2e\n",
+                          "(ratio %.4f); mean floor force %.4f of it; largest dp/p %.2e\n",
                           avg_start, dp_sum / dp_n, buoyant / area, dp_sum / dp_n / (buoyant / area),
-                          gas.last_stats().dp_over_p));
+                          floor_sum / dp_n / buoyant, gas.last_stats().dp_over_p));
   if (summary) {
     summary->clock = clock;
     summary->dem = st;
     summary->wall_seconds = wall;
     summary->bed_pressure_drop = dp_n > 0 ? dp_sum / dp_n : 0.0;
+    summary->mean_floor_force = dp_n > 0 ? floor_sum / dp_n : 0.0;
     summary->bed_weight_per_area = buoyant / area;
     summary->output_dir = output.dir();
   }

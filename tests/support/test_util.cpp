@@ -63,3 +63,18 @@ PetscErrorCode expect_petsc_error(const std::function<PetscErrorCode()> &fn) {
 const std::string &last_error_message() { return g_last_error; }
 
 } // namespace fb::testing
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+namespace fb::testing {
+std::string scratch_dir(const std::string &name) {
+  // one directory per test and rank count, shared by the ranks of this run (rank 0's pid names it)
+  long pid = (long)getpid();
+  MPI_Bcast(&pid, 1, MPI_LONG, 0, PETSC_COMM_WORLD);
+  std::string d = "/tmp/fluidbed-test-" + std::to_string(pid) + "-" + name;
+  if (comm_rank() == 0) mkdir(d.c_str(), 0755);
+  MPI_Barrier(PETSC_COMM_WORLD);
+  return d;
+}
+} // namespace fb::testing

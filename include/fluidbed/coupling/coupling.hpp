@@ -21,7 +21,8 @@ public:
   struct Stats {
     long clipped = 0;          // cells whose porosity was raised to coupling_min_porosity (the guard)
     double eps_min = 1, eps_max = 0, eps_mean = 1;
-    double drag_on_particles[3] = {0, 0, 0}; // sum over particles of the drag at the start of the step [N]
+    double drag_on_particles[3] = {0, 0, 0};     // sum over particles of the drag at the start of the step [N]
+    double pressure_on_particles[3] = {0, 0, 0}; // sum of -V grad p at the particles [N]
   };
   static void declare(Params &P); // gas_enabled, coupling_*
   PetscErrorCode setup(const Params &P, const Grid &grid, gas::GasSolver &gas, DemSystem &dem);
@@ -33,8 +34,9 @@ public:
   // Momentum check at the current state: drag the particles feel (sum c_p (u_p - v_p)) against the sink the
   // gas gets (sum over interior faces of V_cell (B u - Bv)), both with the gas velocity u of the gas solver.
   PetscErrorCode momentum_balance(double particles[3], double gas[3]);
-  // Gauge pressure at the distributor (z = 0), extrapolated from the two lowest cell layers, averaged over the
-  // cross-section: with p = 0 at the top it is the pressure drop over the column [Pa]. Collective.
+  // Gauge pressure at the distributor (z = 0), extrapolated from the two lowest cell layers and averaged over
+  // the cross-section, less the gas's hydrostatic head: with p = 0 at the top, the pressure drop the particles
+  // cause [Pa]. Collective.
   double bed_pressure_drop() const;
 
 private:
@@ -45,7 +47,7 @@ private:
   FieldTransfer cells_, faces_;
   std::vector<double> solid_, eps_, p_, u_, B_, Bv_; // box arrays
   Vec solid_vec_ = nullptr;
-  double eps_min_ = 0.2, vcell_ = 0, vp_ = 0;
+  double eps_min_ = 0.2, vcell_ = 0, vp_ = 0, gravity_ = 9.81;
   bool two_way_ = true;
   Stats stats_;
 };

@@ -27,6 +27,8 @@ struct DemStats {
   double max_overlap = 0; // relative to d
   double max_speed = 0;
   double z_max = 0;       // highest particle centre
+  double mean_velocity[3] = {0, 0, 0}; // of all particles [m/s] (total momentum / total mass)
+  double mean_z = 0;      // mean height of the particle centres [m]
   long ghosts = 0;
   long owned_min = 0, owned_max = 0;
   long rebuilds = 0;
