@@ -28,6 +28,10 @@ JOBS=${JOBS:-$(nproc)}
 if [ ! -f "$BUILD_DIR/CMakeCache.txt" ]; then
   cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE="$BUILD_TYPE" >/dev/null
 fi
-cmake --build "$BUILD_DIR" -j "$JOBS" -- --no-print-directory 2>&1 | grep -vE "^\[ *[0-9]+%\]|^Consolidate|^Scanning|^Built target" || true
-test -x "$BUILD_DIR/bin/fluidbed" || { echo "fluidbed setup: build failed (see the compiler output above)"; exit 1; }
+log="$BUILD_DIR/build.log"
+if ! cmake --build "$BUILD_DIR" -j "$JOBS" > "$log" 2>&1; then
+  grep -E "error|Error" "$log" | head -40
+  echo "fluidbed setup: the build failed; the full log is $log"
+  exit 1
+fi
 echo "fluidbed setup: built $BUILD_DIR/bin/fluidbed ($BUILD_TYPE)"

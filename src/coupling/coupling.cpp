@@ -8,9 +8,6 @@ namespace fb {
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
-const bool kCentred[3] = {false, false, false};
-const bool kFaceX[3] = {true, false, false}, kFaceY[3] = {false, true, false}, kFaceZ[3] = {false, false, true};
-const bool *kFace[3] = {kFaceX, kFaceY, kFaceZ};
 
 // Sum of w * field over the 8 nodes of a kernel stencil in a box array with `dof` values per point.
 inline double gather(const KernelWeights &k, const GridBox &b, const std::vector<double> &a, int dof, int c) {
@@ -91,7 +88,7 @@ PetscErrorCode GasParticleCoupling::deposit() {
     for (size_t i = 0; i < S.n_local; ++i) {
       if (!S.owned[i]) continue;
       const double x[3] = {S.x[0][i], S.x[1][i], S.x[2][i]};
-      scatter(kernel_weights(*grid_, x, kCentred), cb, solid_, 1, 0, vp_);
+      scatter(cell_kernel(*grid_, x), cb, solid_, 1, 0, vp_);
     }
   PetscCall(VecSet(solid_vec_, 0.0));
   PetscCall(cells_.reduce(solid_, solid_vec_));
@@ -144,7 +141,7 @@ PetscErrorCode GasParticleCoupling::particle_drag(bool deposit_to_faces) {
   for (size_t i = 0; i < S.n_local; ++i) {
     if (!S.owned[i]) continue;
     const double x[3] = {S.x[0][i], S.x[1][i], S.x[2][i]};
-    double eps = gather(kernel_weights(*grid_, x, kCentred), cb, eps_, 1, 0);
+    double eps = gather(cell_kernel(*grid_, x), cb, eps_, 1, 0);
     eps = std::min(eps, 1.0 - 1e-9); // beta / (1 - eps) stays finite for a lone particle
     const double sx = S.fluid[0][i] - S.v[0][i], sy = S.fluid[1][i] - S.v[1][i], sz = S.fluid[2][i] - S.v[2][i];
     const double slip = std::sqrt(sx * sx + sy * sy + sz * sz);
@@ -164,7 +161,7 @@ PetscErrorCode GasParticleCoupling::particle_drag(bool deposit_to_faces) {
     drag[0] += c * sx, drag[1] += c * sy, drag[2] += c * sz;
     if (dep)
       for (int comp = 0; comp < 3; ++comp) {
-        const KernelWeights kw = kernel_weights(*grid_, x, kFace[comp]);
+        const KernelWeights kw = face_kernel(*grid_, x, comp);
         scatter(kw, fb_, B_, 3, comp, c / vcell_);
         scatter(kw, fb_, Bv_, 3, comp, c * S.v[comp][i] / vcell_);
       }
@@ -210,7 +207,7 @@ PetscErrorCode GasParticleCoupling::interpolate() {
     if (!S.owned[i]) continue;
     const double x[3] = {S.x[0][i], S.x[1][i], S.x[2][i]};
     for (int comp = 0; comp < 3; ++comp) {
-      const KernelWeights kw = kernel_weights(*grid_, x, kFace[comp]);
+      const KernelWeights kw = face_kernel(*grid_, x, comp);
       S.fluid[comp][i] = gather(kw, fb_, u_, 3, comp);
       double g = 0;
       for (int z = 0; z < 2; ++z)
@@ -242,7 +239,7 @@ PetscErrorCode GasParticleCoupling::momentum_balance(double particles[3], double
     if (!S.owned[i]) continue;
     const double x[3] = {S.x[0][i], S.x[1][i], S.x[2][i]};
     double s[3];
-    for (int c = 0; c < 3; ++c) s[c] = gather(kernel_weights(*grid_, x, kFace[c]), faces_.box(), u_, 3, c) - S.v[c][i];
+    for (int c = 0; c < 3; ++c) s[c] = gather(face_kernel(*grid_, x, c), faces_.box(), u_, 3, c) - S.v[c][i];
     const double slip = std::sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
     const double k = S.fluid[6][i] + S.fluid[7][i] * slip;
     for (int c = 0; c < 3; ++c) loc[c] += k * s[c];
@@ -269,24 +266,22 @@ PetscErrorCode GasParticleCoupling::momentum_balance(double particles[3], double
 namespace fb {
 
 double GasParticleCoupling::bed_pressure_drop() const {
+  // The lowest pressure node is the centre of the bottom cell layer. The drag of the particles below it is
+  // deposited on the first solved z-face (face_kernel: the inflow face is prescribed), so the pressure there
+  // already carries the whole bed: no extrapolation to z = 0 (that would count the bottom half cell twice).
   const Grid &g = *grid_;
   double loc[2] = {0, 0}, glob[2];
   if (g.lo[2] == 0) {
     const PetscScalar *p;
     VecGetArrayRead(gas_->pressure(), &p);
     const int mx = g.hi[0] - g.lo[0], my = g.hi[1] - g.lo[1];
-    const bool two = g.hi[2] - g.lo[2] > 1;
     for (int j = 0; j < my; ++j)
-      for (int i = 0; i < mx; ++i) {
-        const double p0 = p[i + mx * j], p1 = two ? p[i + mx * (j + my)] : p0;
-        loc[0] += p0 + 0.5 * (p0 - p1);
-        loc[1] += 1;
-      }
+      for (int i = 0; i < mx; ++i) loc[0] += p[i + mx * j], loc[1] += 1;
     VecRestoreArrayRead(gas_->pressure(), &p);
   }
   MPI_Allreduce(loc, glob, 2, MPI_DOUBLE, MPI_SUM, g.comm());
-  // less the gas's own hydrostatic head over the column, so that a bed at rest reads (W - buoyancy) / A
-  const double head = gas_->density() * gravity_ * g.box().length(2);
+  // less the gas's own hydrostatic head from there to the top, so that a bed at rest reads (W - buoyancy) / A
+  const double head = gas_->density() * gravity_ * (g.box().length(2) - 0.5 * g.h[2]);
   return glob[1] > 0 ? glob[0] / glob[1] - head : 0.0;
 }
 

@@ -13,6 +13,10 @@ namespace fb {
 void BedInsertion::declare(Params &P) {
   P.choice("bed_source", "Initial particles: 'random' insertion in a region (then settling), or a LAMMPS 'sphere' data 'file'",
            {"random", "file"}, std::string("random"));
+  P.choice("bed_insertion",
+           "How random particles are placed: 'random' sequential addition (up to a packing fraction of 0.30 in the "
+           "region), or 'lattice', random sites of a jittered cubic lattice (up to 0.45: dense beds, the seed's box)",
+           {"random", "lattice"}, std::string("random"));
   P.integer("bed_count", "-", "Number of particles for random insertion (required with bed_source random)", 0,
             Range::nonnegative());
   P.text("bed_file", "path", "LAMMPS/LIGGGHTS data file (atom_style sphere) with bed_source file", std::string(""));
@@ -36,12 +40,15 @@ PetscErrorCode BedInsertion::create(MPI_Comm comm, const Params &P, const Contac
                "bed_count is required with bed_source random (number of particles to insert, > 0); %s",
                P.where("bed_count").c_str());
     Box region = box;
-    region.lo[2] = P.get_real("bed_zmin");
+    region.lo[2] = std::max(box.lo[2], P.get_real("bed_zmin"));
     region.hi[2] = P.get_real("bed_zmax") > 0 ? P.get_real("bed_zmax") : box.hi[2];
     PetscCheck(region.hi[2] <= box.hi[2] && region.lo[2] < region.hi[2], comm, PETSC_ERR_USER_INPUT,
-               "the insertion region z in [%g, %g] m must lie inside the box [0, %g] m: fix bed_zmin/bed_zmax",
-               region.lo[2], region.hi[2], box.hi[2]);
-    PetscCall(random(comm, n, cm.d, P.get_real("bed_gap"), region, (uint64_t)P.get_int("bed_seed"), out));
+               "the insertion region z in [%g, %g] m must lie inside the particles' box [%g, %g] m (above the floor, "
+               "dem_floor_height): fix bed_zmin/bed_zmax",
+               region.lo[2], region.hi[2], box.lo[2], box.hi[2]);
+    if (P.get_choice("bed_insertion") == "lattice")
+      PetscCall(lattice(comm, n, cm.d, P.get_real("bed_gap"), region, (uint64_t)P.get_int("bed_seed"), out));
+    else PetscCall(random(comm, n, cm.d, P.get_real("bed_gap"), region, (uint64_t)P.get_int("bed_seed"), out));
   }
   const double vrms = P.get_real("bed_velocity_rms");
   if (vrms > 0) {
@@ -106,6 +113,41 @@ PetscErrorCode BedInsertion::random(MPI_Comm comm, long n, double d, double gap,
     next.push_back(head[h]);
     head[h] = (int)out.size();
     out.push_back({{p[0], p[1], p[2]}, {0, 0, 0}, {0, 0, 0}});
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode BedInsertion::lattice(MPI_Comm comm, long n, double d, double gap, const Box &region, uint64_t seed,
+                                     std::vector<ParticleInit> &out) {
+  PetscFunctionBeginUser;
+  const double R = 0.5 * d, s = 1.05 * (d + gap); // lattice spacing, with room for a jitter of +-(s - d - gap)/2
+  const double vp = 3.14159265358979323846 / 6.0 * d * d * d;
+  const double phi = n * vp / region.volume();
+  std::array<long, 3> m;
+  std::array<double, 3> lo;
+  for (int k = 0; k < 3; ++k) {
+    const double len = region.length(k) - 2 * R - gap;
+    m[k] = len >= 0 ? (long)std::floor(len / s) + 1 : 0;
+    lo[k] = region.lo[k] + R + 0.5 * gap + 0.5 * (len - (m[k] - 1) * s); // centre the lattice in the region
+  }
+  const long sites = m[0] * m[1] * m[2];
+  PetscCheck(phi <= kMaxLatticeFraction && sites >= n, comm, PETSC_ERR_USER_INPUT,
+             "bed_count = %ld particles of diameter %g m do not fit the insertion region (%.4g x %.4g x %.4g m) on a "
+             "lattice: %ld sites, packing fraction %.3f (at most %.2f); lower bed_count or enlarge the region "
+             "(bed_zmax, domain_lx/ly/lz)",
+             n, d, region.length(0), region.length(1), region.length(2), sites, phi, kMaxLatticeFraction);
+  // n distinct sites at random (partial Fisher-Yates), then in site order so that neighbours are close in memory
+  std::vector<long> idx(sites);
+  for (long i = 0; i < sites; ++i) idx[i] = i;
+  Rng rng(seed);
+  for (long i = 0; i < n; ++i) std::swap(idx[i], idx[i + (long)(rng.uniform() * (sites - i))]);
+  std::sort(idx.begin(), idx.begin() + n);
+  const double jitter = 0.5 * (s - d - gap);
+  out.assign(n, ParticleInit{});
+  for (long i = 0; i < n; ++i) {
+    const long q = idx[i];
+    const long c[3] = {q % m[0], (q / m[0]) % m[1], q / (m[0] * m[1])};
+    for (int k = 0; k < 3; ++k) out[i].x[k] = lo[k] + c[k] * s + jitter * (2 * rng.uniform() - 1);
   }
   PetscFunctionReturn(PETSC_SUCCESS);
 }

@@ -121,6 +121,7 @@ void walls(ParticleStore &P, const Box &box, const ContactModel &cm, double dt, 
                                                        dt, f, t);
       for (int k = 0; k < 3; ++k) P.f[k][i] += f[k], P.t[k][i] += t[k];
       tally.wall_normal[2 * axis + (low ? 0 : 1)] += push;
+      if (axis < 2) tally.side_wall_z += f[2];
       const double ov = (low ? dlo : dhi) / cm.d;
       if (ov > 0.0) ++tally.wall_contacts;
       if (ov > tally.max_overlap) tally.max_overlap = ov;

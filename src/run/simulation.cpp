@@ -70,7 +70,7 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   const bool restarting = !P.get_text("restart").empty();
   if (!restarting) { // a new bed; a restart reads its particles from the checkpoint instead
     std::vector<ParticleInit> initial;
-    PetscCall(BedInsertion::create(comm, P, dem.model(), grid.box(), initial));
+    PetscCall(BedInsertion::create(comm, P, dem.model(), dem.box(), initial)); // above the particles' floor
     PetscCall(dem.add_particles(initial));
     PetscCall(dem.initialize());
   }
@@ -127,7 +127,8 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   const double area = grid.box().length(0) * grid.box().length(1);
   long last_steps = steps0;
   const double avg_start = P.get_real("run_average_start") > 0 ? P.get_real("run_average_start") : 0.5 * t_end;
-  double dp_sum = 0, floor_sum = 0; // time averages over t > avg_start: bed pressure drop, floor force
+  double dp_sum = 0, floor_sum = 0, side_sum = 0; // time averages over t > avg_start: bed pressure drop,
+                                                  // floor force, side-wall friction (z)
   long dp_n = 0;
   double last_wall = 0;
   DemStats st;
@@ -163,9 +164,10 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
     PetscCall(output.after_step(clock, &stop));
     PetscCall(PetscLogStagePop());
     if (with_gas && t > avg_start) {
-      double floor_local = dem.tally().wall_normal[4], floor_force = 0;
-      PetscCallMPI(MPI_Allreduce(&floor_local, &floor_force, 1, MPI_DOUBLE, MPI_SUM, comm));
-      dp_sum += coupling.bed_pressure_drop(), floor_sum += floor_force, ++dp_n;
+      const double local[2] = {dem.tally().wall_normal[4], dem.tally().side_wall_z};
+      double walls[2];
+      PetscCallMPI(MPI_Allreduce(local, walls, 2, MPI_DOUBLE, MPI_SUM, comm));
+      dp_sum += coupling.bed_pressure_drop(), floor_sum += walls[0], side_sum += walls[1], ++dp_n;
     }
     if (hooks && hooks->after_macro_step) hooks->after_macro_step(clock);
     if (progress.due(macro)) {
@@ -215,15 +217,16 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   if (with_gas && dp_n > 0)
     PetscCall(PetscPrintf(comm,
                           "  bed pressure drop (mean over t > %.4g s) %.5g Pa; bed weight less buoyancy per area %.5g Pa "
-                          "(ratio %.4f); mean floor force %.4f of it; largest dp/p %.2e\n",
+                          "(ratio %.4f); the floor carries %.4f of it, side-wall friction %.4f; largest dp/p %.2e\n",
                           avg_start, dp_sum / dp_n, buoyant / area, dp_sum / dp_n / (buoyant / area),
-                          floor_sum / dp_n / buoyant, gas.last_stats().dp_over_p));
+                          floor_sum / dp_n / buoyant, side_sum / dp_n / buoyant, gas.last_stats().dp_over_p));
   if (summary) {
     summary->clock = clock;
     summary->dem = st;
     summary->wall_seconds = wall;
     summary->bed_pressure_drop = dp_n > 0 ? dp_sum / dp_n : 0.0;
     summary->mean_floor_force = dp_n > 0 ? floor_sum / dp_n : 0.0;
+    summary->mean_side_wall_z = dp_n > 0 ? side_sum / dp_n : 0.0;
     summary->bed_weight_per_area = buoyant / area;
     summary->output_dir = output.dir();
   }

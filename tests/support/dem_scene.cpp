@@ -25,7 +25,7 @@ PetscErrorCode DemScene::create_from_case() {
   PetscCall(grid.create(comm, P));
   PetscCall(dem.setup(comm, P, grid));
   std::vector<ParticleInit> all;
-  PetscCall(BedInsertion::create(comm, P, dem.model(), grid.box(), all));
+  PetscCall(BedInsertion::create(comm, P, dem.model(), dem.box(), all));
   PetscCall(dem.add_particles(all));
   PetscCall(dem.initialize());
   PetscFunctionReturn(PETSC_SUCCESS);

@@ -34,9 +34,8 @@ public:
   // Momentum check at the current state: drag the particles feel (sum c_p (u_p - v_p)) against the sink the
   // gas gets (sum over interior faces of V_cell (B u - Bv)), both with the gas velocity u of the gas solver.
   PetscErrorCode momentum_balance(double particles[3], double gas[3]);
-  // Gauge pressure at the distributor (z = 0), extrapolated from the two lowest cell layers and averaged over
-  // the cross-section, less the gas's hydrostatic head: with p = 0 at the top, the pressure drop the particles
-  // cause [Pa]. Collective.
+  // Gauge pressure of the bottom cell layer averaged over the cross-section, less the gas's hydrostatic head:
+  // with p = 0 at the top, the pressure drop the particles cause [Pa]. Collective.
   double bed_pressure_drop() const;
 
 private:

@@ -22,19 +22,40 @@ struct KernelWeights {
   }
 };
 
-// staggered[d]: the nodes sit at lo + i h (faces normal to d, i = 0..n) instead of lo + (i + 1/2) h (centres).
-inline KernelWeights kernel_weights(const Grid &g, const double x[3], const bool staggered[3]) {
+// staggered[d]: the nodes sit at lo + i h (faces normal to d) instead of lo + (i + 1/2) h (centres). Nodes
+// outside [first[d], last[d]] get no weight: it goes to the nearest node inside.
+inline KernelWeights kernel_weights(const Grid &g, const double x[3], const bool staggered[3], const int first[3],
+                                    const int last[3]) {
   KernelWeights k;
   for (int d = 0; d < 3; ++d) {
-    const int last = staggered[d] ? g.n[d] : g.n[d] - 1; // highest node index
     double s = (x[d] - g.box().lo[d]) / g.h[d] - (staggered[d] ? 0.0 : 0.5);
     int i = (int)std::floor(s);
     double f = s - i;
-    if (i < 0) i = 0, f = 0.0;
-    if (i >= last) i = last, f = 0.0; // with f = 0 node i + 1 carries no weight and is never read
+    if (i < first[d]) i = first[d], f = 0.0;
+    if (i >= last[d]) i = last[d], f = 0.0; // with f = 0 node i + 1 carries no weight and is never read
     k.i0[d] = i, k.f[d] = f;
   }
   return k;
+}
+
+// Cell centres (porosity, pressure): every cell.
+inline KernelWeights cell_kernel(const Grid &g, const double x[3]) {
+  const bool st[3] = {false, false, false};
+  const int first[3] = {0, 0, 0}, last[3] = {g.n[0] - 1, g.n[1] - 1, g.n[2] - 1};
+  return kernel_weights(g, x, st, first, last);
+}
+
+// Faces of velocity component c: only the faces whose velocity the gas solves. The side walls (u = 0) and the
+// inflow face (w = U / eps) are prescribed, so drag put there would be lost to the gas while the particles keep
+// it: the momentum balance of the bed (pressure drop = weight) would leak through the boundary. The top face is
+// solved (pressure outlet) and keeps its weight.
+inline KernelWeights face_kernel(const Grid &g, const double x[3], int c) {
+  bool st[3] = {false, false, false};
+  st[c] = true;
+  int first[3] = {0, 0, 0}, last[3] = {g.n[0] - 1, g.n[1] - 1, g.n[2] - 1};
+  first[c] = g.n[c] > 1 ? 1 : 0;
+  last[c] = c == 2 ? g.n[2] : std::max(first[c], g.n[c] - 1);
+  return kernel_weights(g, x, st, first, last);
 }
 
 } // namespace fb

@@ -24,10 +24,15 @@ struct BedInsertion {
   // Random sequential addition of n spheres of diameter d with a surface gap >= gap in [lo, hi] (centres).
   static PetscErrorCode random(MPI_Comm comm, long n, double d, double gap, const Box &region, uint64_t seed,
                                std::vector<ParticleInit> &out);
+  // n random sites of a cubic lattice of spacing 1.05 (d + gap), each jittered: no overlaps by construction.
+  static PetscErrorCode lattice(MPI_Comm comm, long n, double d, double gap, const Box &region, uint64_t seed,
+                                std::vector<ParticleInit> &out);
   static PetscErrorCode read_lammps_data(MPI_Comm comm, const std::string &path, const ContactModel &cm,
                                          const Box &box, std::vector<ParticleInit> &out);
-  // The packing fraction random insertion can reach in reasonable time (jamming of RSA is 0.38).
-  static constexpr double kMaxInsertionFraction = 0.35;
+  // The packing fraction random sequential addition reaches in reasonable time (it jams at 0.38 in bulk; walls
+  // and the surface gap lower that), and what the jittered lattice holds (0.52 at zero spacing, 0.45 with room).
+  static constexpr double kMaxInsertionFraction = 0.30;
+  static constexpr double kMaxLatticeFraction = 0.45;
 };
 
 } // namespace fb

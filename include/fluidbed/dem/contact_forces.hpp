@@ -10,6 +10,7 @@ namespace fb {
 
 struct ForceTally {
   double wall_normal[6] = {0, 0, 0, 0, 0, 0}; // normal force pushing on walls x-, x+, y-, y+, z-, z+ [N]
+  double side_wall_z = 0; // vertical (z) force the side walls exert on the particles (friction) [N]
   long pair_contacts = 0;
   long wall_contacts = 0;
   double max_overlap = 0; // largest overlap relative to the diameter

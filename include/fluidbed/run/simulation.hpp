@@ -24,6 +24,7 @@ struct RunSummary {
   double bed_pressure_drop = 0; // [Pa], coupled runs: time average over the second half of the run
   double bed_weight_per_area = 0; // (N m g - buoyancy) / A [Pa]
   double mean_floor_force = 0;    // [N], time average over the same window as bed_pressure_drop
+  double mean_side_wall_z = 0;    // [N], vertical force of the side walls on the particles, same window
   std::string output_dir;
 };
 

@@ -1,0 +1,148 @@
+// fluidbed-test: ranks=1,2 timeout=600 labels=io;mpi
+// Checkpoint and restart (issue: output/restart). 2T straight against T + restart + T, bit for bit on the same
+// rank count; on another rank count the DEM is still bitwise (decomposition-independent sums) and a coupled run
+// agrees to the pressure solver's tolerance. A signal makes the run write a checkpoint and stop; a restart from
+// it continues the same trajectory. A kill during a write cannot hurt the last good checkpoint.
+#include <cmath>
+#include <csignal>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "fluidbed/io/h5.hpp"
+#include "run_case.hpp"
+
+using namespace fb;
+using fb::testing::run_case;
+namespace fs = std::filesystem;
+
+namespace {
+// 1500 particles with random velocities in a 10 mm box: collisions, friction, rebuilds in every interval.
+const std::string kGranular = "-domain_lx 0.01 -domain_ly 0.01 -domain_lz 0.01 -grid_nx 8 -grid_ny 8 -grid_nz 8 "
+                              "-bed_count 1500 -bed_zmax 0.006 -bed_seed 3 -bed_velocity_rms 0.3 ";
+// the same bed fluidized (flow step 1e-4 s; checkpoints on the 20-step preconditioner schedule)
+const std::string kCoupled = kGranular + "-gas_enabled -gas_inflow_velocity 0.3 -pressure_ksp_rtol 1e-12 ";
+
+std::vector<double> read_dataset(const std::string &path, const std::string &name, int width) {
+  fb::io::h5::File f;
+  PetscCallAbort(PETSC_COMM_SELF, f.open_read(PETSC_COMM_SELF, path));
+  std::vector<hsize_t> dims;
+  H5T_class_t cls;
+  PetscCallAbort(PETSC_COMM_SELF, fb::io::h5::dataset_shape(f, name, &dims, &cls));
+  std::vector<double> v(dims[0] * width);
+  PetscCallAbort(PETSC_COMM_SELF, fb::io::h5::read_rows(f, name, width, 0, (int64_t)dims[0], v.data()));
+  return v;
+}
+
+std::string latest(const std::string &dir) {
+  std::ifstream in(dir + "/checkpoint.latest");
+  std::string s;
+  in >> s;
+  return dir + "/" + s;
+}
+
+double max_abs_diff(const std::vector<double> &a, const std::vector<double> &b) {
+  double m = a.size() == b.size() ? 0.0 : 1e300;
+  for (size_t i = 0; i < a.size() && i < b.size(); ++i) m = std::max(m, std::fabs(a[i] - b[i]));
+  return m;
+}
+
+struct Runs {
+  std::string straight, half;
+};
+
+// dirA: 2T straight; dirB: T, then a restart to 2T.
+Runs straight_and_restarted(const std::string &scene, double T, const std::string &tag) {
+  Runs r{fb::testing::scratch_dir(tag + "_straight"), fb::testing::scratch_dir(tag + "_half")};
+  char t1[64], t2[64];
+  std::snprintf(t1, sizeof t1, "-run_time %.17g ", T);
+  std::snprintf(t2, sizeof t2, "-run_time %.17g ", 2 * T);
+  EXPECT_EQ(run_case(scene + t2 + "-output_dir " + r.straight), 0);
+  EXPECT_EQ(run_case(scene + t1 + "-output_dir " + r.half), 0);
+  EXPECT_EQ(run_case(scene + t2 + "-output_dir " + r.half + " -restart " + r.half), 0);
+  return r;
+}
+} // namespace
+
+TEST(Restart, GranularContinuesBitForBit) {
+  Runs r = straight_and_restarted(kGranular, 0.004, "granular");
+  if (fb::testing::comm_rank() == 0) {
+    auto a = read_dataset(latest(r.straight), "/particles/state", 27);
+    auto b = read_dataset(latest(r.half), "/particles/state", 27);
+    ASSERT_EQ(a.size(), 1500u * 27);
+    EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(double))) << "max diff " << max_abs_diff(a, b);
+  }
+}
+
+TEST(Restart, CoupledContinuesBitForBit) {
+  Runs r = straight_and_restarted(kCoupled, 0.004, "coupled"); // 40 flow steps each half
+  if (fb::testing::comm_rank() == 0) {
+    auto a = read_dataset(latest(r.straight), "/particles/state", 35);
+    auto b = read_dataset(latest(r.half), "/particles/state", 35);
+    ASSERT_EQ(a.size(), 1500u * 35);
+    EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(double))) << "max diff " << max_abs_diff(a, b);
+  }
+}
+
+TEST(Restart, OnAnotherRankCount) {
+  // written on this run's ranks, read on one (each rank on its own, into its own directory)
+  const std::string half = fb::testing::scratch_dir("other_half"), straight = fb::testing::scratch_dir("other_straight");
+  const std::string mine = fb::testing::scratch_dir("other_self_" + std::to_string(fb::testing::comm_rank()));
+  ASSERT_EQ(run_case(kCoupled + "-run_time 0.002 -output_dir " + half), 0);
+  ASSERT_EQ(run_case(kCoupled + "-run_time 0.004 -output_dir " + straight), 0);
+  ASSERT_EQ(run_case(kCoupled + "-run_time 0.004 -output_dir " + mine + " -restart " + half, nullptr, nullptr,
+                     PETSC_COMM_SELF),
+            0);
+  auto a = read_dataset(latest(straight), "/particles/state", 35);
+  auto b = read_dataset(latest(mine), "/particles/state", 35);
+  // Positions after 20 flow steps: the pressure solve converges to rtol 1e-12 on any rank count, so gas fields
+  // differ by ~1e-12 relative (u ~ 0.3 m/s) and positions by ~ 1e-12 x 0.3 m/s x 0.002 s = 6e-16 m; chaotic
+  // growth over 1000 DEM steps with collisions multiplies that by at most ~1e4: allow 1e-11 m.
+  double dx = 0;
+  for (size_t i = 0; i < a.size() / 35; ++i)
+    for (int c = 0; c < 3; ++c) dx = std::max(dx, std::fabs(a[35 * i + c] - b[35 * i + c]));
+  if (fb::testing::comm_rank() == 0)
+    printf("  restart on 1 rank of a %d-rank checkpoint: largest position difference %.3e m\n",
+           fb::testing::comm_size(), dx);
+  EXPECT_LT(dx, 1e-11);
+}
+
+TEST(Restart, SignalWritesCheckpointAndStops) {
+  const std::string dir = fb::testing::scratch_dir("signal"), straight = fb::testing::scratch_dir("signal_straight");
+  RunHooks hooks;
+  hooks.after_macro_step = [](const fb::io::RunClock &c) {
+    if (c.macro == 1000) std::raise(SIGUSR1); // what a batch system sends before the wall-time limit
+  };
+  RunSummary s;
+  ASSERT_EQ(run_case(kGranular + "-run_time 0.008 -output_dir " + dir, &s, &hooks), 0);
+  fb::io::RunOutput::signal_received = 0;
+  EXPECT_GE(s.clock.macro, 1000);
+  EXPECT_LE(s.clock.macro, 1008); // signals are agreed on every 8 steps
+  EXPECT_LT(s.clock.t, 0.008);
+  ASSERT_TRUE(fs::exists(latest(dir)));
+  // the stopped run continues to the same end state as one that was never stopped
+  ASSERT_EQ(run_case(kGranular + "-run_time 0.008 -output_dir " + dir + " -restart " + dir), 0);
+  ASSERT_EQ(run_case(kGranular + "-run_time 0.008 -output_dir " + straight), 0);
+  if (fb::testing::comm_rank() == 0) {
+    auto a = read_dataset(latest(straight), "/particles/state", 27), b = read_dataset(latest(dir), "/particles/state", 27);
+    EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(double)));
+  }
+}
+
+TEST(Restart, InterruptedWriteNeverReplacesTheLastGoodCheckpoint) {
+  const std::string dir = fb::testing::scratch_dir("atomic");
+  ASSERT_EQ(run_case(kGranular + "-run_time 0.001 -output_dir " + dir), 0);
+  const std::string good = latest(dir);
+  // a run killed while writing leaves a partial file: it has the temporary name, not the checkpoint's
+  if (fb::testing::comm_rank() == 0) {
+    std::ofstream(dir + "/checkpoint_000999999.h5.part") << "half a file";
+    for (const auto &e : fs::directory_iterator(dir))
+      EXPECT_FALSE(e.path().string().ends_with(".part") && e.path().string().find("999999") == std::string::npos)
+          << "a completed write left " << e.path();
+  }
+  MPI_Barrier(PETSC_COMM_WORLD);
+  EXPECT_EQ(latest(dir), good);
+  RunSummary s;
+  ASSERT_EQ(run_case(kGranular + "-run_time 0.002 -output_dir " + dir + " -restart " + dir, &s), 0);
+  EXPECT_GT(s.clock.macro, 0);
+}
