@@ -101,10 +101,10 @@ inline double wall_contact(int axis, double sign, double delta, const double v[3
 }
 
 template <bool Tangential, bool Rotation>
-void walls(ParticleStore &P, const Box &box, const ContactModel &cm, double dt, ForceTally &tally) {
+void walls(ParticleStore &P, const std::vector<int32_t> &near, const Box &box, const ContactModel &cm, double dt,
+           ForceTally &tally) {
   const double R = cm.R, band = -kWindowMargin * cm.d;
-  for (size_t i = 0; i < P.n_local; ++i) {
-    if (!P.owned[i]) continue;
+  for (const int32_t i : near) {
     double *xi_all = &P.wall_xi[9 * i];
     for (int axis = 0; axis < 3; ++axis) {
       const double p = P.x[axis][i];
@@ -220,11 +220,12 @@ void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt
 
 } // namespace
 
-void add_wall_forces(ParticleStore &P, const Box &box, const ContactModel &cm, double dt, ForceTally &tally) {
+void add_wall_forces(ParticleStore &P, const std::vector<int32_t> &near, const Box &box, const ContactModel &cm,
+                     double dt, ForceTally &tally) {
   if (cm.tangential) {
-    if (cm.rotation) walls<true, true>(P, box, cm, dt, tally);
-    else walls<true, false>(P, box, cm, dt, tally);
-  } else walls<false, false>(P, box, cm, dt, tally);
+    if (cm.rotation) walls<true, true>(P, near, box, cm, dt, tally);
+    else walls<true, false>(P, near, box, cm, dt, tally);
+  } else walls<false, false>(P, near, box, cm, dt, tally);
 }
 
 void add_pair_forces(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt, ForceTally &tally) {

@@ -129,28 +129,24 @@ void DemSystem::kick() {
 
 PetscErrorCode DemSystem::update_neighbours() {
   PetscFunctionBeginUser;
-  // Largest displacement since the last rebuild, and a guard: a particle outside the box (by more than a
-  // radius: walls keep it in otherwise) or a non-finite position means the step is unstable.
+  // Largest displacement since the last rebuild over all local particles (a ghost's is its owner's: the max is
+  // the same), in one vectorisable pass; a non-finite position fails the "< 1e30" test and stops the run.
   const size_t n = P_.n_local;
-  double local[2] = {0.0, 0.0};
-  const double R = cm_.R;
+  const double *x = P_.x[0].data(), *y = P_.x[1].data(), *z = P_.x[2].data();
+  const double *xr = P_.x_ref[0].data(), *yr = P_.x_ref[1].data(), *zr = P_.x_ref[2].data();
+  double m = 0.0;
+  int bad = 0;
   for (size_t i = 0; i < n; ++i) {
-    if (!P_.owned[i]) continue;
-    double d2 = 0;
-    bool out = false;
-    for (int c = 0; c < 3; ++c) {
-      const double p = P_.x[c][i], e = p - P_.x_ref[c][i];
-      d2 += e * e;
-      out |= !(p > box_.lo[c] - R && p < box_.hi[c] + R); // also true for NaN
-    }
-    local[0] = std::max(local[0], d2);
-    if (out) local[1] = 1.0;
+    const double ex = x[i] - xr[i], ey = y[i] - yr[i], ez = z[i] - zr[i];
+    const double d2 = ex * ex + ey * ey + ez * ez;
+    m = d2 > m ? d2 : m;
+    bad |= !(d2 < 1e30);
   }
-  double global[2];
+  double local[2] = {m, (double)bad}, global[2];
   PetscCallMPI(MPI_Allreduce(local, global, 2, MPI_DOUBLE, MPI_MAX, comm_));
   PetscCheck(global[1] == 0.0, comm_, PETSC_ERR_NOT_CONVERGED,
-             "a particle left the box or its position is not finite: the DEM is unstable. Lower the DEM step "
-             "(raise dem_steps_per_collision, now %.3g steps per collision) or check the initial state and forces",
+             "a particle position is not finite: the DEM is unstable. Lower the DEM step (raise "
+             "dem_steps_per_collision, now %.3g steps per collision) or check the initial state and forces",
              cm_.pp.t_contact / dt_);
   if (global[0] > 0.25 * skin_ * skin_) PetscCall(rebuild(true));
   else PetscCall(exchange_.forward(P_));
@@ -160,7 +156,7 @@ PetscErrorCode DemSystem::update_neighbours() {
 void DemSystem::compute_forces() {
   tally_.clear();
   set_body_forces(P_, cm_, gravity_);
-  if (walls_) add_wall_forces(P_, box_, cm_, dt_, tally_);
+  if (walls_) add_wall_forces(P_, near_wall_, box_, cm_, dt_, tally_);
   add_pair_forces(P_, nl_, cm_, dt_, tally_);
 }
 
@@ -187,16 +183,45 @@ PetscErrorCode DemSystem::rebuild(bool reset_reference) {
   P_.n_owned = k;
   if (reset_reference)
     for (int c = 0; c < 3; ++c) std::copy(P_.x[c].begin(), P_.x[c].begin() + k, P_.x_ref[c].begin());
+  PetscCall(relist());
+  ++rebuilds_;
+#if !defined(NDEBUG)
+  PetscCall(check_ids("after a rebuild (Debug build checks every rebuild)"));
+#endif
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// From owned particles with their records: guard, migrate, ghost, sort, list, springs, wall list.
+PetscErrorCode DemSystem::relist() {
+  PetscFunctionBeginUser;
+  // A particle outside the box (by more than a radius: the walls keep it in otherwise) means the step is
+  // unstable; checked here, at every rebuild, because between rebuilds a particle moves less than half a skin.
+  int out = 0;
+  for (size_t i = 0; i < P_.n_owned; ++i)
+    for (int c = 0; c < 3; ++c) out |= !(P_.x_ref[c][i] > box_.lo[c] - cm_.R && P_.x_ref[c][i] < box_.hi[c] + cm_.R);
+  int any = 0;
+  PetscCallMPI(MPI_Allreduce(&out, &any, 1, MPI_INT, MPI_MAX, comm_));
+  PetscCheck(!any, comm_, PETSC_ERR_NOT_CONVERGED,
+             "a particle left the box: the DEM is unstable. Lower the DEM step (raise dem_steps_per_collision, now "
+             "%.3g steps per collision) or check the initial state and forces",
+             cm_.pp.t_contact / dt_);
   PetscCall(exchange_.migrate(P_, records_));
   PetscCall(exchange_.exchange_ghosts(P_));
   nl_.sort(P_, new_of_old_);
   exchange_.renumber(new_of_old_);
   nl_.build(P_);
   nl_.restore_history(P_, records_);
-  ++rebuilds_;
-#if !defined(NDEBUG)
-  PetscCall(check_ids("after a rebuild (Debug build checks every rebuild)"));
-#endif
+  // the wall contacts possible before the next rebuild: owned particles within a radius, half a skin and the
+  // contact-window margin of a wall (the others move less than half a skin)
+  near_wall_.clear();
+  const double reach = cm_.R + 0.5 * skin_ + 0.05 * cm_.d;
+  for (size_t i = 0; i < P_.n_local; ++i) {
+    if (!P_.owned[i]) continue;
+    bool near = false;
+    for (int c = 0; c < 3; ++c) near |= P_.x_ref[c][i] - box_.lo[c] < reach || box_.hi[c] - P_.x_ref[c][i] < reach;
+    if (near) near_wall_.push_back((int32_t)i);
+    else for (int c = 0; c < 9; ++c) P_.wall_xi[9 * i + c] = 0.0;
+  }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -320,12 +345,7 @@ PetscErrorCode DemSystem::load_state(int64_t n_global, int64_t n, const int64_t 
   // migrate to the owners of x_ref, ghost, sort and list as at the rebuild the state was taken after; the
   // lists take the springs from the records (no save_history from the empty old lists)
   nl_.offset.clear();
-  PetscCall(exchange_.migrate(P_, records_));
-  PetscCall(exchange_.exchange_ghosts(P_));
-  nl_.sort(P_, new_of_old_);
-  exchange_.renumber(new_of_old_);
-  nl_.build(P_);
-  nl_.restore_history(P_, records_);
+  PetscCall(relist());
   PetscCall(check_ids("after loading a checkpoint"));
   PetscFunctionReturn(PETSC_SUCCESS);
 }

@@ -158,7 +158,13 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
     const double t = clock.t;
     const long dem_steps = clock.dem_steps;
 
+    // the id set: every step in a Debug build; in Release every run_id_check_interval steps and at every output
+    // (snapshots and checkpoints check it as they redistribute the particles by id)
+#if !defined(NDEBUG)
+    PetscCall(dem.check_ids("at a step (Debug build: every step)"));
+#else
     if (macro % id_check == 0) PetscCall(dem.check_ids("during the run"));
+#endif
     bool stop = false;
     PetscCall(PetscLogStagePush(stage_output));
     PetscCall(output.after_step(clock, &stop));

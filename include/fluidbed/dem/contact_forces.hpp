@@ -19,8 +19,10 @@ struct ForceTally {
 
 // f = m g + fluid force (if held), t = 0, for every local particle.
 void set_body_forces(ParticleStore &P, const ContactModel &cm, const double gravity[3]);
-// Adds the contact forces of the walls of box on owned particles and advances their wall springs by dt.
-void add_wall_forces(ParticleStore &P, const Box &box, const ContactModel &cm, double dt, ForceTally &tally);
+// Adds the contact forces of the walls of box on the listed particles (those near a wall) and advances their
+// wall springs by dt.
+void add_wall_forces(ParticleStore &P, const std::vector<int32_t> &near_wall, const Box &box, const ContactModel &cm,
+                     double dt, ForceTally &tally);
 // Adds the pair contact forces of the list and advances the pair springs by dt.
 void add_pair_forces(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt, ForceTally &tally);
 

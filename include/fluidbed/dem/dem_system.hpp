@@ -53,6 +53,7 @@ public:
   // Sort, migrate, ghost and list rebuild. reset_reference = false keeps x_ref (restart: rebuilds the lists a
   // checkpoint was taken with, so a restarted run continues bit for bit).
   PetscErrorCode rebuild(bool reset_reference = true);
+  PetscErrorCode relist(); // the part of a rebuild after the owned particles are known (also after a restart)
   PetscErrorCode check_ids(const char *when) const;
   PetscErrorCode stats(DemStats *s) const; // collective
 
@@ -98,6 +99,7 @@ private:
   ParticleStore P_;
   ForceTally tally_;
   std::vector<int32_t> new_of_old_;
+  std::vector<int32_t> near_wall_; // owned particles that can touch a wall before the next rebuild
   double dt_ = 0, skin_ = 0, cutoff_ = 0;
   int n_sub_ = 1;
   double gravity_[3] = {0, 0, 0};
