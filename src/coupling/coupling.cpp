@@ -1,5 +1,6 @@
 #include "fluidbed/coupling/coupling.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "fluidbed/coupling/particle_kernel.hpp"
@@ -27,6 +28,33 @@ inline void scatter(const KernelWeights &k, const GridBox &b, std::vector<double
         const double w = k.w(x, y, z);
         if (w != 0.0) a[dof * b.index(k.i0[0] + x, k.i0[1] + y, k.i0[2] + z) + c] += w * v;
       }
+}
+
+// Porosity on a face of component c as the gas solver has it: the mean of the two cells sharing the face, the
+// adjacent cell's value on the boundary.
+inline double face_porosity(const Grid &g, const GridBox &b, const std::vector<double> &eps, int c, int i, int j,
+                            int k) {
+  int lo[3] = {i, j, k}, hi[3] = {i, j, k};
+  lo[c] = std::max(0, lo[c] - 1);
+  hi[c] = std::min(g.n[c] - 1, hi[c]);
+  return 0.5 * (eps[b.index(lo[0], lo[1], lo[2])] + eps[b.index(hi[0], hi[1], hi[2])]);
+}
+
+// sum over the stencil of w * eps_f * u_f: the superficial gas velocity at the particle. Divided by the
+// particle's own porosity it is the interstitial velocity the particle sees, right also where the porosity
+// jumps (above the distributor, at a bubble's edge), where the mean of two cells' faces would not be.
+inline double gather_superficial(const Grid &g, const KernelWeights &k, const GridBox &fb_, const GridBox &cb,
+                                 const std::vector<double> &u, const std::vector<double> &eps, int c) {
+  double s = 0;
+  for (int z = 0; z < 2; ++z)
+    for (int y = 0; y < 2; ++y)
+      for (int x = 0; x < 2; ++x) {
+        const double w = k.w(x, y, z);
+        if (w == 0.0) continue;
+        const int i = k.i0[0] + x, j = k.i0[1] + y, kk = k.i0[2] + z;
+        s += w * face_porosity(g, cb, eps, c, i, j, kk) * u[3 * fb_.index(i, j, kk) + c];
+      }
+  return s;
 }
 
 PetscLogEvent ev_deposit = -1, ev_interp;
@@ -60,6 +88,8 @@ PetscErrorCode GasParticleCoupling::setup(const Params &P, const Grid &grid, gas
   eps_min_ = P.get_real("coupling_min_porosity");
   vcell_ = grid.h[0] * grid.h[1] * grid.h[2];
   vp_ = kPi / 6.0 * std::pow(dem.model().d, 3);
+  // cell layers below the particles' floor are the plenum: no particle volume there (particle_kernel.hpp)
+  kfloor_ = std::clamp((int)std::floor((dem.box().lo[2] - grid.box().lo[2]) / grid.h[2] + 1e-9), 0, grid.n[2] - 1);
   if (!dem.particles().has_fluid()) dem.particles().enable_fluid();
   PetscCall(DMCreateGlobalVector(grid.dm(), &solid_vec_));
   PetscCall(rebuild_transfers());
@@ -88,7 +118,7 @@ PetscErrorCode GasParticleCoupling::deposit() {
     for (size_t i = 0; i < S.n_local; ++i) {
       if (!S.owned[i]) continue;
       const double x[3] = {S.x[0][i], S.x[1][i], S.x[2][i]};
-      scatter(cell_kernel(*grid_, x), cb, solid_, 1, 0, vp_);
+      scatter(cell_kernel(*grid_, x, kfloor_), cb, solid_, 1, 0, vp_);
     }
   PetscCall(VecSet(solid_vec_, 0.0));
   PetscCall(cells_.reduce(solid_, solid_vec_));
@@ -141,7 +171,7 @@ PetscErrorCode GasParticleCoupling::particle_drag(bool deposit_to_faces) {
   for (size_t i = 0; i < S.n_local; ++i) {
     if (!S.owned[i]) continue;
     const double x[3] = {S.x[0][i], S.x[1][i], S.x[2][i]};
-    double eps = gather(cell_kernel(*grid_, x), cb, eps_, 1, 0);
+    double eps = gather(cell_kernel(*grid_, x, kfloor_), cb, eps_, 1, 0);
     eps = std::min(eps, 1.0 - 1e-9); // beta / (1 - eps) stays finite for a lone particle
     const double sx = S.fluid[0][i] - S.v[0][i], sy = S.fluid[1][i] - S.v[1][i], sz = S.fluid[2][i] - S.v[2][i];
     const double slip = std::sqrt(sx * sx + sy * sy + sz * sz);
@@ -159,11 +189,22 @@ PetscErrorCode GasParticleCoupling::particle_drag(bool deposit_to_faces) {
     S.fluid[7][i] = k * c1;
     const double c = k * (c0 + c1 * slip); // V beta / (1 - eps) [kg/s]
     drag[0] += c * sx, drag[1] += c * sy, drag[2] += c * sz;
+    // The particle sees u_p = sum w eps_f u_f / eps_p (gather_superficial), so the gas's implicit coefficient
+    // on face f is the same weight times eps_f / eps_p: the momentum the gas loses, sum V_cell (B u - Bv),
+    // stays exactly what the particles gain.
     if (dep)
       for (int comp = 0; comp < 3; ++comp) {
-        const KernelWeights kw = face_kernel(*grid_, x, comp);
-        scatter(kw, fb_, B_, 3, comp, c / vcell_);
-        scatter(kw, fb_, Bv_, 3, comp, c * S.v[comp][i] / vcell_);
+        const KernelWeights kw = face_kernel(*grid_, x, comp, kfloor_);
+        for (int z = 0; z < 2; ++z)
+          for (int y = 0; y < 2; ++y)
+            for (int xx = 0; xx < 2; ++xx) {
+              const double w = kw.w(xx, y, z);
+              if (w == 0.0) continue;
+              const int fi = kw.i0[0] + xx, fj = kw.i0[1] + y, fk = kw.i0[2] + z;
+              const long q = 3 * fb_.index(fi, fj, fk) + comp;
+              B_[q] += w * c * face_porosity(*grid_, cb, eps_, comp, fi, fj, fk) / (eps * vcell_);
+              Bv_[q] += w * c * S.v[comp][i] / vcell_;
+            }
       }
   }
   PetscCallMPI(MPI_Allreduce(drag, stats_.drag_on_particles, 3, MPI_DOUBLE, MPI_SUM, grid_->comm()));
@@ -206,9 +247,10 @@ PetscErrorCode GasParticleCoupling::interpolate() {
   for (size_t i = 0; i < S.n_local; ++i) {
     if (!S.owned[i]) continue;
     const double x[3] = {S.x[0][i], S.x[1][i], S.x[2][i]};
+    const double eps_p = std::min(gather(cell_kernel(*grid_, x, kfloor_), cb, eps_, 1, 0), 1.0 - 1e-9);
     for (int comp = 0; comp < 3; ++comp) {
-      const KernelWeights kw = face_kernel(*grid_, x, comp);
-      S.fluid[comp][i] = gather(kw, fb_, u_, 3, comp);
+      const KernelWeights kw = face_kernel(*grid_, x, comp, kfloor_);
+      S.fluid[comp][i] = gather_superficial(*grid_, kw, fb_, cb, u_, eps_, comp) / eps_p;
       double g = 0;
       for (int z = 0; z < 2; ++z)
         for (int y = 0; y < 2; ++y)
@@ -233,13 +275,17 @@ PetscErrorCode GasParticleCoupling::momentum_balance(double particles[3], double
   PetscFunctionBeginUser;
   // drag on the particles with the held coefficients and the current u at the particles
   PetscCall(faces_.bcast(gas_->velocity(), u_));
+  PetscCall(cells_.bcast(gas_->porosity(), eps_));
   const ParticleStore &S = dem_->particles();
   double loc[3] = {0, 0, 0};
   for (size_t i = 0; i < S.n_local; ++i) {
     if (!S.owned[i]) continue;
     const double x[3] = {S.x[0][i], S.x[1][i], S.x[2][i]};
+    const double eps_p = std::min(gather(cell_kernel(*grid_, x, kfloor_), cells_.box(), eps_, 1, 0), 1.0 - 1e-9);
     double s[3];
-    for (int c = 0; c < 3; ++c) s[c] = gather(face_kernel(*grid_, x, c), faces_.box(), u_, 3, c) - S.v[c][i];
+    for (int c = 0; c < 3; ++c)
+      s[c] = gather_superficial(*grid_, face_kernel(*grid_, x, c, kfloor_), faces_.box(), cells_.box(), u_, eps_, c) / eps_p -
+             S.v[c][i];
     const double slip = std::sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
     const double k = S.fluid[6][i] + S.fluid[7][i] * slip;
     for (int c = 0; c < 3; ++c) loc[c] += k * s[c];

@@ -88,7 +88,7 @@ void RunOutput::declare(Params &P) {
 PetscErrorCode RunOutput::setup(MPI_Comm comm, const Params &P, const Grid &grid, DemSystem &dem,
                                 gas::GasSolver *gas, double macro_dt, long n_macro) {
   PetscFunctionBeginUser;
-  comm_ = comm, P_ = &P, grid_ = &grid, dem_ = &dem, gas_ = gas;
+  comm_ = comm, P_ = &P, grid_ = &grid, dem_ = &dem, gas_ = gas, macro_dt_ = macro_dt;
   dir_ = P.get_text("output_dir").empty() ? "out/" + P.get_text("case_name") : P.get_text("output_dir");
   restart_ = P.get_text("restart");
   keep_ = (int)P.get_int("checkpoint_keep");
@@ -315,7 +315,9 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
     PetscCall(PetscPrintf(comm_, "restart: %s was written %s the gas phase, this run has gas_enabled %s: %s\n",
                           path.c_str(), file_gas ? "with" : "without", gas_ ? "true" : "false",
                           gas_ ? "the gas starts from uniform inflow" : "the gas state is not used"));
-  clock->dem_steps = steps, clock->macro = macro;
+  // a granular checkpoint counts DEM steps, a coupled run flow steps: the macro step follows from the time
+  clock->dem_steps = steps;
+  clock->macro = (file_gas == (gas_ != nullptr)) ? macro : std::lround(clock->t / macro_dt_);
   const IdRange range = id_range(N, rank, size);
   std::vector<double> file_rows((size_t)range.size() * W);
   PetscCall(h5::read_rows(f, "/particles/state", (int)W, range.begin, range.size(), file_rows.data()));

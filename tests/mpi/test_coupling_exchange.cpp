@@ -29,7 +29,8 @@ TEST(Coupling, DragMomentumBalancesToRoundOff) {
   PetscRandomSetInterval(rnd, -0.5, 0.5);
   VecSetRandom(gas.velocity(), rnd);
   PetscRandomDestroy(&rnd);
-  ASSERT_EQ(coupling.interpolate(), 0); // particles take the random field
+  ASSERT_EQ(coupling.deposit(), 0);     // the particles' porosity field
+  ASSERT_EQ(coupling.interpolate(), 0); // particles take the random field (interstitial at their porosity)
   ASSERT_EQ(coupling.deposit(), 0);     // B, Bv from the same state
   double to_particles[3], from_gas[3];
   ASSERT_EQ(coupling.momentum_balance(to_particles, from_gas), 0);

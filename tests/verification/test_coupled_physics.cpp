@@ -1,6 +1,8 @@
 // fluidbed-test: ranks=1,2 timeout=900 labels=coupling
 // Coupled gas-particle physics against analytic or published values (DESIGN.md section 5, rungs 2 and 4).
+#include <array>
 #include <cmath>
+#include <fstream>
 
 #include "run_case.hpp"
 
@@ -65,3 +67,77 @@ TEST(SingleParticle, TerminalVelocityKochHill) {
 }
 
 TEST(SingleParticle, TerminalVelocityWenYu) { settle_one("gidaspow", wen_yu_beta_over_phi); }
+
+#include "fluidbed/io/h5.hpp"
+
+namespace {
+std::vector<double> read_field(const std::string &path, const std::string &name, std::array<int, 3> n) {
+  fb::io::h5::File f;
+  PetscCallAbort(PETSC_COMM_SELF, f.open_read(PETSC_COMM_SELF, path));
+  std::vector<double> v((size_t)n[0] * n[1] * n[2]);
+  const fb::io::h5::Box3 g = {(hsize_t)n[2], (hsize_t)n[1], (hsize_t)n[0]};
+  PetscCallAbort(PETSC_COMM_SELF, fb::io::h5::read_block(f, name, g, 1, {0, 0, 0}, g, v.data()));
+  return v;
+}
+std::string latest_checkpoint(const std::string &dir) {
+  std::ifstream in(dir + "/checkpoint.latest");
+  std::string s;
+  in >> s;
+  return dir + "/" + s;
+}
+} // namespace
+
+TEST(PackedBed, PressureDropMatchesTheDragLawAtTheMeasuredPorosity) {
+  // 3000 particles settle into a bed 10 cells tall (DEM only), then are frozen and gas flows through at
+  // U = 0.05 m/s (below minimum fluidization, 0.088 m/s). In steady flow through a fixed bed, -dp/dz =
+  // beta(eps) U / eps^2 per cell (drag.hpp), and the cells of a layer are parallel paths: a layer's gradient is
+  // U / mean(eps^2 / beta) over its cells, which the looser packing at the walls lowers. Checked across the bed's
+  // core, the layers whose neighbours are bed too: at the bed's top and bottom the kernel spreads the porosity
+  // over two cells and "the" porosity of a boundary layer is not defined. Within 5 % (issue).
+  const std::array<int, 3> n = {4, 4, 24};
+  const std::string geometry = "-domain_lx 0.005 -domain_ly 0.005 -domain_lz 0.03 -grid_nx 4 -grid_ny 4 -grid_nz 24 "
+                               "-dem_floor_height 0.00125 ";
+  const std::string dir = fb::testing::scratch_dir("packed");
+  ASSERT_EQ(run_case(geometry + "-bed_count 3000 -bed_zmax 0.024 -bed_insertion lattice -run_time 0.12 -output_dir " +
+                     dir),
+            0);
+  const double U = 0.05;
+  RunSummary s;
+  char gas[256];
+  std::snprintf(gas, sizeof gas, "-gas_enabled -dem_frozen -gas_inflow_velocity %g -run_time 0.14 -run_average_start 0.13 ", U);
+  ASSERT_EQ(run_case(geometry + gas + "-output_dir " + dir + " -restart " + dir, &s), 0);
+  if (fb::testing::comm_rank() != 0) return;
+  const auto eps = read_field(latest_checkpoint(dir), "/gas/porosity", n);
+  const auto p = read_field(latest_checkpoint(dir), "/gas/pressure", n);
+  const double d = 5e-4, mu = 1.8e-5, rho = 1e5 * kM / (kR * 293.15), h = 0.03 / n[2];
+  std::vector<double> e_layer(n[2]), p_layer(n[2]), grad_pred(n[2]);
+  double ergun = 0;
+  for (int k = 0; k < n[2]; ++k) {
+    double e = 0, pk = 0, conductance = 0; // layer means: porosity, pressure, eps^2/beta
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        const int c = i + n[0] * (j + n[1] * k);
+        const double ec = eps[c];
+        e += ec, pk += p[c];
+        conductance += ec < 0.999 ? ec * ec / (koch_hill_beta_over_phi(ec, U / ec, d, rho, mu) * (1 - ec)) : 1e30;
+      }
+    const double m = n[0] * n[1];
+    e_layer[k] = e / m, p_layer[k] = pk / m, grad_pred[k] = U / (conductance / m);
+    const double phi = 1 - e_layer[k], ek = e_layer[k];
+    if (ek < 0.999) ergun += (150 * mu * U * phi * phi / (ek * ek * ek * d * d) + 1.75 * rho * U * U * phi / (ek * ek * ek * d)) * h;
+  }
+  double meas = 0, pred = 0, core = 0, eps_core = 0;
+  for (int k = 1; k + 2 < n[2]; ++k) {
+    const bool bed = e_layer[k - 1] < 0.6 && e_layer[k] < 0.6 && e_layer[k + 1] < 0.6 && e_layer[k + 2] < 0.6;
+    if (!bed) continue;
+    meas += p_layer[k] - p_layer[k + 1];                // across the face between layers k and k + 1
+    pred += 0.5 * (grad_pred[k] + grad_pred[k + 1]) * h; // half of each layer
+    core += h, eps_core += 0.5 * (e_layer[k] + e_layer[k + 1]) * h;
+  }
+  printf("  packed bed core (%.1f mm at eps %.3f): dp %.4g Pa measured, %.4g Pa Koch-Hill at the measured eps "
+         "(%+.2f %%); whole bed %.4g Pa, Ergun at the layer porosities %.4g Pa\n",
+         1e3 * core, eps_core / core, meas, pred, 100 * (meas / pred - 1), s.bed_pressure_drop, ergun);
+  ASSERT_GT(core, 4 * h); // a real core: at least four faces
+  EXPECT_NEAR(meas, pred, 0.05 * pred);
+  EXPECT_LT(eps_core / core, 0.5); // it is a packed bed
+}

@@ -48,6 +48,7 @@ private:
   Vec solid_vec_ = nullptr;
   double eps_min_ = 0.2, vcell_ = 0, vp_ = 0, gravity_ = 9.81;
   bool two_way_ = true;
+  int kfloor_ = 0; // first cell layer above the particles' floor
   Stats stats_;
 };
 

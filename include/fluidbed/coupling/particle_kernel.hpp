@@ -7,6 +7,7 @@
 //
 // Why trilinear, and not the cell the centre is in: with cells 2.5 diameters wide a centroid method makes the
 // porosity jump as a particle crosses a face; the trilinear weight changes continuously (docs/coupling.md).
+#include <algorithm>
 #include <array>
 #include <cmath>
 
@@ -38,10 +39,13 @@ inline KernelWeights kernel_weights(const Grid &g, const double x[3], const bool
   return k;
 }
 
-// Cell centres (porosity, pressure): every cell.
-inline KernelWeights cell_kernel(const Grid &g, const double x[3]) {
+// Cell centres (porosity, pressure): the cells from the particles' floor layer kfloor up. Below the floor
+// (the plenum layer under the distributor, dem_floor_height) there is only gas: a particle on the distributor
+// must not put volume there, nor read the plenum's porosity 1 as its own (it would feel a fraction of its drag
+// and stay on the floor).
+inline KernelWeights cell_kernel(const Grid &g, const double x[3], int kfloor = 0) {
   const bool st[3] = {false, false, false};
-  const int first[3] = {0, 0, 0}, last[3] = {g.n[0] - 1, g.n[1] - 1, g.n[2] - 1};
+  const int first[3] = {0, 0, kfloor}, last[3] = {g.n[0] - 1, g.n[1] - 1, g.n[2] - 1};
   return kernel_weights(g, x, st, first, last);
 }
 
@@ -49,11 +53,11 @@ inline KernelWeights cell_kernel(const Grid &g, const double x[3]) {
 // inflow face (w = U / eps) are prescribed, so drag put there would be lost to the gas while the particles keep
 // it: the momentum balance of the bed (pressure drop = weight) would leak through the boundary. The top face is
 // solved (pressure outlet) and keeps its weight.
-inline KernelWeights face_kernel(const Grid &g, const double x[3], int c) {
+inline KernelWeights face_kernel(const Grid &g, const double x[3], int c, int kfloor = 0) {
   bool st[3] = {false, false, false};
   st[c] = true;
-  int first[3] = {0, 0, 0}, last[3] = {g.n[0] - 1, g.n[1] - 1, g.n[2] - 1};
-  first[c] = g.n[c] > 1 ? 1 : 0;
+  int first[3] = {0, 0, kfloor}, last[3] = {g.n[0] - 1, g.n[1] - 1, g.n[2] - 1};
+  first[c] = g.n[c] > 1 ? std::max(1, first[c]) : 0;
   last[c] = c == 2 ? g.n[2] : std::max(first[c], g.n[c] - 1);
   return kernel_weights(g, x, st, first, last);
 }

@@ -58,6 +58,7 @@ private:
   SnapshotSeries series_;
   std::string dir_, restart_;
   long snap_every_ = 0, ckpt_every_ = 0; // in macro steps (0: never)
+  double macro_dt_ = 0;
   int keep_ = 2;
   bool gas_fields_ = true, final_checkpoint_ = true;
   long last_snapshot_macro_ = -1;
