@@ -47,9 +47,12 @@ inline ContactWindow contact_window(double delta, double vn, double dt) {
   const double early = std::min(phi, 0.5) * dt, late = std::max(0.0, phi - 0.5) * dt;
   return vn > 0.0 ? ContactWindow{phi, late, early} : ContactWindow{phi, early, late};
 }
-// Pairs and walls within this fraction of d beyond touching are evaluated, so that a contact starting or
-// ending inside the coming window is seen (enough for approach speeds up to 0.04 d / dt, 10 m/s here).
-constexpr double kWindowMargin = 0.02;
+// Which gaps can have phi > 0: delta > -|vn| dt / 2, and |vn| <= |v_a - v_b| <= 2 v_max between particles
+// (the rotational part of the contact-point velocity is normal to n), |vn| <= v_max against a wall. So pairs
+// closer than d + v_max dt and walls closer than R + v_max dt / 2 are evaluated, the rest skipped before the
+// square root. v_max bounds the speeds of every particle the rank holds (DemSystem), 1e-4 relative margin.
+inline double pair_reach(double d, double vmax, double dt) { return d + 1.0001 * vmax * dt + 1e-15 * d; }
+inline double wall_reach(double vmax, double dt) { return 0.5 * 1.0001 * vmax * dt; }
 
 // One contact of a sphere with a plane whose outward normal from the particle is n (= +-e_axis).
 // xi is the tangential spring (3), f/t accumulate force and torque on the particle. Returns the normal force
@@ -102,8 +105,8 @@ inline double wall_contact(int axis, double sign, double delta, const double v[3
 
 template <bool Tangential, bool Rotation>
 void walls(ParticleStore &P, const std::vector<int32_t> &near, const Box &box, const ContactModel &cm, double dt,
-           ForceTally &tally) {
-  const double R = cm.R, band = -kWindowMargin * cm.d;
+           double vmax, ForceTally &tally) {
+  const double R = cm.R, band = -wall_reach(vmax, dt) - 1e-15 * cm.d;
   for (const int32_t i : near) {
     double *xi_all = &P.wall_xi[9 * i];
     for (int axis = 0; axis < 3; ++axis) {
@@ -132,9 +135,9 @@ void walls(ParticleStore &P, const std::vector<int32_t> &near, const Box &box, c
 // The pair kernel. Forces on a from its own list are summed in registers in list order, the reaction on each
 // partner b is added when a is visited; both orders are the global (bin, id) order (see neighbor_list.hpp).
 template <bool Tangential, bool Rotation>
-void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt, ForceTally &tally) {
+void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt, double vmax, ForceTally &tally) {
   const size_t n = P.n_local;
-  const double d = cm.d, R = cm.R, dc = d * (1.0 + kWindowMargin), dc2 = dc * dc;
+  const double d = cm.d, R = cm.R, dc = pair_reach(d, vmax, dt), dc2 = dc * dc;
   const ContactCoefficients c = cm.pp;
   const double *__restrict X = P.x[0].data(), *__restrict Y = P.x[1].data(), *__restrict Z = P.x[2].data();
   const double *__restrict VX = P.v[0].data(), *__restrict VY = P.v[1].data(), *__restrict VZ = P.v[2].data();
@@ -221,18 +224,19 @@ void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt
 } // namespace
 
 void add_wall_forces(ParticleStore &P, const std::vector<int32_t> &near, const Box &box, const ContactModel &cm,
-                     double dt, ForceTally &tally) {
+                     double dt, double vmax, ForceTally &tally) {
   if (cm.tangential) {
-    if (cm.rotation) walls<true, true>(P, near, box, cm, dt, tally);
-    else walls<true, false>(P, near, box, cm, dt, tally);
-  } else walls<false, false>(P, near, box, cm, dt, tally);
+    if (cm.rotation) walls<true, true>(P, near, box, cm, dt, vmax, tally);
+    else walls<true, false>(P, near, box, cm, dt, vmax, tally);
+  } else walls<false, false>(P, near, box, cm, dt, vmax, tally);
 }
 
-void add_pair_forces(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt, ForceTally &tally) {
+void add_pair_forces(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt, double vmax,
+                     ForceTally &tally) {
   if (cm.tangential) {
-    if (cm.rotation) pairs<true, true>(P, nl, cm, dt, tally);
-    else pairs<true, false>(P, nl, cm, dt, tally);
-  } else pairs<false, false>(P, nl, cm, dt, tally);
+    if (cm.rotation) pairs<true, true>(P, nl, cm, dt, vmax, tally);
+    else pairs<true, false>(P, nl, cm, dt, vmax, tally);
+  } else pairs<false, false>(P, nl, cm, dt, vmax, tally);
 }
 
 } // namespace fb

@@ -82,6 +82,7 @@ PetscErrorCode DemSystem::add_particles(const std::vector<ParticleInit> &all) {
 PetscErrorCode DemSystem::initialize() {
   PetscFunctionBeginUser;
   PetscCall(rebuild(true));
+  vmax_ = 1e300; // no bound yet: the first evaluation looks at every listed pair up to its window
   compute_forces();
   PetscCall(check_ids("after set-up"));
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -92,21 +93,28 @@ void DemSystem::kick_drift() {
   // dt^2/2 a(n) and v* = v + dt a(n). For position-only forces this is exactly velocity Verlet (kick() turns v*
   // into v + dt/2 (a(n) + a(n+1))); for the dashpots and the gas drag it removes the half-step lag of the
   // classic scheme, whose restitution error is first order in dt (docs/dem.md has the convergence study).
+  // The same pass bounds the local speeds for the contact filter (ghosts are bounded again when refreshed).
   const size_t n = P_.n_local;
   const double im = 1.0 / cm_.mass, ii = 1.0 / cm_.inertia, dt = dt_, h = 0.5 * dt_;
-  for (int c = 0; c < 3; ++c) {
-    double *x = P_.x[c].data(), *v = P_.v[c].data();
-    const double *f = P_.f[c].data();
-    for (size_t i = 0; i < n; ++i) {
-      const double a = f[i] * im;
-      x[i] += dt * (v[i] + h * a);
-      v[i] += dt * a;
-    }
-    if (cm_.rotation) {
+  double *X = P_.x[0].data(), *Y = P_.x[1].data(), *Z = P_.x[2].data();
+  double *VX = P_.v[0].data(), *VY = P_.v[1].data(), *VZ = P_.v[2].data();
+  const double *FX = P_.f[0].data(), *FY = P_.f[1].data(), *FZ = P_.f[2].data();
+  double v2max = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const double ax = FX[i] * im, ay = FY[i] * im, az = FZ[i] * im;
+    X[i] += dt * (VX[i] + h * ax), Y[i] += dt * (VY[i] + h * ay), Z[i] += dt * (VZ[i] + h * az);
+    VX[i] += dt * ax, VY[i] += dt * ay, VZ[i] += dt * az;
+    const double v2 = VX[i] * VX[i] + VY[i] * VY[i] + VZ[i] * VZ[i];
+    v2max = v2 > v2max ? v2 : v2max;
+  }
+  vmax_ = std::sqrt(v2max);
+  if (cm_.rotation)
+    for (int c = 0; c < 3; ++c) {
       double *w = P_.w[c].data();
       const double *t = P_.t[c].data();
       for (size_t i = 0; i < n; ++i) w[i] += dt * ii * t[i];
     }
+  for (int c = 0; c < 3; ++c) {
     std::swap(P_.f[c], P_.f_prev[c]); // a(n) is kept for kick(); compute_forces() overwrites f
     std::swap(P_.t[c], P_.t_prev[c]);
   }
@@ -150,14 +158,15 @@ PetscErrorCode DemSystem::update_neighbours() {
              cm_.pp.t_contact / dt_);
   if (global[0] > 0.25 * skin_ * skin_) PetscCall(rebuild(true));
   else PetscCall(exchange_.forward(P_));
+  vmax_ = std::max(vmax_, exchange_.ghost_vmax()); // the ghosts' speeds as their owners have them
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 void DemSystem::compute_forces() {
   tally_.clear();
   set_body_forces(P_, cm_, gravity_);
-  if (walls_) add_wall_forces(P_, near_wall_, box_, cm_, dt_, tally_);
-  add_pair_forces(P_, nl_, cm_, dt_, tally_);
+  if (walls_) add_wall_forces(P_, near_wall_, box_, cm_, dt_, vmax_, tally_);
+  add_pair_forces(P_, nl_, cm_, dt_, vmax_, tally_);
 }
 
 PetscErrorCode DemSystem::step() {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <cmath>
 #include <cstring>
 
 namespace fb {
@@ -180,6 +181,10 @@ PetscErrorCode ParticleExchange::exchange_ghosts(ParticleStore &P) {
     }
   }
   n_ghosts_ = total;
+  double v2max = 0;
+  for (size_t g = n; g < n + total; ++g)
+    v2max = std::max(v2max, P.v[0][g] * P.v[0][g] + P.v[1][g] * P.v[1][g] + P.v[2][g] * P.v[2][g]);
+  ghost_vmax_ = std::sqrt(v2max);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -210,15 +215,19 @@ PetscErrorCode ParticleExchange::forward(ParticleStore &P) {
     PetscCallMPI(MPI_Isend(b.data(), (int)b.size(), MPI_DOUBLE, nbs[q], kTagForward, comm_, &req_[nn + q]));
   }
   PetscCallMPI(MPI_Waitall((int)(2 * nn), req_.data(), MPI_STATUSES_IGNORE));
+  double v2max = 0;
   for (size_t q = 0; q < nn; ++q) {
     const double *o = rbuf_[q].data();
     for (int32_t g : recv_idx_[q]) {
       P.x[0][g] = o[0], P.x[1][g] = o[1], P.x[2][g] = o[2];
       P.v[0][g] = o[3], P.v[1][g] = o[4], P.v[2][g] = o[5];
       P.w[0][g] = o[6], P.w[1][g] = o[7], P.w[2][g] = o[8];
+      const double v2 = o[3] * o[3] + o[4] * o[4] + o[5] * o[5];
+      v2max = v2 > v2max ? v2 : v2max;
       o += kForwardWidth;
     }
   }
+  ghost_vmax_ = std::sqrt(v2max);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -21,9 +21,11 @@ struct ForceTally {
 void set_body_forces(ParticleStore &P, const ContactModel &cm, const double gravity[3]);
 // Adds the contact forces of the walls of box on the listed particles (those near a wall) and advances their
 // wall springs by dt.
+// vmax bounds the speed of every particle the rank holds: it limits which gaps can close within the step.
 void add_wall_forces(ParticleStore &P, const std::vector<int32_t> &near_wall, const Box &box, const ContactModel &cm,
-                     double dt, ForceTally &tally);
+                     double dt, double vmax, ForceTally &tally);
 // Adds the pair contact forces of the list and advances the pair springs by dt.
-void add_pair_forces(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt, ForceTally &tally);
+void add_pair_forces(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt, double vmax,
+                     ForceTally &tally);
 
 } // namespace fb

@@ -101,6 +101,7 @@ private:
   std::vector<int32_t> new_of_old_;
   std::vector<int32_t> near_wall_; // owned particles that can touch a wall before the next rebuild
   double dt_ = 0, skin_ = 0, cutoff_ = 0;
+  double vmax_ = 1e300; // bound on the speed of every local particle this step (contact filter)
   int n_sub_ = 1;
   double gravity_[3] = {0, 0, 0};
   bool walls_ = true, frozen_ = false;

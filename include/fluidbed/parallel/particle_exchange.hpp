@@ -28,6 +28,7 @@ public:
   PetscErrorCode forward(ParticleStore &P);
 
   size_t n_ghosts() const { return n_ghosts_; }
+  double ghost_vmax() const { return ghost_vmax_; } // largest ghost speed of the last refresh
   long migrated_last() const { return migrated_; }
   const BlockMap *map() const { return map_; }
 
@@ -40,6 +41,7 @@ private:
   std::vector<std::vector<double>> sbuf_, rbuf_;
   std::vector<MPI_Request> req_;
   size_t n_ghosts_ = 0;
+  double ghost_vmax_ = 0;
   long migrated_ = 0;
   // migration scratch
   std::vector<int> dest_, scount_, rcount_, sdispl_, rdispl_, at_, slot_, scnt_, rcnt_;
