@@ -31,11 +31,11 @@ inline void scatter(const KernelWeights &k, const GridBox &b, std::vector<double
 }
 
 // Porosity on a face of component c as the gas solver has it: the mean of the two cells sharing the face, the
-// adjacent cell's value on the boundary.
+// adjacent cell's value on the boundary, the bed cell's on the distributor face kfloor.
 inline double face_porosity(const Grid &g, const GridBox &b, const std::vector<double> &eps, int c, int i, int j,
-                            int k) {
+                            int k, int kfloor) {
   int lo[3] = {i, j, k}, hi[3] = {i, j, k};
-  lo[c] = std::max(0, lo[c] - 1);
+  lo[c] = (c == 2 && kfloor > 0 && k == kfloor) ? k : std::max(0, lo[c] - 1);
   hi[c] = std::min(g.n[c] - 1, hi[c]);
   return 0.5 * (eps[b.index(lo[0], lo[1], lo[2])] + eps[b.index(hi[0], hi[1], hi[2])]);
 }
@@ -44,7 +44,7 @@ inline double face_porosity(const Grid &g, const GridBox &b, const std::vector<d
 // particle's own porosity it is the interstitial velocity the particle sees, right also where the porosity
 // jumps (above the distributor, at a bubble's edge), where the mean of two cells' faces would not be.
 inline double gather_superficial(const Grid &g, const KernelWeights &k, const GridBox &fb_, const GridBox &cb,
-                                 const std::vector<double> &u, const std::vector<double> &eps, int c) {
+                                 const std::vector<double> &u, const std::vector<double> &eps, int c, int kfloor) {
   double s = 0;
   for (int z = 0; z < 2; ++z)
     for (int y = 0; y < 2; ++y)
@@ -52,7 +52,7 @@ inline double gather_superficial(const Grid &g, const KernelWeights &k, const Gr
         const double w = k.w(x, y, z);
         if (w == 0.0) continue;
         const int i = k.i0[0] + x, j = k.i0[1] + y, kk = k.i0[2] + z;
-        s += w * face_porosity(g, cb, eps, c, i, j, kk) * u[3 * fb_.index(i, j, kk) + c];
+        s += w * face_porosity(g, cb, eps, c, i, j, kk, kfloor) * u[3 * fb_.index(i, j, kk) + c];
       }
   return s;
 }
@@ -90,6 +90,7 @@ PetscErrorCode GasParticleCoupling::setup(const Params &P, const Grid &grid, gas
   vp_ = kPi / 6.0 * std::pow(dem.model().d, 3);
   // cell layers below the particles' floor are the plenum: no particle volume there (particle_kernel.hpp)
   kfloor_ = std::clamp((int)std::floor((dem.box().lo[2] - grid.box().lo[2]) / grid.h[2] + 1e-9), 0, grid.n[2] - 1);
+  gas.set_distributor_face(kfloor_);
   if (!dem.particles().has_fluid()) dem.particles().enable_fluid();
   PetscCall(DMCreateGlobalVector(grid.dm(), &solid_vec_));
   PetscCall(rebuild_transfers());
@@ -202,7 +203,7 @@ PetscErrorCode GasParticleCoupling::particle_drag(bool deposit_to_faces) {
               if (w == 0.0) continue;
               const int fi = kw.i0[0] + xx, fj = kw.i0[1] + y, fk = kw.i0[2] + z;
               const long q = 3 * fb_.index(fi, fj, fk) + comp;
-              B_[q] += w * c * face_porosity(*grid_, cb, eps_, comp, fi, fj, fk) / (eps * vcell_);
+              B_[q] += w * c * face_porosity(*grid_, cb, eps_, comp, fi, fj, fk, kfloor_) / (eps * vcell_);
               Bv_[q] += w * c * S.v[comp][i] / vcell_;
             }
       }
@@ -250,7 +251,7 @@ PetscErrorCode GasParticleCoupling::interpolate() {
     const double eps_p = std::min(gather(cell_kernel(*grid_, x, kfloor_), cb, eps_, 1, 0), 1.0 - 1e-9);
     for (int comp = 0; comp < 3; ++comp) {
       const KernelWeights kw = face_kernel(*grid_, x, comp, kfloor_);
-      S.fluid[comp][i] = gather_superficial(*grid_, kw, fb_, cb, u_, eps_, comp) / eps_p;
+      S.fluid[comp][i] = gather_superficial(*grid_, kw, fb_, cb, u_, eps_, comp, kfloor_) / eps_p;
       double g = 0;
       for (int z = 0; z < 2; ++z)
         for (int y = 0; y < 2; ++y)
@@ -284,7 +285,8 @@ PetscErrorCode GasParticleCoupling::momentum_balance(double particles[3], double
     const double eps_p = std::min(gather(cell_kernel(*grid_, x, kfloor_), cells_.box(), eps_, 1, 0), 1.0 - 1e-9);
     double s[3];
     for (int c = 0; c < 3; ++c)
-      s[c] = gather_superficial(*grid_, face_kernel(*grid_, x, c, kfloor_), faces_.box(), cells_.box(), u_, eps_, c) / eps_p -
+      s[c] = gather_superficial(*grid_, face_kernel(*grid_, x, c, kfloor_), faces_.box(), cells_.box(), u_, eps_, c, kfloor_) /
+                 eps_p -
              S.v[c][i];
     const double slip = std::sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
     const double k = S.fluid[6][i] + S.fluid[7][i] * slip;

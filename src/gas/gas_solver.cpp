@@ -361,7 +361,8 @@ PetscErrorCode GasSolver::load_ghosted() {
   PetscCall(DMGlobalToLocal(face_, B_, INSERT_VALUES, face_loc_));
   PetscCall(copy_face_local(face_loc_, b_p_));
   // Face porosity: mean of the two cells sharing the face (the ghost cells make it the adjacent cell's value on
-  // the boundary).
+  // the boundary). On the distributor face (set_distributor_face) it is the bed cell's above: the plenum below
+  // holds no particles, and the mean would halve the pressure gradient the particles on the distributor feel.
   for (int c = 0; c < 3; ++c) {
     PaddedField &ef = ef_p_[c];
     I3 x;
@@ -369,7 +370,8 @@ PetscErrorCode GasSolver::load_ghosted() {
       for (x[1] = ef.begin(1); x[1] < ef.end(1); ++x[1])
         for (x[0] = ef.begin(0); x[0] < ef.end(0); ++x[0]) {
           if (x[c] == ef.begin(c)) continue;
-          ef(x) = 0.5 * (eps_p_(shift(x, c, -1)) + eps_p_(x));
+          ef(x) = (c == 2 && distributor_ > 0 && x[2] == distributor_) ? eps_p_(x)
+                                                                      : 0.5 * (eps_p_(shift(x, c, -1)) + eps_p_(x));
         }
   }
   PetscFunctionReturn(PETSC_SUCCESS);

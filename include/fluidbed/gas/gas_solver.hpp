@@ -87,6 +87,11 @@ public:
   // Initial condition consistent with the inflow: w = U / eps_f on every z-face, u = v = 0.
   PetscErrorCode set_uniform_flow();
 
+  // The particles' floor lies on z-face k (> 0): the cell layers below are a particle-free plenum, and that
+  // face takes the porosity of the cell above it instead of the mean of the two.
+  void set_distributor_face(int k) { distributor_ = k; }
+  int distributor_face() const { return distributor_; }
+
   double density() const { return rho_; }
   double viscosity() const { return mu_; }
   double operating_pressure() const { return p_op_; }
@@ -155,6 +160,7 @@ private:
   Stats stats_;
   Balance balance_;
   long nsteps_ = 0;
+  int distributor_ = 0;
   bool first_step_ = true;
   bool warned_unstable_ = false;
   long last_dp_warn_ = -1000000, last_cfl_warn_ = -1000000;
