@@ -141,3 +141,31 @@ TEST(PackedBed, PressureDropMatchesTheDragLawAtTheMeasuredPorosity) {
   EXPECT_NEAR(meas, pred, 0.05 * pred);
   EXPECT_LT(eps_core / core, 0.5); // it is a packed bed
 }
+
+TEST(FluidizedBed, PressureDropCarriesTheBed) {
+  // 2000 seed particles fluidized at 1 bar, u = 0.265 m/s (3 u_mf), in a 5 x 5 mm column. Averaged over a
+  // bubbling period of 0.35 s, the gas pressure drop over the bed equals (bed weight - buoyancy) / area
+  // (~47.5 Pa here, 272 Pa for the seed's bed) less what the distributor and the side walls carry. Two checks:
+  //  * the momentum balance of the bed, dp A + F_floor + F_walls = W - B, within 2 %: the gas and the particles
+  //    exchange their momentum consistently (the rest is the bed's momentum change over the window, bounded by
+  //    2 M v_cm / T ~ 1 % here);
+  //  * dp itself within 6 % of (W - B) / A: in a column 10 particles wide the distributor carries 2-5 % of the
+  //    weight (particles rain onto it behind each slug); docs/coupling.md.
+  RunSummary s;
+  ASSERT_EQ(run_case("-domain_lx 0.005 -domain_ly 0.005 -domain_lz 0.04 -grid_nx 4 -grid_ny 4 -grid_nz 32 "
+                     "-bed_count 2000 -bed_zmax 0.022 -bed_insertion lattice -gas_enabled -run_time 0.6 "
+                     "-run_average_start 0.25 -checkpoint_at_end false -output_dir " +
+                         fb::testing::scratch_dir("fluidized"),
+                     &s),
+            0);
+  const double A = 0.005 * 0.005, wb = s.bed_weight_per_area;
+  const double balance = (s.bed_pressure_drop * A + s.mean_floor_force + s.mean_side_wall_z) / (wb * A);
+  if (root())
+    printf("  fluidized bed: dp %.3f Pa against (W - B)/A = %.3f Pa (%.3f); distributor %.3f, side walls %.3f; "
+           "balance %.4f\n",
+           s.bed_pressure_drop, wb, s.bed_pressure_drop / wb, s.mean_floor_force / (wb * A),
+           s.mean_side_wall_z / (wb * A), balance);
+  EXPECT_NEAR(balance, 1.0, 0.02);
+  EXPECT_NEAR(s.bed_pressure_drop, wb, 0.06 * wb);
+  EXPECT_NEAR(wb, 2000 * 925 * 3.14159265358979 / 6 * 1.25e-10 * 9.81 * (1 - 1.1887 / 925) / A, 1e-3 * wb);
+}

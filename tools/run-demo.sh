@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# The main job, end to end: sets up what fluidbed needs (Debian packages), builds, runs the demo bed on 2 ranks
+# (cases/demo.yaml: simulation -> parallel HDF5 snapshots + XDMF), analyses its solids mixing with
+# fluidbed-mixing (M(t), the damped-oscillator fit, t95, the porosity PDF) and draws the charts (PNG).
+#   usage: tools/run-demo.sh [extra fluidbed options, e.g. -run_time 3]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash tools/setup.sh
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
+OUT=${OUT:-out/demo}
+RANKS=${RANKS:-2}
+rm -rf "$OUT"
+echo "== fluidbed: the demo bed on $RANKS ranks (cases/demo.yaml) -> $OUT"
+mpiexec -n "$RANKS" build/bin/fluidbed -case cases/demo.yaml -output_dir "$OUT" "$@"
+echo "== fluidbed-mixing: solids mixing and porosity of $OUT"
+mpiexec -n "$RANKS" build/bin/fluidbed-mixing -run "$OUT" -mixing_out "$OUT/analysis"
+echo
+echo "Done. Open $OUT/particles.xmf and $OUT/gas.xmf in ParaView; the charts and tables are in $OUT/analysis:"
+ls -1 "$OUT/analysis" | sed 's/^/  /'
