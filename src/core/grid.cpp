@@ -21,14 +21,15 @@ Grid::~Grid() {
 }
 
 std::array<int, 3> horizontal_first_procs(int P, std::array<int, 3> n) {
-  std::array<int, 3> best{P, 1, 1};
+  std::array<int, 3> best{0, 0, 0}; // none found: create() reports it
   double best_score = 1e300;
   for (int p = 1; p <= P; ++p) {
     if (P % p) continue;
     for (int m = 1; m <= P / p; ++m) {
       if ((P / p) % m) continue;
       int q = P / p / m;
-      if (m > n[0] || q > n[1] || p > n[2]) continue;
+      // a split direction needs at least two cells per rank (the DMDA's stencil width is 2)
+      if ((m > 1 && n[0] < 2 * m) || (q > 1 && n[1] < 2 * q) || (p > 1 && n[2] < 2 * p)) continue;
       // cut surface in cell faces, normalised; z splits weigh heavily (particle imbalance in a bed)
       double surf = (m - 1) * double(n[1]) * n[2] + (q - 1) * double(n[0]) * n[2] + (p - 1) * double(n[0]) * n[1];
       double score = (p - 1) * 1e12 + surf;
@@ -55,10 +56,11 @@ PetscErrorCode Grid::create(MPI_Comm comm, const Box &box, std::array<int, 3> ce
   PetscMPIInt size;
   PetscCallMPI(MPI_Comm_size(comm, &size));
   std::array<int, 3> pg = horizontal_first_procs(size, n);
-  PetscCheck(pg[0] * pg[1] * pg[2] == size && pg[0] <= n[0] && pg[1] <= n[1] && pg[2] <= n[2], comm,
-             PETSC_ERR_USER_INPUT,
-             "%d ranks cannot be laid out on the %d x %d x %d gas grid (each rank needs at least one cell per "
-             "direction): use fewer ranks or more cells (grid_nx, grid_ny, grid_nz)",
+  const bool fits = pg[0] * pg[1] * pg[2] == size && (pg[0] == 1 || n[0] >= 2 * pg[0]) &&
+                    (pg[1] == 1 || n[1] >= 2 * pg[1]) && (pg[2] == 1 || n[2] >= 2 * pg[2]);
+  PetscCheck(fits, comm, PETSC_ERR_USER_INPUT,
+             "%d ranks cannot be laid out on the %d x %d x %d gas grid (a rank needs at least two cells in each "
+             "direction that is split): use fewer ranks or more cells (grid_nx, grid_ny, grid_nz)",
              size, n[0], n[1], n[2]);
   if (dm_) PetscCall(DMDestroy(&dm_));
   PetscCall(DMDACreate3d(comm, DM_BOUNDARY_NONE, DM_BOUNDARY_NONE, DM_BOUNDARY_NONE, DMDA_STENCIL_BOX, n[0], n[1],

@@ -72,6 +72,35 @@ PetscErrorCode read_field(const h5::File &f, const std::string &name, DM dm, int
   PetscCall(VecRestoreArray(v, &a));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
+// Nothing non-finite reaches a file: the particles' state and the gas fields are checked before every write.
+PetscErrorCode check_finite(MPI_Comm comm, const DemSystem &dem, gas::GasSolver *gas, const RunClock &clock,
+                            const char *what) {
+  PetscFunctionBeginUser;
+  const ParticleStore &S = dem.particles();
+  int64_t bad = -1;
+  for (size_t i = 0; i < S.n_local && bad < 0; ++i) {
+    if (!S.owned[i]) continue;
+    for (int c = 0; c < 3; ++c)
+      if (!std::isfinite(S.x[c][i]) || !std::isfinite(S.v[c][i]) || !std::isfinite(S.w[c][i])) bad = S.id[i];
+  }
+  int gas_bad = 0;
+  if (gas)
+    for (Vec v : {gas->porosity(), gas->pressure(), gas->velocity()}) {
+      PetscReal norm;
+      PetscCall(VecNorm(v, NORM_INFINITY, &norm));
+      if (!std::isfinite((double)norm)) gas_bad = 1;
+    }
+  int64_t gbad;
+  int ggas;
+  PetscCallMPI(MPI_Allreduce(&bad, &gbad, 1, MPI_INT64_T, MPI_MAX, comm));
+  PetscCallMPI(MPI_Allreduce(&gas_bad, &ggas, 1, MPI_INT, MPI_MAX, comm));
+  PetscCheck(gbad < 0 && !ggas, comm, PETSC_ERR_FP,
+             "non-finite %s at t = %.6g s (step %ld): the %s was not written. The run is unstable: lower the DEM step "
+             "(dem_steps_per_collision) or the flow step (gas_flow_step), or check the case",
+             gbad >= 0 ? ("state of particle " + std::to_string(gbad)).c_str() : "gas field", clock.t, clock.dem_steps,
+             what);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
 } // namespace
 
 void RunOutput::declare(Params &P) {
@@ -148,6 +177,7 @@ PetscErrorCode RunOutput::gas_view(GasView *v) {
 
 PetscErrorCode RunOutput::write_snapshot(const RunClock &clock) {
   PetscFunctionBeginUser;
+  PetscCall(check_finite(comm_, *dem_, gas_, clock, "snapshot"));
   const ParticleStore &S = dem_->particles();
   ids_.clear();
   for (int c = 0; c < 3; ++c) xs_[c].clear(), vs_[c].clear(), ws_[c].clear();
@@ -172,6 +202,7 @@ PetscErrorCode RunOutput::write_snapshot(const RunClock &clock) {
 
 PetscErrorCode RunOutput::write_checkpoint(const RunClock &clock, std::string *out_path) {
   PetscFunctionBeginUser;
+  PetscCall(check_finite(comm_, *dem_, gas_, clock, "checkpoint"));
   const std::string name = checkpoint_name(clock.macro), path = dir_ + "/" + name, tmp = path + ".part";
   PetscCall(dem_->save_state(ids_, rows_, rec_count_, recs_));
   const int W = dem_->state_width();

@@ -175,7 +175,7 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
       PetscCallMPI(MPI_Allreduce(local, walls, 2, MPI_DOUBLE, MPI_SUM, comm));
       dp_sum += coupling.bed_pressure_drop(), floor_sum += walls[0], side_sum += walls[1], ++dp_n;
     }
-    if (hooks && hooks->after_macro_step) hooks->after_macro_step(clock);
+    if (hooks && hooks->after_macro_step) hooks->after_macro_step(clock, dem);
     if (progress.due(macro)) {
       PetscCall(dem.stats(&st));
       const double now = progress.elapsed();

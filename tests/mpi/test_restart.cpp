@@ -110,7 +110,7 @@ TEST(Restart, OnAnotherRankCount) {
 TEST(Restart, SignalWritesCheckpointAndStops) {
   const std::string dir = fb::testing::scratch_dir("signal"), straight = fb::testing::scratch_dir("signal_straight");
   RunHooks hooks;
-  hooks.after_macro_step = [](const fb::io::RunClock &c) {
+  hooks.after_macro_step = [](const fb::io::RunClock &c, DemSystem &) {
     if (c.macro == 1000) std::raise(SIGUSR1); // what a batch system sends before the wall-time limit
   };
   RunSummary s;

@@ -13,8 +13,9 @@
 namespace fb {
 
 struct RunHooks {
-  // called after every macro step (after output), e.g. by a test that raises a signal at a given step
-  std::function<void(const io::RunClock &)> after_macro_step;
+  // called after every macro step (after output), e.g. by a test that raises a signal at a given step or
+  // spoils a particle's state to see the guards work
+  std::function<void(const io::RunClock &, DemSystem &)> after_macro_step;
 };
 
 struct RunSummary {

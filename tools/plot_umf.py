@@ -1,0 +1,44 @@
+#!/usr/bin/env python3
+"""u_mf from a downward velocity sweep (tools/umf-sweep): the packed branch dp = k u (least squares through the
+origin over the points below 80 % of the bed weight per area) meets the fluidized branch dp = plateau (mean of the
+points above 90 % of it); u_mf = plateau / k. Writes the table and a chart beside the seed's Table 2 values.
+usage: plot_umf.py points.csv table.csv chart.png"""
+import csv, sys
+PAPER = {1: 0.088, 2: 0.084, 4: 0.077, 8: 0.067, 16: 0.056}
+rows = list(csv.DictReader(open(sys.argv[1])))
+by_p = {}
+for r in rows:
+    by_p.setdefault(float(r["pressure_bar"]), []).append((float(r["u"]), float(r["dp"]), float(r["weight_per_area"])))
+table = []
+for p, pts in sorted(by_p.items()):
+    w = pts[0][2]
+    packed = [(u, dp) for u, dp, _ in pts if dp < 0.8 * w]
+    fluid = [dp for u, dp, _ in pts if dp > 0.9 * w]
+    k = sum(u * dp for u, dp in packed) / sum(u * u for u, dp in packed) if packed else float("nan")
+    plateau = sum(fluid) / len(fluid) if fluid else float("nan")
+    table.append((p, plateau / k, PAPER.get(int(p), float("nan")), plateau, w, len(packed), len(fluid)))
+with open(sys.argv[2], "w") as f:
+    f.write("pressure_bar,u_mf,u_mf_paper,plateau_dp,weight_per_area,n_packed,n_fluidized\n")
+    for t in table:
+        f.write("%g,%.4f,%.3f,%.3f,%.3f,%d,%d\n" % t)
+try:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+except ImportError:
+    print("plot_umf: matplotlib is not available (python3-matplotlib); the table is written"); sys.exit(0)
+fig, ax = plt.subplots(figsize=(6.4, 4.2))
+for (p, pts), c in zip(sorted(by_p.items()), ["C0", "C1", "C2", "C3", "C4"]):
+    pts.sort()
+    ax.plot([u for u, _, _ in pts], [dp / w for u, dp, w in pts], "o-", color=c, ms=4, label="%g bar" % p)
+    t = [x for x in table if x[0] == p][0]
+    ax.axvline(t[1], color=c, ls="--", lw=0.8)
+    ax.axvline(t[2], color=c, ls=":", lw=0.8)
+ax.axhline(1.0, color="k", lw=0.5)
+ax.set_xlabel("superficial gas velocity u [m/s] (sweep downward)")
+ax.set_ylabel("bed pressure drop / (bed weight per area)")
+ax.set_title("u_mf: dashed ours, dotted paper Table 2", fontsize=10)
+ax.legend(fontsize=8)
+fig.tight_layout()
+fig.savefig(sys.argv[3], dpi=110)
+print("plot_umf: wrote", sys.argv[3])
