@@ -3,7 +3,7 @@
 #   // fluidbed-test: ranks=1,2,4 timeout=120 labels=dem;mpi
 # ranks: each count is one CTest entry NAME.npN run under mpiexec (counts above the core count oversubscribe).
 # Without a header a test runs on 1 rank with a 300 s timeout.
-add_library(fluidbed_test_main STATIC support/mpi_gtest_main.cpp support/test_util.cpp support/dem_scene.cpp)
+add_library(fluidbed_test_main STATIC support/mpi_gtest_main.cpp support/test_util.cpp support/dem_scene.cpp support/checkpoint_read.cpp)
 target_include_directories(fluidbed_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(fluidbed_test_main PUBLIC fluidbed_core GTest::gtest)
 

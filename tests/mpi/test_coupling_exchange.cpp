@@ -7,7 +7,7 @@
 #include "dem_scene.hpp"
 #include "fluidbed/coupling/coupling.hpp"
 #include "fluidbed/gas/gas_solver.hpp"
-#include "fluidbed/io/h5.hpp"
+#include "checkpoint_read.hpp"
 #include "run_case.hpp"
 
 using namespace fb;
@@ -43,23 +43,6 @@ TEST(Coupling, DragMomentumBalancesToRoundOff) {
   EXPECT_GT(std::fabs(to_particles[2]), 1e-6); // a real exchange, not zero against zero
 }
 
-namespace {
-std::vector<double> read_all(const std::string &path, const std::string &name, int width) {
-  fb::io::h5::File f;
-  PetscCallAbort(PETSC_COMM_SELF, f.open_read(PETSC_COMM_SELF, path));
-  std::vector<hsize_t> dims;
-  H5T_class_t cls;
-  PetscCallAbort(PETSC_COMM_SELF, fb::io::h5::dataset_shape(f, name, &dims, &cls));
-  size_t n = 1;
-  for (auto d : dims) n *= d;
-  std::vector<double> v(n);
-  if (dims.size() == 2) PetscCallAbort(PETSC_COMM_SELF, fb::io::h5::read_rows(f, name, width, 0, (int64_t)dims[0], v.data()));
-  else
-    PetscCallAbort(PETSC_COMM_SELF, fb::io::h5::read_block(f, name, {dims[0], dims[1], dims[2]}, 1, {0, 0, 0},
-                                                           {dims[0], dims[1], dims[2]}, v.data()));
-  return v;
-}
-} // namespace
 
 TEST(Coupling, SameFieldsOnAnyRankCount) {
   // 30 flow steps of a bubbling bed on this run's ranks and on one rank (each rank its own copy)
@@ -71,8 +54,8 @@ TEST(Coupling, SameFieldsOnAnyRankCount) {
   ASSERT_EQ(fb::testing::run_case(scene + "-output_dir " + par), 0);
   ASSERT_EQ(fb::testing::run_case(scene + "-output_dir " + ser, nullptr, nullptr, PETSC_COMM_SELF), 0);
   const std::string file = "/checkpoint_000000030.h5";
-  auto pa = read_all(par + file, "/gas/pressure", 1), pb = read_all(ser + file, "/gas/pressure", 1);
-  auto xa = read_all(par + file, "/particles/state", 35), xb = read_all(ser + file, "/particles/state", 35);
+  auto pa = fb::testing::read_whole_dataset(par + file, "/gas/pressure", 1), pb = fb::testing::read_whole_dataset(ser + file, "/gas/pressure", 1);
+  auto xa = fb::testing::read_whole_dataset(par + file, "/particles/state", 35), xb = fb::testing::read_whole_dataset(ser + file, "/particles/state", 35);
   ASSERT_EQ(pa.size(), pb.size());
   double pmax = 0, dp = 0, dx = 0;
   for (size_t i = 0; i < pa.size(); ++i) pmax = std::max(pmax, std::fabs(pa[i])), dp = std::max(dp, std::fabs(pa[i] - pb[i]));

@@ -9,7 +9,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "fluidbed/io/h5.hpp"
+#include "checkpoint_read.hpp"
 #include "run_case.hpp"
 
 using namespace fb;
@@ -22,24 +22,6 @@ const std::string kGranular = "-domain_lx 0.01 -domain_ly 0.01 -domain_lz 0.01 -
                               "-bed_count 1500 -bed_zmax 0.006 -bed_seed 3 -bed_velocity_rms 0.3 ";
 // the same bed fluidized (flow step 1e-4 s; checkpoints on the 20-step preconditioner schedule)
 const std::string kCoupled = kGranular + "-gas_enabled -gas_inflow_velocity 0.3 -pressure_ksp_rtol 1e-12 ";
-
-std::vector<double> read_dataset(const std::string &path, const std::string &name, int width) {
-  fb::io::h5::File f;
-  PetscCallAbort(PETSC_COMM_SELF, f.open_read(PETSC_COMM_SELF, path));
-  std::vector<hsize_t> dims;
-  H5T_class_t cls;
-  PetscCallAbort(PETSC_COMM_SELF, fb::io::h5::dataset_shape(f, name, &dims, &cls));
-  std::vector<double> v(dims[0] * width);
-  PetscCallAbort(PETSC_COMM_SELF, fb::io::h5::read_rows(f, name, width, 0, (int64_t)dims[0], v.data()));
-  return v;
-}
-
-std::string latest(const std::string &dir) {
-  std::ifstream in(dir + "/checkpoint.latest");
-  std::string s;
-  in >> s;
-  return dir + "/" + s;
-}
 
 double max_abs_diff(const std::vector<double> &a, const std::vector<double> &b) {
   double m = a.size() == b.size() ? 0.0 : 1e300;
@@ -67,8 +49,8 @@ Runs straight_and_restarted(const std::string &scene, double T, const std::strin
 TEST(Restart, GranularContinuesBitForBit) {
   Runs r = straight_and_restarted(kGranular, 0.004, "granular");
   if (fb::testing::comm_rank() == 0) {
-    auto a = read_dataset(latest(r.straight), "/particles/state", 27);
-    auto b = read_dataset(latest(r.half), "/particles/state", 27);
+    auto a = fb::testing::read_whole_dataset(fb::testing::latest_checkpoint(r.straight), "/particles/state", 27);
+    auto b = fb::testing::read_whole_dataset(fb::testing::latest_checkpoint(r.half), "/particles/state", 27);
     ASSERT_EQ(a.size(), 1500u * 27);
     EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(double))) << "max diff " << max_abs_diff(a, b);
   }
@@ -77,8 +59,8 @@ TEST(Restart, GranularContinuesBitForBit) {
 TEST(Restart, CoupledContinuesBitForBit) {
   Runs r = straight_and_restarted(kCoupled, 0.004, "coupled"); // 40 flow steps each half
   if (fb::testing::comm_rank() == 0) {
-    auto a = read_dataset(latest(r.straight), "/particles/state", 35);
-    auto b = read_dataset(latest(r.half), "/particles/state", 35);
+    auto a = fb::testing::read_whole_dataset(fb::testing::latest_checkpoint(r.straight), "/particles/state", 35);
+    auto b = fb::testing::read_whole_dataset(fb::testing::latest_checkpoint(r.half), "/particles/state", 35);
     ASSERT_EQ(a.size(), 1500u * 35);
     EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(double))) << "max diff " << max_abs_diff(a, b);
   }
@@ -93,8 +75,8 @@ TEST(Restart, OnAnotherRankCount) {
   ASSERT_EQ(run_case(kCoupled + "-run_time 0.004 -output_dir " + mine + " -restart " + half, nullptr, nullptr,
                      PETSC_COMM_SELF),
             0);
-  auto a = read_dataset(latest(straight), "/particles/state", 35);
-  auto b = read_dataset(latest(mine), "/particles/state", 35);
+  auto a = fb::testing::read_whole_dataset(fb::testing::latest_checkpoint(straight), "/particles/state", 35);
+  auto b = fb::testing::read_whole_dataset(fb::testing::latest_checkpoint(mine), "/particles/state", 35);
   // Positions after 20 flow steps: the pressure solve converges to rtol 1e-12 on any rank count, so gas fields
   // differ by ~1e-12 relative (u ~ 0.3 m/s) and positions by ~ 1e-12 x 0.3 m/s x 0.002 s = 6e-16 m; chaotic
   // growth over 1000 DEM steps with collisions multiplies that by at most ~1e4: allow 1e-11 m.
@@ -119,12 +101,12 @@ TEST(Restart, SignalWritesCheckpointAndStops) {
   EXPECT_GE(s.clock.macro, 1000);
   EXPECT_LE(s.clock.macro, 1008); // signals are agreed on every 8 steps
   EXPECT_LT(s.clock.t, 0.008);
-  ASSERT_TRUE(fs::exists(latest(dir)));
+  ASSERT_TRUE(fs::exists(fb::testing::latest_checkpoint(dir)));
   // the stopped run continues to the same end state as one that was never stopped
   ASSERT_EQ(run_case(kGranular + "-run_time 0.008 -output_dir " + dir + " -restart " + dir), 0);
   ASSERT_EQ(run_case(kGranular + "-run_time 0.008 -output_dir " + straight), 0);
   if (fb::testing::comm_rank() == 0) {
-    auto a = read_dataset(latest(straight), "/particles/state", 27), b = read_dataset(latest(dir), "/particles/state", 27);
+    auto a = fb::testing::read_whole_dataset(fb::testing::latest_checkpoint(straight), "/particles/state", 27), b = fb::testing::read_whole_dataset(fb::testing::latest_checkpoint(dir), "/particles/state", 27);
     EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(double)));
   }
 }
@@ -132,7 +114,7 @@ TEST(Restart, SignalWritesCheckpointAndStops) {
 TEST(Restart, InterruptedWriteNeverReplacesTheLastGoodCheckpoint) {
   const std::string dir = fb::testing::scratch_dir("atomic");
   ASSERT_EQ(run_case(kGranular + "-run_time 0.001 -output_dir " + dir), 0);
-  const std::string good = latest(dir);
+  const std::string good = fb::testing::latest_checkpoint(dir);
   // a run killed while writing leaves a partial file: it has the temporary name, not the checkpoint's
   if (fb::testing::comm_rank() == 0) {
     std::ofstream(dir + "/checkpoint_000999999.h5.part") << "half a file";
@@ -141,7 +123,7 @@ TEST(Restart, InterruptedWriteNeverReplacesTheLastGoodCheckpoint) {
           << "a completed write left " << e.path();
   }
   MPI_Barrier(PETSC_COMM_WORLD);
-  EXPECT_EQ(latest(dir), good);
+  EXPECT_EQ(fb::testing::latest_checkpoint(dir), good);
   RunSummary s;
   ASSERT_EQ(run_case(kGranular + "-run_time 0.002 -output_dir " + dir + " -restart " + dir, &s), 0);
   EXPECT_GT(s.clock.macro, 0);

@@ -68,24 +68,10 @@ TEST(SingleParticle, TerminalVelocityKochHill) {
 
 TEST(SingleParticle, TerminalVelocityWenYu) { settle_one("gidaspow", wen_yu_beta_over_phi); }
 
-#include "fluidbed/io/h5.hpp"
+#include "checkpoint_read.hpp"
 
-namespace {
-std::vector<double> read_field(const std::string &path, const std::string &name, std::array<int, 3> n) {
-  fb::io::h5::File f;
-  PetscCallAbort(PETSC_COMM_SELF, f.open_read(PETSC_COMM_SELF, path));
-  std::vector<double> v((size_t)n[0] * n[1] * n[2]);
-  const fb::io::h5::Box3 g = {(hsize_t)n[2], (hsize_t)n[1], (hsize_t)n[0]};
-  PetscCallAbort(PETSC_COMM_SELF, fb::io::h5::read_block(f, name, g, 1, {0, 0, 0}, g, v.data()));
-  return v;
-}
-std::string latest_checkpoint(const std::string &dir) {
-  std::ifstream in(dir + "/checkpoint.latest");
-  std::string s;
-  in >> s;
-  return dir + "/" + s;
-}
-} // namespace
+using fb::testing::latest_checkpoint;
+using fb::testing::read_whole_dataset;
 
 TEST(PackedBed, PressureDropMatchesTheDragLawAtTheMeasuredPorosity) {
   // 3000 particles settle into a bed 10 cells tall (DEM only), then are frozen and gas flows through at
@@ -107,8 +93,8 @@ TEST(PackedBed, PressureDropMatchesTheDragLawAtTheMeasuredPorosity) {
   std::snprintf(gas, sizeof gas, "-gas_enabled -dem_frozen -gas_inflow_velocity %g -run_time 0.14 -run_average_start 0.13 ", U);
   ASSERT_EQ(run_case(geometry + gas + "-output_dir " + dir + " -restart " + dir, &s), 0);
   if (fb::testing::comm_rank() != 0) return;
-  const auto eps = read_field(latest_checkpoint(dir), "/gas/porosity", n);
-  const auto p = read_field(latest_checkpoint(dir), "/gas/pressure", n);
+  const auto eps = read_whole_dataset(latest_checkpoint(dir), "/gas/porosity");
+  const auto p = read_whole_dataset(latest_checkpoint(dir), "/gas/pressure");
   const double d = 5e-4, mu = 1.8e-5, rho = 1e5 * kM / (kR * 293.15), h = 0.03 / n[2];
   std::vector<double> e_layer(n[2]), p_layer(n[2]), grad_pred(n[2]);
   double ergun = 0;
