@@ -1,22 +1,22 @@
-# The seed study at 4 bar, scaled down to run on a workstation (2 cores: about 15 minutes per simulated second).
-# What is scaled: the cross-section, 7.5 x 7.5 mm (6 x 6 cells) instead of 25 x 25 mm (20 x 20), and with it the
-# particle count, 7,720 instead of 2.86e5, keeping the bed aspect ratio H/W = 2 (15 mm settled bed in a 30 mm
-# column, as 50 mm in 100 mm) and the run to 5 s instead of 10 s.
+# The seed study at 4 bar, scaled down to run on a workstation (2 cores: about 3 minutes per simulated second).
+# What is scaled: the cross-section, 5 x 5 mm (4 x 4 cells) instead of 25 x 25 mm (20 x 20), and with it the
+# particle count, 2,288 instead of 2.86e5, keeping the bed aspect ratio H/W = 2 (a 10 mm settled bed, as 50 mm in
+# 25 mm; the column is 25 mm tall so that slugs do not reach its top) and the run to 5 s instead of 10 s.
 # What is kept, because it sets the physics the paper studies: the particles and contact law (Table 1), the
 # cell size (1.25 mm = 2.5 d, so the porosity field is resolved as in the paper), the operating pressure and the
 # superficial velocity of Table 2 (0.253 m/s), hence the excess velocity u - u_mf = 0.177 m/s that drives the
 # bubbles. A narrower bed makes smaller, wall-bounded bubbles (slugging sets in sooner) and mixes over a shorter
-# distance: compare trends with pressure, not absolute mixing times.
+# distance, 10 particles across: compare trends with pressure, not absolute mixing times.
 case:
   name: scaled_04bar
 domain:
-  lx: 0.0075
-  ly: 0.0075
-  lz: 0.03
+  lx: 0.005
+  ly: 0.005
+  lz: 0.025
 grid:
-  nx: 6
-  ny: 6
-  nz: 24
+  nx: 4
+  ny: 4
+  nz: 20
 dem:              # Table 1 of the seed paper (Godlieb, Deen & Kuipers 2007)
   diameter: 0.5e-3  # m
   density: 925      # kg/m^3, polyethylene
@@ -25,7 +25,7 @@ dem:              # Table 1 of the seed paper (Godlieb, Deen & Kuipers 2007)
   e_t: 0.6
   friction: 0.1
 bed:
-  count: 7720
+  count: 2288
   insertion: lattice
   seed: 1
 gas:
