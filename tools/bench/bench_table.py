@@ -1,0 +1,137 @@
+#!/usr/bin/env python3
+"""The table of tools/bench-dem: reads the runs manifest (runs.tsv) and the kept log of each (code, ranks,
+repeat), and prints medians over the repeats. The last line is
+    fluidbed/liggghts per-core throughput ratio: X.XX     (agitated phase, 1 rank)
+usage: bench_table.py LOGDIR/runs.tsv"""
+import re
+import statistics
+import sys
+
+LOOP = re.compile(r"^Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms")
+
+
+def fluidbed_log(path):
+    out = {}
+    for line in open(path):
+        if not line.startswith("RESULT "):
+            continue
+        kv = dict(f.split("=", 1) for f in line.split()[1:])
+        ph = kv["phase"]
+        blocks = [float(b) for b in kv["blocks"].split(",")]
+        out[ph] = dict(n=int(kv["n"]), steps=int(kv["steps"]), ms_min=float(kv["ms_min"]),
+                       ms_median=float(kv["ms_median"]), psps_core=float(kv["psps_core"]),
+                       contacts=float(kv["contacts"]), rebuilds=int(kv["rebuilds"]), blocks=blocks)
+    return out
+
+
+def trapezoid_mean(samples):
+    """Time average of a piecewise-linear signal given (step, value) samples (deduplicated by step)."""
+    pts = sorted(dict(samples).items())
+    if len(pts) < 2:
+        return pts[0][1] if pts else float("nan")
+    area = sum(0.5 * (v0 + v1) * (s1 - s0) for (s0, v0), (s1, v1) in zip(pts, pts[1:]))
+    return area / (pts[-1][0] - pts[0][0])
+
+
+def liggghts_log(path):
+    """Runs in the order of bench_liggghts.in: warm-up, static, then the agitated chunks."""
+    runs, rows, header = [], [], None
+    for line in open(path):
+        s = line.split()
+        m = LOOP.match(line)
+        if m:
+            runs.append(dict(time=float(m.group(1)), procs=int(m.group(2)), steps=int(m.group(3)),
+                             n=int(m.group(4)), rows=rows))
+            rows, header = [], None
+        elif s and s[0] == "Step":
+            header = s
+        elif header and len(s) == len(header) and s[0].isdigit():
+            row = dict(zip(header, s))
+            if "nctot" in row:
+                rows.append((int(row["Step"]), float(row["nctot"])))
+    if len(runs) < 3:
+        raise SystemExit("bench_table: %s has %d 'Loop time' lines, expected at least 3" % (path, len(runs)))
+    n, procs = runs[0]["n"], runs[0]["procs"]
+    out = {}
+    for ph, rs in (("static", runs[1:2]), ("agitated", runs[2:])):
+        t = sum(r["time"] for r in rs)
+        steps = sum(r["steps"] for r in rs)
+        blocks = [1e3 * r["time"] / r["steps"] for r in rs]
+        samples = [x for r in rs for x in r["rows"]]
+        # compute contact/atom counts each touching pair once per atom: its sum is 2 x pair contacts
+        out[ph] = dict(n=n, steps=steps, ms_min=min(blocks), ms_median=statistics.median(blocks),
+                       psps_core=n * steps / t / procs, contacts=trapezoid_mean(samples) / n, rebuilds=None,
+                       blocks=blocks)
+    return out
+
+
+def main():
+    manifest = sys.argv[1]
+    lines = [l.rstrip("\n").split("\t") for l in open(manifest)][1:]
+    runs = {}  # (code, ranks) -> [(result, share)]
+    attempts = {}
+    for code, ranks, rep, attempt, log, share, busy in lines:
+        if attempt != "best":
+            attempts[(code, int(ranks))] = attempts.get((code, int(ranks)), 0) + 1
+            continue
+        res = fluidbed_log(log) if code == "fluidbed" else liggghts_log(log)
+        runs.setdefault((code, int(ranks)), []).append((res, float(share)))
+    if not runs:
+        raise SystemExit("bench_table: no runs in " + manifest)
+
+    med = {}
+    n = None
+    print()
+    print("DEM benchmark, medians over repeats (ms/step: min = fastest timing block of all repeats, median = median")
+    print("over repeats of each run's median block; LIGGGHTS' static phase is one 'run', so min = median there)")
+    hdr = "%-9s %5s  %-9s %8s %8s  %12s  %9s  %8s  %7s" % ("code", "ranks", "phase", "ms/step", "", "M p-steps/s",
+                                                           "contacts/", "rebuilds", "cpu")
+    print(hdr)
+    print("%-9s %5s  %-9s %8s %8s  %12s  %9s  %8s  %7s" % ("", "", "", "min", "median", "per core", "particle", "",
+                                                          "share"))
+    for (code, ranks) in sorted(runs, key=lambda k: (k[0] != "fluidbed", k[1])):
+        rr = runs[(code, ranks)]
+        for ph in ("static", "agitated"):
+            rs = [r[ph] for r, _ in rr if ph in r]
+            if not rs:
+                continue
+            n = rs[0]["n"]
+            m = dict(ms_min=min(r["ms_min"] for r in rs),
+                     ms_median=statistics.median(r["ms_median"] for r in rs),
+                     psps_core=statistics.median(r["psps_core"] for r in rs),
+                     contacts=statistics.median(r["contacts"] for r in rs))
+            reb = [r["rebuilds"] for r in rs if r["rebuilds"] is not None]
+            med[(code, ranks, ph)] = m
+            share = min(s for _, s in rr)
+            print("%-9s %5d  %-9s %8.3f %8.3f  %12.3f  %9.3f  %8s  %6.0f%%" % (
+                code, ranks, ph, m["ms_min"], m["ms_median"], m["psps_core"] / 1e6, m["contacts"],
+                ("%d" % statistics.median(reb)) if reb else "-", 100 * share))
+    print("(%d particles; %s runs in all, %d kept: a run under the cpu-share floor was repeated, the best attempt kept)"
+          % (n, sum(attempts.values()), sum(len(v) for v in runs.values())))
+    print()
+    print("2-rank parallel efficiency, throughput_2 / (2 x throughput_1), medians:")
+    for code in ("fluidbed", "liggghts"):
+        parts = []
+        for ph in ("static", "agitated"):
+            a, b = med.get((code, 1, ph)), med.get((code, 2, ph))
+            if a and b:
+                # per-core throughputs: eff = (2 psps_core_2) / (2 psps_core_1)
+                parts.append("%s %.0f %%" % (ph, 100 * b["psps_core"] / a["psps_core"]))
+        if parts:
+            print("  %-9s %s" % (code, ", ".join(parts)))
+    f, l = med.get(("fluidbed", 1, "static")), med.get(("liggghts", 1, "static"))
+    if f and l:
+        print("fluidbed/liggghts per-core throughput ratio, static phase, 1 rank: %.2f" % (f["psps_core"] / l["psps_core"]))
+    f, l = med.get(("fluidbed", 2, "agitated")), med.get(("liggghts", 2, "agitated"))
+    if f and l:
+        print("fluidbed/liggghts per-core throughput ratio, agitated phase, 2 ranks: %.2f"
+              % (f["psps_core"] / l["psps_core"]))
+    f, l = med.get(("fluidbed", 1, "agitated")), med.get(("liggghts", 1, "agitated"))
+    if f and l:
+        print("fluidbed/liggghts per-core throughput ratio: %.2f" % (f["psps_core"] / l["psps_core"]))
+    else:
+        print("fluidbed/liggghts per-core throughput ratio: n/a (LIGGGHTS not run on 1 rank)")
+
+
+if __name__ == "__main__":
+    main()
