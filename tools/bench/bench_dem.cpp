@@ -25,6 +25,14 @@
 #include "fluidbed/core/rng.hpp"
 #include "fluidbed/dem/dem_system.hpp"
 
+// Under valgrind --tool=callgrind --instr-atstart=no only the timed loops are instrumented (no-ops otherwise).
+#if __has_include(<valgrind/callgrind.h>)
+#include <valgrind/callgrind.h>
+#else
+#define CALLGRIND_START_INSTRUMENTATION
+#define CALLGRIND_STOP_INSTRUMENTATION
+#endif
+
 static const char kHelp[] =
     "fluidbed-bench-dem: the DEM benchmark shared with the LIGGGHTS/LAMMPS peers (docs/benchmark.md).\n"
     "usage: mpiexec -n N fluidbed-bench-dem -bench_data BED.data [-bench_* ...] [-case CASE.yaml] [-key value ...]\n"
@@ -178,7 +186,7 @@ double median(std::vector<double> v) {
   return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
 }
 
-// One timed phase. Not inlined, so that a profiler can select it (callgrind --toggle-collect=*run_phase*).
+// One timed phase. Not inlined, so that a profiler can select it (perf report --parent, callgrind toggles).
 __attribute__((noinline)) PetscErrorCode run_phase(fb::DemSystem &dem, Phase &ph, long steps, long block,
                                                    bool agitated, uint64_t seed, double rms, long *kick) {
   PetscFunctionBeginUser;
@@ -191,10 +199,12 @@ __attribute__((noinline)) PetscErrorCode run_phase(fb::DemSystem &dem, Phase &ph
     long tally = 0;
     PetscCallMPI(MPI_Barrier(comm));
     const double c0 = cpu_seconds(), t0 = MPI_Wtime();
+    CALLGRIND_START_INSTRUMENTATION;
     for (long s = 0; s < nb; ++s) {
       PetscCall(dem.step());
       tally += dem.tally().pair_contacts;
     }
+    CALLGRIND_STOP_INSTRUMENTATION;
     PetscCallMPI(MPI_Barrier(comm));
     const double t1 = MPI_Wtime(), c1 = cpu_seconds();
     double el = t1 - t0, gel;
