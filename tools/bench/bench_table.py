@@ -2,7 +2,7 @@
 """The table of tools/bench-dem: reads the runs manifest (runs.tsv) and the kept log of each (code, ranks,
 repeat), and prints medians over the repeats. The last line is
     fluidbed/liggghts per-core throughput ratio: X.XX     (agitated phase, 1 rank)
-usage: bench_table.py LOGDIR/runs.tsv"""
+usage: bench_table.py LOGDIR/runs.tsv [MIN_SHARE [MAX_OTHER]]"""
 import re
 import statistics
 import sys
@@ -67,15 +67,19 @@ def liggghts_log(path):
 
 def main():
     manifest = sys.argv[1]
+    floor = float(sys.argv[2]) if len(sys.argv) > 2 else 0.0
+    max_other = float(sys.argv[3]) if len(sys.argv) > 3 else 1e9
     lines = [l.rstrip("\n").split("\t") for l in open(manifest)][1:]
     runs = {}  # (code, ranks) -> [(result, share)]
     attempts = {}
-    for code, ranks, rep, attempt, log, share, busy in lines:
+    for fields in lines:
+        code, ranks, rep, attempt, log, share = fields[:6]
+        other = float(fields[6]) if len(fields) > 7 else 0.0  # older manifests had no other-load column
         if attempt != "best":
             attempts[(code, int(ranks))] = attempts.get((code, int(ranks)), 0) + 1
             continue
         res = fluidbed_log(log) if code == "fluidbed" else liggghts_log(log)
-        runs.setdefault((code, int(ranks)), []).append((res, float(share)))
+        runs.setdefault((code, int(ranks)), []).append((res, float(share), other))
     if not runs:
         raise SystemExit("bench_table: no runs in " + manifest)
 
@@ -84,15 +88,15 @@ def main():
     print()
     print("DEM benchmark, medians over repeats (ms/step: min = fastest timing block of all repeats, median = median")
     print("over repeats of each run's median block; LIGGGHTS' static phase is one 'run', so min = median there)")
-    hdr = "%-9s %5s  %-9s %8s %8s  %12s  %9s  %8s  %7s" % ("code", "ranks", "phase", "ms/step", "", "M p-steps/s",
-                                                           "contacts/", "rebuilds", "cpu")
+    hdr = "%-9s %5s  %-9s %8s %8s  %12s  %9s  %8s  %6s %6s" % ("code", "ranks", "phase", "ms/step", "", "M p-steps/s",
+                                                                 "contacts/", "rebuilds", "cpu", "other")
     print(hdr)
-    print("%-9s %5s  %-9s %8s %8s  %12s  %9s  %8s  %7s" % ("", "", "", "min", "median", "per core", "particle", "",
-                                                          "share"))
+    print("%-9s %5s  %-9s %8s %8s  %12s  %9s  %8s  %6s %6s" % ("", "", "", "min", "median", "per core", "particle", "",
+                                                                "share", "load"))
     for (code, ranks) in sorted(runs, key=lambda k: (k[0] != "fluidbed", k[1])):
         rr = runs[(code, ranks)]
         for ph in ("static", "agitated"):
-            rs = [r[ph] for r, _ in rr if ph in r]
+            rs = [r[ph] for r, _, _ in rr if ph in r]
             if not rs:
                 continue
             n = rs[0]["n"]
@@ -102,12 +106,16 @@ def main():
                      contacts=statistics.median(r["contacts"] for r in rs))
             reb = [r["rebuilds"] for r in rs if r["rebuilds"] is not None]
             med[(code, ranks, ph)] = m
-            share = min(s for _, s in rr)
-            print("%-9s %5d  %-9s %8.3f %8.3f  %12.3f  %9.3f  %8s  %6.0f%%" % (
+            share = min(s for _, s, _ in rr)
+            other = max(o for _, _, o in rr)
+            print("%-9s %5d  %-9s %8.3f %8.3f  %12.3f  %9.3f  %8s  %5.0f%% %6.2f%s" % (
                 code, ranks, ph, m["ms_min"], m["ms_median"], m["psps_core"] / 1e6, m["contacts"],
-                ("%d" % statistics.median(reb)) if reb else "-", 100 * share))
-    print("(%d particles; %s runs in all, %d kept: a run under the cpu-share floor was repeated, the best attempt kept)"
-          % (n, sum(attempts.values()), sum(len(v) for v in runs.values())))
+                ("%d" % statistics.median(reb)) if reb else "-", 100 * share, other,
+                " !" if share < floor or other > max_other else ""))
+    print("(%d particles; %s runs in all, %d kept. cpu share: the lowest of the kept runs (floor %.0f %%); other load:"
+          % (n, sum(attempts.values()), sum(len(v) for v in runs.values()), 100 * floor))
+    print(" the most other processes used beside a kept run, in cores (ceiling %.2f); '!': over a limit, noisy)"
+          % max_other)
     print()
     print("2-rank parallel efficiency, throughput_2 / (2 x throughput_1), medians:")
     for code in ("fluidbed", "liggghts"):
@@ -117,8 +125,13 @@ def main():
             if a and b:
                 # per-core throughputs: eff = (2 psps_core_2) / (2 psps_core_1)
                 parts.append("%s %.0f %%" % (ph, 100 * b["psps_core"] / a["psps_core"]))
+        best = []
+        for ph in ("static", "agitated"):
+            a, b = med.get((code, 1, ph)), med.get((code, 2, ph))
+            if a and b:
+                best.append("%s %.0f %%" % (ph, 100 * a["ms_min"] / (2 * b["ms_min"])))
         if parts:
-            print("  %-9s %s" % (code, ", ".join(parts)))
+            print("  %-9s %s   (from the fastest blocks: %s)" % (code, ", ".join(parts), ", ".join(best)))
     f, l = med.get(("fluidbed", 1, "static")), med.get(("liggghts", 1, "static"))
     if f and l:
         print("fluidbed/liggghts per-core throughput ratio, static phase, 1 rank: %.2f" % (f["psps_core"] / l["psps_core"]))
