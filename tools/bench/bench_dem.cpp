@@ -167,6 +167,29 @@ void redraw_velocities(fb::DemSystem &dem, uint64_t seed, long kick, double rms)
     for (int c = 0; c < 3; ++c) S.v[c][i] = sigma * fb::hashed_normal(seed, (uint64_t)S.id[i], 3 * (uint64_t)kick + c);
 }
 
+// An order-independent hash of every owned particle's (id, x, v, w) bit patterns, combined over ranks: equal
+// hashes mean bitwise equal states, on any rank count (the DEM is bitwise rank-invariant). For checking that an
+// optimisation leaves the trajectory unchanged. Collective.
+PetscErrorCode state_hash(const fb::DemSystem &dem, uint64_t *out) {
+  PetscFunctionBeginUser;
+  const fb::ParticleStore &S = dem.particles();
+  uint64_t h = 0;
+  for (size_t i = 0; i < S.n_local; ++i) {
+    if (!S.owned[i]) continue;
+    uint64_t s = (uint64_t)S.id[i] * 0x9e3779b97f4a7c15ULL;
+    for (const auto *a : {&S.x, &S.v, &S.w})
+      for (int c = 0; c < 3; ++c) {
+        uint64_t bits;
+        std::memcpy(&bits, &(*a)[c][i], sizeof bits);
+        s ^= bits + 0x632be59bd9b4e019ULL + (s << 6) + (s >> 2);
+        s = fb::splitmix64(s);
+      }
+    h += s; // a sum: independent of the order and of the split over ranks
+  }
+  PetscCallMPI(MPI_Allreduce(&h, out, 1, MPI_UINT64_T, MPI_SUM, dem.comm()));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 struct Phase {
   std::string name;
   std::vector<double> block_ms; // ms per step of each block
@@ -177,6 +200,7 @@ struct Phase {
   double exact_at_ends = 0, tally_at_ends = 0; // at the block ends: the exact count and the kernel's
   long rebuilds = 0;
   fb::DemStats end;
+  uint64_t hash = 0;            // state_hash() at the end of the phase
 };
 
 double median(std::vector<double> v) {
@@ -226,6 +250,7 @@ __attribute__((noinline)) PetscErrorCode run_phase(fb::DemSystem &dem, Phase &ph
   PetscCallMPI(MPI_Allreduce(&local_tally, &ph.tally_contacts, 1, MPI_DOUBLE, MPI_SUM, comm));
   ph.rebuilds = dem.rebuilds() - r0;
   PetscCall(dem.stats(&ph.end));
+  PetscCall(state_hash(dem, &ph.hash));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -254,9 +279,9 @@ PetscErrorCode report(MPI_Comm comm, const Phase &ph, int64_t n, int size) {
   PetscCall(PetscPrintf(comm,
                         "RESULT code=fluidbed ranks=%d phase=%s n=%lld steps=%ld ms_min=%.5f ms_median=%.5f "
                         "psps=%.6g psps_core=%.6g contacts=%.4f rebuilds=%ld cpu_share=%.3f count_scale=%.5f "
-                        "blocks=%s\n",
+                        "state=%016llx blocks=%s\n",
                         size, ph.name.c_str(), (long long)n, ph.steps, ms_min, ms_med, psps, per_core, contacts,
-                        ph.rebuilds, ph.cpu_share, corr, blocks.c_str()));
+                        ph.rebuilds, ph.cpu_share, corr, (unsigned long long)ph.hash, blocks.c_str()));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
