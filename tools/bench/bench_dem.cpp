@@ -266,10 +266,12 @@ PetscErrorCode report(MPI_Comm comm, const Phase &ph, int64_t n, int size) {
                         "phase %-8s: %ld steps in %zu blocks, ms/step min %.3f median %.3f | %.4g particle-steps/s, "
                         "%.4g per core | contacts/particle %.3f | rebuilds %ld | cpu share %.0f %%\n"
                         "                  end state: KE %.4e J, rotational %.4e J, max speed %.3g m/s, highest "
-                        "centre %.4g m, largest overlap %.2e d, wall contacts %ld\n",
+                        "centre %.4g m, largest overlap %.2e d, wall contacts %ld, ghosts %ld, owned per rank "
+                        "%ld..%ld\n",
                         ph.name.c_str(), ph.steps, ph.block_ms.size(), ms_min, ms_med, psps, per_core, contacts,
                         ph.rebuilds, 100 * ph.cpu_share, ph.end.ke_translational, ph.end.ke_rotational,
-                        ph.end.max_speed, ph.end.z_max, ph.end.max_overlap, ph.end.wall_contacts));
+                        ph.end.max_speed, ph.end.z_max, ph.end.max_overlap, ph.end.wall_contacts, ph.end.ghosts,
+                        ph.end.owned_min, ph.end.owned_max));
   std::string blocks;
   for (double b : ph.block_ms) {
     char s[32];
