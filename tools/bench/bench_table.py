@@ -39,6 +39,8 @@ def liggghts_log(path):
     for line in open(path):
         s = line.split()
         m = LOOP.match(line)
+        if line.startswith("Neighbor list builds") and runs:
+            runs[-1]["builds"] = int(s[-1])  # printed after the run's Loop time (not with 'post no')
         if m:
             runs.append(dict(time=float(m.group(1)), procs=int(m.group(2)), steps=int(m.group(3)),
                              n=int(m.group(4)), rows=rows))
@@ -60,7 +62,8 @@ def liggghts_log(path):
         samples = [x for r in rs for x in r["rows"]]
         # compute contact/atom counts each touching pair once per atom: its sum is 2 x pair contacts
         out[ph] = dict(n=n, steps=steps, ms_min=min(blocks), ms_median=statistics.median(blocks),
-                       psps_core=n * steps / t / procs, contacts=trapezoid_mean(samples) / n, rebuilds=None,
+                       psps_core=n * steps / t / procs, contacts=trapezoid_mean(samples) / n,
+                       rebuilds=sum(r.get("builds", 0) for r in rs) if all("builds" in r for r in rs) else None,
                        blocks=blocks)
     return out
 
