@@ -14,6 +14,7 @@
 #include "fluidbed/dem/dem_system.hpp"
 #include "fluidbed/gas/gas_solver.hpp"
 #include "fluidbed/io/run_output.hpp"
+#include "fluidbed/parallel/rebalance.hpp"
 
 namespace fb {
 
@@ -50,6 +51,7 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   gas::GasSolver::declare(P);
   GasParticleCoupling::declare(P);
   io::RunOutput::declare(P);
+  PartitionBalancer::declare(P);
   P.passthrough("case", "the case file itself (-case PATH)");
   if (!case_file.empty()) PetscCall(P.load_case_file(comm, case_file));
   PetscBool help = PETSC_FALSE;
@@ -113,6 +115,8 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   bool restarted = false;
   PetscCall(output.restart(&clock, &restarted));
   if (!restarted) PetscCall(output.start(clock));
+  PartitionBalancer balancer; // partition_map, partition_rebalance_*: the particles' block -> rank map
+  PetscCall(balancer.setup(P, dem, with_gas ? &coupling : nullptr));
 
   PetscLogStage stage_dem, stage_gas, stage_coupling, stage_output; // -log_view splits the run by these
   PetscCall(log_stage("DEM", &stage_dem));
@@ -152,6 +156,7 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
       dem.kick();
     }
     PetscCall(PetscLogStagePop());
+    PetscCall(balancer.after_macro_step(macro)); // a METIS rebalance when the particle imbalance passed the threshold
     clock.dem_steps += n_sub;
     clock.macro = macro;
     clock.t = macro * macro_dt;

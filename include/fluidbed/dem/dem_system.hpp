@@ -62,6 +62,7 @@ public:
   const ContactModel &model() const { return cm_; }
   ContactModel &model() { return cm_; }
   const BlockMap &map() const { return map_; }
+  const NeighborList &neighbor_list() const { return nl_; } // the half list of the last rebuild
   BlockMap &map() { return map_; }
   const Box &box() const { return box_; }
   double dt() const { return dt_; }

@@ -1,0 +1,64 @@
+#pragma once
+// The particle partition of a run: which block -> rank map the particles start with (partition_map: the gas
+// DMDA's own ownership, or METIS) and when it is redone (partition_rebalance_threshold). Every
+// partition_check_interval macro steps the imbalance, max/mean of the work per rank (owned particles, or the cost
+// model of partition_weight), is measured with one allgather; above the threshold a METIS map of the current loads
+// (metis_partition.hpp) replaces the map, the particles migrate with their contact history (DemSystem::remap) and
+// the gas-particle transfers are rebuilt (GasParticleCoupling::rebuild_transfers). Only at a macro-step boundary,
+// and one log line each time: step, imbalance before -> after, particles migrated, neighbour ranks.
+//
+// The DEM's sums do not depend on the decomposition (docs/dem.md), so a METIS-mapped or rebalanced granular run
+// is bitwise the run on the DMDA map and on one rank; a coupled run agrees to the pressure solver's tolerance (the
+// deposits reach a gas cell from other ranks in another order).
+#include <vector>
+
+#include "fluidbed/core/params.hpp"
+#include "fluidbed/coupling/coupling.hpp"
+#include "fluidbed/dem/dem_system.hpp"
+#include "fluidbed/parallel/metis_partition.hpp"
+
+namespace fb {
+
+class PartitionBalancer {
+public:
+  struct Event {
+    long step = 0;            // macro step after which the map changed (0: at set-up)
+    double before = 1, after = 1; // measured imbalance, max/mean work per rank
+    double predicted = 1;     // METIS's map on the block loads
+    long migrated = 0;        // particles that changed rank
+    int max_neighbours = 0;   // largest neighbour-rank count after
+    long edgecut = 0;
+    double seconds = 0;
+    bool applied = false;     // false: METIS would not have improved the balance, map kept
+  };
+
+  static void declare(Params &P); // partition_*
+  // After the particles exist (new bed or restart). partition_map: metis makes the first METIS map at once.
+  // coupling may be null (granular scene). Collective.
+  PetscErrorCode setup(const Params &P, DemSystem &dem, GasParticleCoupling *coupling = nullptr);
+  // At the end of a macro step: the check on its schedule, a rebalance when the imbalance passed the threshold.
+  PetscErrorCode after_macro_step(long step);
+  // A METIS map now (force: even if it does not improve the balance). Collective.
+  PetscErrorCode rebalance(long step, bool force);
+  // max/mean over ranks of the work this rank owns (collective).
+  PetscErrorCode imbalance(double *value);
+
+  bool metis_map() const { return metis_; }
+  double threshold() const { return threshold_; }
+  const std::vector<Event> &events() const { return events_; }
+  long rebalances() const; // applied events after set-up
+
+private:
+  PetscErrorCode particle_work(std::vector<double> *w, double *mine); // per store slot (owned) and the rank's sum
+  DemSystem *dem_ = nullptr;
+  GasParticleCoupling *coupling_ = nullptr;
+  MPI_Comm comm_ = MPI_COMM_NULL;
+  bool metis_ = false, cost_ = false;
+  double threshold_ = 0;
+  double kept_at_ = 0; // imbalance at which the last METIS map was not worth applying (0: none)
+  long interval_ = 100;
+  std::vector<Event> events_;
+  std::vector<double> work_;
+};
+
+} // namespace fb
