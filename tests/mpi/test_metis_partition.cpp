@@ -14,6 +14,7 @@
 #include "fluidbed/gas/gas_solver.hpp"
 #include "fluidbed/io/h5.hpp"
 #include "fluidbed/parallel/metis_partition.hpp"
+#include "fluidbed/parallel/partition_report.hpp"
 #include "fluidbed/parallel/rebalance.hpp"
 #include "run_case.hpp"
 
@@ -85,9 +86,9 @@ std::string latest(const std::string &dir) {
 
 TEST(MetisPartition, GeometryAndDmdaMapAreTheSolvers) {
   // the report tool's maps for rank counts it does not run are the solver's maps where it does run
-  for (const std::string grid : {"-grid_nx 8 -grid_ny 8 -grid_nz 8 ", "-grid_nx 6 -grid_ny 5 -grid_nz 24 ",
+  for (const char *grid : {"-grid_nx 8 -grid_ny 8 -grid_nz 8 ", "-grid_nx 6 -grid_ny 5 -grid_nz 24 ",
                                  "-grid_nx 20 -grid_ny 20 -grid_nz 80 -domain_lz 0.04 "}) {
-    DemScene S("-domain_lx 0.01 -domain_ly 0.01 -domain_lz 0.01 " + grid + "-bed_count 10");
+    DemScene S(std::string("-domain_lx 0.01 -domain_ly 0.01 -domain_lz 0.01 ") + grid + "-bed_count 10");
     ASSERT_EQ(S.create_from_case(), 0);
     const BlockMap &m = S.dem.map();
     BlockMap g = block_geometry(S.grid.box(), S.grid.n, S.dem.cutoff());
@@ -383,4 +384,63 @@ TEST(MetisMap, CoupledRebalancedMidRunAgreesToSolverTolerance) {
            fb::testing::comm_size(), dp / pmax, dx);
   EXPECT_LT(dp / pmax, 1e-9);
   EXPECT_LT(dx, 1e-12);
+}
+
+TEST(PartitionReport, OwnedGhostsAndNeighboursAreTheSolvers) {
+  // the report's per-rank numbers against what the solver holds after a rebuild, on the DMDA map (default and
+  // z-stacked layouts) and on a METIS map
+  for (const std::string &layout : {std::string(""), vertical()}) {
+    DemScene S("-domain_lx 0.01 -domain_ly 0.01 -domain_lz 0.02 -grid_nx 8 -grid_ny 8 -grid_nz 16 -bed_count 3000 "
+               "-bed_zmax 0.01 -bed_seed 4 " + layout);
+    ASSERT_EQ(S.create_from_case(), 0);
+    for (int pass = 0; pass < 2; ++pass) {
+      if (pass == 1) { // the METIS map (a rebuild that keeps x_ref: positions are still those of the rebuild)
+        std::vector<int> owners;
+        ASSERT_EQ(metis_block_owners(S.comm, S.dem.map(), S.dem.cutoff(), S.dem.particles(), nullptr, owners), 0);
+        ASSERT_EQ(S.dem.remap(owners), 0);
+      }
+      std::vector<std::array<double, 3>> x;
+      for (const auto &p : S.gather()) x.push_back({p.x[0], p.x[1], p.x[2]});
+      const int P = fb::testing::comm_size(), r = fb::testing::comm_rank();
+      const PartitionStats st = partition_stats(S.dem.map(), S.dem.map().owner, P, S.dem.cutoff(), x);
+      const auto &ps = S.dem.particles();
+      EXPECT_TRUE(fb::testing::all_ranks(st.owned[r] == (long)ps.n_owned)) << layout << " pass " << pass;
+      EXPECT_TRUE(fb::testing::all_ranks(st.ghosts[r] == (long)(ps.n_local - ps.n_owned)))
+          << layout << " pass " << pass << ": report " << st.ghosts[r] << " ghosts, solver " << ps.n_local - ps.n_owned;
+      EXPECT_TRUE(fb::testing::all_ranks(st.neighbours[r] == (int)S.dem.map().neighbours.size())) << layout;
+    }
+  }
+}
+
+TEST(PartitionReport, TiledBedHasTheCountAndTheProfile) {
+  // a bed in the lower part of a 7.5 x 7.5 x 30 mm box to 25 x 25 x 100 mm: 11.1x the cross-section, and the
+  // particles per area raised by the ratio of the column heights above the floor, as from the scaled to the seed bed
+  Box sb, db;
+  sb.hi = {0.0075, 0.0075, 0.03};
+  db.hi = {0.025, 0.025, 0.1};
+  const double floor = 0.00125, R = 2.5e-4;
+  fb::Rng rng(3);
+  std::vector<std::array<double, 3>> src(5000);
+  for (auto &p : src)
+    p = {0.0075 * rng.uniform(), 0.0075 * rng.uniform(), floor + R + 0.013 * rng.uniform() * rng.uniform()};
+  const double stretch = (db.hi[2] - floor) / (sb.hi[2] - floor);
+  const long n = std::lround(src.size() * (625.0 / 56.25) * stretch);
+  auto t = tile_bed(src, sb, floor, db, floor, n, 2 * R);
+  ASSERT_EQ((long)t.size(), n);
+  double hs = 0, ht = 0;
+  for (const auto &p : src) hs += (p[2] - floor) / (sb.hi[2] - floor);
+  for (const auto &p : t) {
+    for (int d = 0; d < 3; ++d) {
+      ASSERT_GE(p[d], db.lo[d]);
+      ASSERT_LE(p[d], db.hi[d]);
+    }
+    ht += (p[2] - floor) / (db.hi[2] - floor);
+  }
+  hs /= src.size(), ht /= t.size();
+  // the mean height relative to the column is kept, up to the copies' spread (about a diameter in 99 mm)
+  EXPECT_NEAR(ht, hs, 0.01) << "source " << hs << " tiled " << ht;
+  // and the cross-section is filled evenly: each quarter holds a quarter of the particles (+-2 %)
+  long q[4] = {0, 0, 0, 0};
+  for (const auto &p : t) ++q[(p[0] < 0.0125) + 2 * (p[1] < 0.0125)];
+  for (long v : q) EXPECT_NEAR((double)v / n, 0.25, 0.02);
 }
