@@ -1,6 +1,9 @@
 #include "fluidbed/parallel/rebalance.hpp"
 
 #include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
 
 namespace fb {
 
@@ -37,7 +40,8 @@ void PartitionBalancer::declare(Params &P) {
            {"particles", "cost"}, std::string("particles"));
 }
 
-PetscErrorCode PartitionBalancer::setup(const Params &P, DemSystem &dem, GasParticleCoupling *coupling) {
+PetscErrorCode PartitionBalancer::setup(const Params &P, DemSystem &dem, GasParticleCoupling *coupling, long step,
+                                        const std::string &output_dir) {
   PetscFunctionBeginUser;
   dem_ = &dem;
   coupling_ = coupling;
@@ -61,7 +65,113 @@ PetscErrorCode PartitionBalancer::setup(const Params &P, DemSystem &dem, GasPart
                                                .c_str()
                                          : "no rebalancing",
                           cost_ ? "cost (particles + listed pairs)" : "particles"));
-  if (metis_ && size > 1) PetscCall(rebalance(0, true));
+  if (size == 1 || (!metis_ && threshold_ <= 0)) PetscFunctionReturn(PETSC_SUCCESS);
+  // the history: on a restart, read the map in force at its step from the restart's directory
+  std::string restart_dir;
+  if (P.is_declared("restart") && !P.get_text("restart").empty()) {
+    namespace fs = std::filesystem;
+    const fs::path r(P.get_text("restart"));
+    restart_dir = (fs::is_directory(r) ? r : r.parent_path()).string();
+    if (restart_dir.empty()) restart_dir = ".";
+  }
+  if (!output_dir.empty()) history_ = output_dir + "/" + kHistoryFile;
+  bool restored = false;
+  if (!restart_dir.empty()) PetscCall(restore(restart_dir, step, &restored));
+  if (!restored) {
+    PetscMPIInt rank;
+    PetscCallMPI(MPI_Comm_rank(comm_, &rank));
+    if (rank == 0 && !history_.empty()) std::remove(history_.c_str()); // a new history (new run, or no record)
+    if (metis_) PetscCall(rebalance(step, true));
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+namespace {
+struct RecordHead {
+  char magic[4];
+  int32_t applied;
+  int64_t step;
+  double kept_at;
+  int32_t n_blocks;
+  int32_t pad;
+};
+} // namespace
+
+void PartitionBalancer::record(const Event &ev, const std::vector<int> *owners) {
+  int rank;
+  MPI_Comm_rank(comm_, &rank);
+  if (rank != 0 || history_.empty()) return;
+  FILE *f = std::fopen(history_.c_str(), "ab");
+  if (!f) return; // the history only serves bitwise restarts; a run goes on without it
+  RecordHead h;
+  std::memcpy(h.magic, "FBPM", 4);
+  h.applied = ev.applied ? 1 : 0;
+  h.step = ev.step;
+  h.kept_at = kept_at_;
+  h.n_blocks = (int32_t)dem_->map().n_blocks();
+  h.pad = 0;
+  std::fwrite(&h, sizeof h, 1, f);
+  if (ev.applied && owners) {
+    std::vector<int32_t> o(owners->begin(), owners->end());
+    std::fwrite(o.data(), sizeof(int32_t), o.size(), f);
+  }
+  std::fclose(f);
+}
+
+PetscErrorCode PartitionBalancer::restore(const std::string &dir, long step, bool *restored) {
+  PetscFunctionBeginUser;
+  PetscMPIInt rank, size;
+  PetscCallMPI(MPI_Comm_rank(comm_, &rank));
+  PetscCallMPI(MPI_Comm_size(comm_, &size));
+  const int nb = dem_->map().n_blocks();
+  std::vector<int> owners;
+  long map_step = -1;
+  double kept = 0;
+  if (rank == 0) {
+    // every record up to the restart's step: the last applied map and the last decision's state
+    std::vector<char> keep; // the records kept, rewritten as this run's history
+    if (FILE *f = std::fopen((dir + "/" + kHistoryFile).c_str(), "rb")) {
+      RecordHead h;
+      std::vector<int32_t> o(nb);
+      while (std::fread(&h, sizeof h, 1, f) == 1 && std::memcmp(h.magic, "FBPM", 4) == 0 && h.n_blocks == nb) {
+        if (h.applied && std::fread(o.data(), sizeof(int32_t), nb, f) != (size_t)nb) break;
+        if (h.step > step) break;
+        const char *hp = reinterpret_cast<const char *>(&h);
+        keep.insert(keep.end(), hp, hp + sizeof h);
+        if (h.applied) {
+          const char *op = reinterpret_cast<const char *>(o.data());
+          keep.insert(keep.end(), op, op + sizeof(int32_t) * nb);
+          if (*std::max_element(o.begin(), o.end()) < size) owners.assign(o.begin(), o.end()), map_step = h.step;
+          else owners.clear(), map_step = -1; // written on more ranks: not this run's map
+        }
+        kept = h.kept_at;
+      }
+      std::fclose(f);
+    }
+    if (map_step >= 0 && !history_.empty()) {
+      const std::string tmp = history_ + ".part";
+      if (FILE *w = std::fopen(tmp.c_str(), "wb")) {
+        std::fwrite(keep.data(), 1, keep.size(), w);
+        std::fclose(w);
+        std::rename(tmp.c_str(), history_.c_str());
+      }
+    }
+  }
+  double info[2] = {(double)map_step, kept};
+  PetscCallMPI(MPI_Bcast(info, 2, MPI_DOUBLE, 0, comm_));
+  *restored = info[0] >= 0;
+  if (!*restored) PetscFunctionReturn(PETSC_SUCCESS);
+  owners.resize(nb);
+  PetscCallMPI(MPI_Bcast(owners.data(), nb, MPI_INT, 0, comm_));
+  kept_at_ = info[1];
+  double before, after;
+  PetscCall(imbalance(&before));
+  PetscCall(dem_->remap(owners));
+  if (coupling_) PetscCall(coupling_->rebuild_transfers());
+  PetscCall(imbalance(&after));
+  PetscCall(PetscPrintf(comm_,
+                        "partition: restart at step %ld with the map made at step %ld (%s/%s): imbalance %.3f -> %.3f\n",
+                        step, (long)info[0], dir.c_str(), kHistoryFile, before, after));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -160,6 +270,7 @@ PetscErrorCode PartitionBalancer::rebalance(long step, bool force) {
   PetscCallMPI(MPI_Allreduce(&nn, &ev.max_neighbours, 1, MPI_INT, MPI_MAX, comm_));
   ev.seconds = MPI_Wtime() - t0;
   kept_at_ = ev.applied ? 0.0 : ev.before;
+  record(ev, &owners);
   const char *what = cost_ ? "cost" : "particles";
   if (ev.applied)
     PetscCall(PetscPrintf(comm_,

@@ -116,7 +116,7 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   PetscCall(output.restart(&clock, &restarted));
   if (!restarted) PetscCall(output.start(clock));
   PartitionBalancer balancer; // partition_map, partition_rebalance_*: the particles' block -> rank map
-  PetscCall(balancer.setup(P, dem, with_gas ? &coupling : nullptr));
+  PetscCall(balancer.setup(P, dem, with_gas ? &coupling : nullptr, clock.macro, output.dir()));
 
   PetscLogStage stage_dem, stage_gas, stage_coupling, stage_output; // -log_view splits the run by these
   PetscCall(log_stage("DEM", &stage_dem));

@@ -444,3 +444,46 @@ TEST(PartitionReport, TiledBedHasTheCountAndTheProfile) {
   for (const auto &p : t) ++q[(p[0] < 0.0125) + 2 * (p[1] < 0.0125)];
   for (long v : q) EXPECT_NEAR((double)v / n, 0.25, 0.02);
 }
+
+TEST(MetisMap, CoupledRestartContinuesBitForBit) {
+  // A coupled bed falling under 30 g through the ranks (stacked in z), METIS map rebalanced on a 5-step schedule:
+  // 2T straight against T, a restart, T. The map in force at the checkpoint and the decisions' state come back
+  // from OUT/partition_history.bin, so particles and gas must agree bit for bit.
+  using fb::testing::run_case;
+  // A tall narrow column (5 x 5 x 10 mm) so that METIS cuts across it and the falling bed unbalances the cut.
+  // The pressure solve uses Jacobi here: with GAMG a coupled restart on 3 or more ranks is not bitwise even on
+  // the DMDA map (the gas solver's matter, reported; tests/mpi/test_restart.cpp runs on 1 and 2 ranks).
+  const std::string scene = "-domain_lx 0.005 -domain_ly 0.005 -domain_lz 0.01 -grid_nx 4 -grid_ny 4 -grid_nz 8 "
+                            "-bed_count 600 -bed_zmin 0.004 -bed_seed 3 -domain_gravity 300 -gas_enabled "
+                            "-gas_inflow_velocity 0.3 -pressure_ksp_rtol 1e-12 -pressure_pc_type jacobi "
+                            "-partition_map metis -partition_rebalance_threshold 1.02 -partition_check_interval 5 " +
+                            vertical();
+  const std::string a = fb::testing::scratch_dir("metis_restart_straight"), b = fb::testing::scratch_dir("metis_restart_half");
+  ASSERT_EQ(run_case(scene + "-run_time 0.004 -output_dir " + a), 0);
+  ASSERT_EQ(run_case(scene + "-run_time 0.002 -output_dir " + b), 0);
+  ASSERT_EQ(run_case(scene + "-run_time 0.004 -output_dir " + b + " -restart " + b), 0);
+  if (fb::testing::comm_rank() == 0) {
+    // the straight run's history: the first map and rebalances after it, some past the restart's step
+    std::ifstream h(a + "/" + PartitionBalancer::kHistoryFile, std::ios::binary);
+    ASSERT_TRUE(h.good());
+    int applied_after_start = 0, after_restart = 0;
+    char head[32];
+    while (h.read(head, 32)) {
+      int32_t applied, nb;
+      int64_t step;
+      std::memcpy(&applied, head + 4, 4), std::memcpy(&step, head + 8, 8), std::memcpy(&nb, head + 24, 4);
+      if (applied) h.seekg(4L * nb, std::ios::cur);
+      applied_after_start += applied && step > 0;
+      after_restart += applied && step > 20;
+    }
+    printf("  %d ranks: %d rebalances after the first map, %d of them after the restart's step\n",
+           fb::testing::comm_size(), applied_after_start, after_restart);
+    EXPECT_GE(applied_after_start, 2);
+    EXPECT_GE(after_restart, 1);
+    for (const char *name : {"/particles/state", "/gas/pressure"}) {
+      auto x = read_all(latest(a), name), y = read_all(latest(b), name);
+      ASSERT_EQ(x.size(), y.size()) << name;
+      EXPECT_EQ(0, std::memcmp(x.data(), y.data(), x.size() * sizeof(double))) << name << " differs after the restart";
+    }
+  }
+}

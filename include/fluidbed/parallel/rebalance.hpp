@@ -10,6 +10,7 @@
 // The DEM's sums do not depend on the decomposition (docs/dem.md), so a METIS-mapped or rebalanced granular run
 // is bitwise the run on the DMDA map and on one rank; a coupled run agrees to the pressure solver's tolerance (the
 // deposits reach a gas cell from other ranks in another order).
+#include <string>
 #include <vector>
 
 #include "fluidbed/core/params.hpp"
@@ -34,8 +35,13 @@ public:
 
   static void declare(Params &P); // partition_*
   // After the particles exist (new bed or restart). partition_map: metis makes the first METIS map at once.
-  // coupling may be null (granular scene). Collective.
-  PetscErrorCode setup(const Params &P, DemSystem &dem, GasParticleCoupling *coupling = nullptr);
+  // coupling may be null (granular scene). Collective. step: the macro step the run starts at (a restart's).
+  // output_dir: where the map history goes (OUT/partition_history.bin, see below); "" keeps none.
+  // On a restart the map in force at the checkpoint's step is read back from the restart directory's history,
+  // with the state of the rebalancing decisions, so that a METIS-mapped coupled run continues bit for bit (the
+  // deposits' summation order depends on the map); without a history a new METIS map is made.
+  PetscErrorCode setup(const Params &P, DemSystem &dem, GasParticleCoupling *coupling = nullptr, long step = 0,
+                       const std::string &output_dir = "");
   // At the end of a macro step: the check on its schedule, a rebalance when the imbalance passed the threshold.
   PetscErrorCode after_macro_step(long step);
   // A METIS map now (force: even if it does not improve the balance). Collective.
@@ -48,8 +54,15 @@ public:
   const std::vector<Event> &events() const { return events_; }
   long rebalances() const; // applied events after set-up
 
+  // The history file: one record per decision (step, kept_at, applied, the owners when applied), appended by
+  // rank 0. Records past a restart's step (a continuation that was not checkpointed) are dropped at the restart.
+  static constexpr const char *kHistoryFile = "partition_history.bin";
+
 private:
   PetscErrorCode particle_work(std::vector<double> *w, double *mine); // per store slot (owned) and the rank's sum
+  PetscErrorCode restore(const std::string &dir, long step, bool *restored);
+  void record(const Event &ev, const std::vector<int> *owners); // rank 0: append to the history
+  std::string history_;                                         // this run's history file ("" : none)
   DemSystem *dem_ = nullptr;
   GasParticleCoupling *coupling_ = nullptr;
   MPI_Comm comm_ = MPI_COMM_NULL;
