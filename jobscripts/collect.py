@@ -9,8 +9,8 @@ Per run: ranks, map (DMDA or METIS), particles, DEM steps, wall time (the -log_v
 run's "done:" line), particle-steps/s, time per stage (-log_view: DEM, Gas, Coupling, Output, Partition), the
 owned-particle imbalance at the end and the rebalances. Runs are grouped by case and map and sorted by ranks; a
 group whose particle count grows with the ranks is weak scaling (efficiency = t(P0)/t(P) per step), otherwise
-strong (speed-up t(P0)/t(P), efficiency = speed-up x P0/P). Runs of the same case, map and rank count (repeats)
-are averaged; the spread is reported.
+strong (speed-up t(P0)/t(P), efficiency = speed-up x P0/P). Repeats of a point (same case, map, ranks) are
+represented by their median run (by s/step: what the efficiency uses), with the best wall time and the spread.
 """
 import csv
 import os
@@ -33,6 +33,8 @@ def parse_log(path):
         return None
     r["case"], r["ranks"] = m.group(1), int(m.group(2))
     r["map"] = "METIS" if re.search(r"partition: particles on the METIS map", run) else "DMDA"
+    if r["ranks"] == 1:
+        r["map"] = "DMDA"  # one rank owns everything whatever the map: the common base of both maps' groups
     d = re.search(r"^done: (\d+) steps, t = (\S+) s in (\d+):(\d+):(\d+) wall \((\S+) particle-steps/s", run, re.M)
     if not d:
         return None  # unfinished run
@@ -55,6 +57,14 @@ def parse_log(path):
         if sm:
             r["stage_" + s] = float(sm.group(1))
     r["rebalances"] = len(re.findall(r"^partition: step \d+: METIS rebalance map", run, re.M))
+    # jobscripts/local/run-point.sh: each rank's CPU share and the machine's other load during the run
+    shares = [(float(a) + float(b)) / max(1e-9, float(c))
+              for a, b, c in re.findall(r"^rank-cpu: (\S+) user (\S+) sys (\S+) wall", run, re.M)]
+    if shares:
+        r["cpu_share"] = min(shares)
+    o = re.search(r"^local-load: other (\S+) cores", run, re.M)
+    if o:
+        r["other_cores"] = float(o.group(1))
     return r
 
 
@@ -99,23 +109,30 @@ def main(argv):
     rows = []
     for key in sorted(points):
         rs = points[key]
+        # a point's numbers are those of its median run (by s/step); the best wall time and the spread beside
+        rs = sorted(rs, key=lambda x: x["wall"] / max(1, x["steps"]))
         per_step = [x["wall"] / max(1, x["steps"]) for x in rs]
+        med = rs[(len(rs) - 1) // 2]
         row = {"case": key[0], "map": key[1], "ranks": key[2], "particles": key[3], "runs": len(rs),
-               "steps": rs[0]["steps"], "wall_s": sum(x["wall"] for x in rs) / len(rs),
-               "s_per_step": sum(per_step) / len(rs), "spread": (max(per_step) - min(per_step)) / min(per_step),
-               "particle_steps_per_s": sum(x["rate"] for x in rs) / len(rs),
-               "imbalance": sum(x.get("imbalance", 1.0) for x in rs) / len(rs),
-               "ghosts": sum(x.get("ghosts", 0) for x in rs) / len(rs),
-               "rebalances": sum(x["rebalances"] for x in rs) / len(rs)}
+               "steps": med["steps"], "wall_s": med["wall"], "best_wall_s": rs[0]["wall"],
+               "s_per_step": per_step[(len(rs) - 1) // 2], "spread": (per_step[-1] - per_step[0]) / per_step[0],
+               "particle_steps_per_s": med["rate"], "imbalance": med.get("imbalance", 1.0),
+               "ghosts": med.get("ghosts", 0), "rebalances": med["rebalances"],
+               "cpu_share": med.get("cpu_share", ""), "other_cores": med.get("other_cores", "")}
         for s in STAGES:
-            v = [x["stage_" + s] for x in rs if "stage_" + s in x]
-            row["t_" + s.replace(" ", "_")] = sum(v) / len(v) if v else ""
+            row["t_" + s.replace(" ", "_")] = med.get("stage_" + s, "")
         rows.append(row)
-    # efficiency per group (case, map), relative to the smallest rank count
+    # efficiency per group (case, map), relative to the smallest rank count of the case: a group without a run
+    # there (e.g. METIS, whose 1-rank run is the DMDA one) is measured against the case's run at that count
+    bases = {}
     for group in sorted({(r["case"], r["map"]) for r in rows}):
         g = sorted([r for r in rows if (r["case"], r["map"]) == group], key=lambda r: r["ranks"])
-        base = g[0]
         weak = len({r["particles"] for r in g}) > 1
+        p0 = min(r["ranks"] for r in rows if r["case"] == group[0])
+        at_p0 = [r for r in rows if r["case"] == group[0] and r["ranks"] == p0 and (weak or r["particles"] == g[0]["particles"])]
+        base = g[0] if g[0]["ranks"] == p0 or not at_p0 else sorted(at_p0, key=lambda r: r["map"])[0]
+        if base is not g[0]:
+            bases[group] = base  # the chart draws the group's line from the common base
         for r in g:
             r["scaling"] = "weak" if weak else "strong"
             if weak:
@@ -124,8 +141,9 @@ def main(argv):
             else:
                 r["speedup"] = base["s_per_step"] / r["s_per_step"]
                 r["efficiency"] = r["speedup"] * base["ranks"] / r["ranks"]
-    cols = ["case", "map", "scaling", "ranks", "particles", "runs", "steps", "wall_s", "s_per_step", "spread",
-            "particle_steps_per_s", "speedup", "efficiency", "imbalance", "ghosts", "rebalances"] + \
+    cols = ["case", "map", "scaling", "ranks", "particles", "runs", "steps", "wall_s", "best_wall_s", "s_per_step", "spread",
+            "particle_steps_per_s", "speedup", "efficiency", "imbalance", "ghosts", "rebalances", "cpu_share",
+            "other_cores"] + \
            ["t_" + s.replace(" ", "_") for s in STAGES]
     with open(out + ".csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=cols)
@@ -136,14 +154,17 @@ def main(argv):
     def fmt(v, spec):
         return ("%" + spec) % v if v != "" else "-"
 
-    lines = ["| case | map | scaling | ranks | particles | wall [s] | s/step | particle-steps/s | speed-up | "
-             "efficiency | imbalance | DEM [s] | Gas [s] | Coupling [s] | repeats (spread) |",
-             "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
+    lines = ["| case | map | scaling | ranks | particles | wall [s] (best) | s/step | particle-steps/s | speed-up | "
+             "efficiency | imbalance | ghosts | DEM [s] | Gas [s] | Coupling [s] | repeats (spread) | "
+             "CPU share | other load [cores] |",
+             "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|"]
     for r in rows:
-        lines.append("| %s | %s | %s | %d | %d | %.1f | %.4f | %.3g | %s | %s | %.3f | %s | %s | %s | %d (%.0f %%) |" % (
-            r["case"], r["map"], r["scaling"], r["ranks"], r["particles"], r["wall_s"], r["s_per_step"],
+        lines.append("| %s | %s | %s | %d | %d | %.1f (%.1f) | %.4f | %.3g | %s | %s | %.3f | %.0f | %s | %s | %s | %d (%.0f %%) "
+                     "| %s | %s |" % (
+            r["case"], r["map"], r["scaling"], r["ranks"], r["particles"], r["wall_s"], r["best_wall_s"], r["s_per_step"],
             r["particle_steps_per_s"], fmt(r["speedup"], ".2f"), fmt(r["efficiency"], ".2f"), r["imbalance"],
-            fmt(r["t_DEM"], ".1f"), fmt(r["t_Gas"], ".1f"), fmt(r["t_Coupling"], ".1f"), r["runs"], 100 * r["spread"]))
+            r["ghosts"], fmt(r["t_DEM"], ".1f"), fmt(r["t_Gas"], ".1f"), fmt(r["t_Coupling"], ".1f"), r["runs"],
+            100 * r["spread"], fmt(r["cpu_share"], ".2f"), fmt(r["other_cores"], ".2f")))
     open(out + ".md", "w").write("\n".join(lines) + "\n")
     print("\n".join(lines))
     print("\nwrote %s.csv and %s.md" % (out, out))
@@ -158,7 +179,10 @@ def main(argv):
     for group in sorted({(r["case"], r["map"]) for r in rows}):
         g = sorted([r for r in rows if (r["case"], r["map"]) == group], key=lambda r: r["ranks"])
         style = "--s" if group[1] == "METIS" else "-o"
-        ax[0].plot([r["ranks"] for r in g], [r["efficiency"] for r in g], style,
+        pts = [(r["ranks"], r["efficiency"]) for r in g]
+        if group in bases:
+            pts = [(bases[group]["ranks"], 1.0)] + pts
+        ax[0].plot([p[0] for p in pts], [p[1] for p in pts], style,
                    label="%s, %s map (%s)" % (group[0], group[1], g[0]["scaling"]))
     ax[0].set_xscale("log", base=2)
     ax[0].set_xlabel("ranks")

@@ -8,7 +8,11 @@
 #   jobscripts/submit.sh [options] weak   --case FILE --ranks 1,2,4,8 [--maps dmda,metis] [--run-time T]
 # options:
 #   --dry-run                print the submissions only
-#   --scheduler slurm|pbs    default: slurm if sbatch is on PATH, else pbs if qsub is, else slurm
+#   --scheduler slurm|pbs|local  default: slurm if sbatch is on PATH, else pbs if qsub is, else slurm;
+#                            local runs the points here, one after the other (mpiexec, no batch system), and
+#                            records each rank's CPU share and the machine's other load in the point's log
+#   --repeats N              strong/weak: run every point N times, interleaved (default 1)
+#   --mpiexec "..."          local: the launcher (default mpiexec; e.g. "mpiexec --bind-to core")
 #   --out DIR                where the runs go (default runs)
 #   --ranks-per-node N       MPI ranks per node (default 32)
 #   --max-walltime H:MM:SS   the queue's limit per job (default 24:00:00); longer runs become restart chains
@@ -27,7 +31,7 @@ source "$here/lib.sh"
 exec 3>&1 # what the user reads (the plan, the dry-run lines); stdout inside $(submit ...) carries job ids
 
 dry=0 sched="" out=runs rpn=32 maxwall=24:00:00 tpc=5.0e6 eff=0.6 account="" partition="" bin=build/bin/fluidbed
-opts="" pbs_select="" mode="" cases="01,02,04,08,16" ranks="" case_file="" maps="dmda,metis" run_time="" restart=""
+opts="" pbs_select="" mpiexec=mpiexec repeats=1 mode="" cases="01,02,04,08,16" ranks="" case_file="" maps="dmda,metis" run_time="" restart=""
 # The seed cases: METIS map, rebalanced when the particle imbalance passes 1.1 (docs/partition.md)
 seed_opts="-partition_map metis -partition_rebalance_threshold 1.1 -partition_check_interval 100"
 
@@ -47,6 +51,8 @@ while [ $# -gt 0 ]; do
     --bin) need "$@"; bin=$2; shift ;;
     --opts) need "$@"; opts=$2; shift ;;
     --pbs-select) need "$@"; pbs_select=$2; shift ;;
+    --mpiexec) need "$@"; mpiexec=$2; shift ;;
+    --repeats) need "$@"; repeats=$2; shift ;;
     --cases) need "$@"; cases=$2; shift ;;
     --ranks) need "$@"; ranks=$2; shift ;;
     --case) need "$@"; case_file=$2; shift ;;
@@ -54,7 +60,7 @@ while [ $# -gt 0 ]; do
     --run-time) need "$@"; run_time=$2; shift ;;
     --restart) need "$@"; restart=$2; shift ;;
     seed | strong | weak) [ -z "$mode" ] || die "one of seed, strong, weak"; mode=$1 ;;
-    -h | --help) sed -n '2,25p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h | --help) awk 'NR > 1 && !/^#/ { exit } NR > 1' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) die "unknown argument '$1' (--help lists them)" ;;
   esac
   shift
@@ -63,12 +69,14 @@ done
 if [ -z "$sched" ]; then
   if command -v sbatch > /dev/null; then sched=slurm; elif command -v qsub > /dev/null; then sched=pbs; else sched=slurm; fi
 fi
-[ "$sched" = slurm ] || [ "$sched" = pbs ] || die "--scheduler is slurm or pbs, not '$sched'"
-if [ "$dry" -eq 0 ]; then
+[ "$sched" = slurm ] || [ "$sched" = pbs ] || [ "$sched" = local ] || die "--scheduler is slurm, pbs or local, not '$sched'"
+[[ "$repeats" =~ ^[1-9][0-9]*$ ]] || die "--repeats takes a positive count, not '$repeats'"
+if [ "$dry" -eq 0 ] && [ "$sched" != local ]; then
   tool=$([ "$sched" = slurm ] && echo sbatch || echo qsub)
   command -v "$tool" > /dev/null || die "$tool is not on PATH: run on the cluster's login node, or use --dry-run"
   [ -x "$src/$bin" ] || [ -x "$bin" ] || die "$bin not found: build first (cmake --build build) or give --bin"
 fi
+case "$out" in /*) ;; *) out="$PWD/$out" ;; esac # the jobs run in the source tree: give them absolute paths
 maxs=$(fb_seconds "$maxwall")
 ((maxs > 900)) || die "--max-walltime $maxwall is too short for a checkpointing run (at least 0:15:01)"
 
@@ -82,7 +90,10 @@ submit() {
   fopts="${words[*]}"
   nodes=$(((np + rpn - 1) / rpn))
   local per=$((np < rpn ? np : rpn))
-  if [ "$sched" = slurm ]; then
+  if [ "$sched" = local ]; then # this machine, no batch system: run now, in order
+    cmd=(env "FB_SRC=$src" "FB_CASE=$cfile" "FB_OUT=$odir" "FB_BIN=$bin" "FB_NP=$np" "FB_OPTS=$fopts"
+      "FB_MPIEXEC=$mpiexec" bash "$here/local/run-point.sh")
+  elif [ "$sched" = slurm ]; then
     cmd=(sbatch --parsable --job-name="$name" --ntasks="$np" --nodes="$nodes" --time="$(fb_hms "$secs")")
     [ -n "$account" ] && cmd+=(--account="$account")
     [ -n "$partition" ] && cmd+=(--partition="$partition")
@@ -103,6 +114,11 @@ submit() {
     done
     echo "$line" >&3
     echo "<$name>"
+  elif [ "$sched" = local ]; then
+    echo "# running $name ($np ranks) ..." >&3
+    "${cmd[@]}" >&3 2>&1 || echo "# $name failed (exit $?): see $odir/fluidbed.log" >&3
+    tail -n 1 "$odir/fluidbed.log" | sed 's/^/#   /' >&3
+    echo "$name"
   else
     mkdir -p "$odir"
     "${cmd[@]}" | tr -d '[:space:]' | sed 's/;.*//'
@@ -141,6 +157,9 @@ case "$mode" in
     base=""
     [ "$mode" = strong ] && [ -z "$restart" ] && echo "# note: no --restart: every point starts from the inserted" \
       "bed (a falling lattice); give a fluidized checkpoint for representative numbers (docs/jobscripts.md)" >&3
+    for ((rep = 1; rep <= repeats; rep++)); do # repeats interleaved: rank counts and maps alternate
+    suffix=$([ "$repeats" -gt 1 ] && echo "_r$rep" || true)
+    base=""
     for np in $(ranks_list "$ranks"); do
       base=${base:-$np}
       extra="" count=$(fb_yaml_get "$cpath" bed count 0)
@@ -161,10 +180,11 @@ case "$mode" in
         [ "$m" = dmda ] || [ "$m" = metis ] || die "--maps takes dmda and/or metis, not '$m'"
         popts="-run_time $T -output_interval 0 -checkpoint_interval 0 -run_progress_interval 0 -log_view -partition_map $m"
         [ "$m" = metis ] && popts="$popts -partition_rebalance_threshold 1.1 -partition_check_interval 50"
-        id=$(submit "${mode}_${name}_np${np}_$m" "$np" "$(job_time "$est")" "$case_file" \
-          "$out/$mode/${name}_np${np}_$m" "$popts $extra $opts" "")
-        [ "$dry" -eq 1 ] || echo "$mode ${name} np$np $m: job $id"
+        id=$(submit "${mode}_${name}_np${np}_$m$suffix" "$np" "$(job_time "$est")" "$case_file" \
+          "$out/$mode/${name}_np${np}_$m$suffix" "$popts $extra $opts" "")
+        [ "$dry" -eq 1 ] || [ "$sched" = local ] || echo "$mode ${name} np$np $m: job $id"
       done
+    done
     done
     echo "# when the jobs are done: jobscripts/collect.sh $out/$mode" >&3
     ;;

@@ -276,7 +276,7 @@ PetscErrorCode PartitionBalancer::rebalance(long step, bool force) {
     PetscCall(PetscPrintf(comm_,
                           "partition: step %ld: %s map, imbalance %.3f -> %.3f (max/mean %s per rank), %ld particles "
                           "migrated, neighbour ranks <= %d, edge cut %ld, %.3g s\n",
-                          step, step == 0 ? "first METIS" : "METIS rebalance", ev.before, ev.after, what, ev.migrated,
+                          step, events_.empty() ? "first METIS" : "METIS rebalance", ev.before, ev.after, what, ev.migrated,
                           ev.max_neighbours, ev.edgecut, ev.seconds));
   else
     PetscCall(PetscPrintf(comm_,

@@ -111,6 +111,11 @@ TEST(Jobscripts, DryRunPrintsTheSubmissions) {
   EXPECT_EQ(count(out, "[dry-run] sbatch"), 3) << out;
   EXPECT_NE(out.find("-domain_lx 0.015 -domain_ly 0.0075 -grid_nx 12 -grid_ny 6 -bed_count 15440"), std::string::npos) << out;
   EXPECT_NE(out.find("-grid_nx 12 -grid_ny 12 -bed_count 30880"), std::string::npos) << out;
+  // local (this machine, no batch system): the point runner, repeats interleaved
+  ASSERT_EQ(sh("bash jobscripts/submit.sh --dry-run --scheduler local --repeats 2 strong --case cases/scaled_01bar.yaml "
+               "--ranks 1,2 --maps dmda", &out), 0) << out;
+  EXPECT_EQ(count(out, "jobscripts/local/run-point.sh"), 4) << out;
+  EXPECT_LT(out.find("np2_dmda_r1"), out.find("np1_dmda_r2")) << "repeats must alternate:\n" << out;
   // bad input is refused with a message
   EXPECT_NE(sh("bash jobscripts/submit.sh --dry-run seed --bogus", &out), 0);
   EXPECT_NE(out.find("unknown argument"), std::string::npos) << out;
