@@ -109,8 +109,8 @@ TEST(Jobscripts, DryRunPrintsTheSubmissions) {
   ASSERT_EQ(sh("bash jobscripts/submit.sh --dry-run --scheduler slurm weak --case cases/scaled_01bar.yaml "
                "--ranks 1,2,4 --maps dmda", &out), 0) << out;
   EXPECT_EQ(count(out, "[dry-run] sbatch"), 3) << out;
-  EXPECT_NE(out.find("-domain_lx 0.015 -domain_ly 0.0075 -grid_nx 12 -grid_ny 6 -bed_count 15440"), std::string::npos) << out;
-  EXPECT_NE(out.find("-grid_nx 12 -grid_ny 12 -bed_count 30880"), std::string::npos) << out;
+  EXPECT_NE(out.find("-domain_lx 0.01 -domain_ly 0.005 -grid_nx 8 -grid_ny 4 -bed_count 4576"), std::string::npos) << out;
+  EXPECT_NE(out.find("-domain_lx 0.01 -domain_ly 0.01 -grid_nx 8 -grid_ny 8 -bed_count 9152"), std::string::npos) << out;
   // local (this machine, no batch system): the point runner, repeats interleaved
   ASSERT_EQ(sh("bash jobscripts/submit.sh --dry-run --scheduler local --repeats 2 strong --case cases/scaled_01bar.yaml "
                "--ranks 1,2 --maps dmda", &out), 0) << out;

@@ -132,26 +132,48 @@ TEST(FluidizedBed, PressureDropCarriesTheBed) {
   // 2000 seed particles fluidized at 1 bar, u = 0.265 m/s (3 u_mf), in a 5 x 5 mm column. Averaged over a
   // bubbling period of 0.35 s, the gas pressure drop over the bed equals (bed weight - buoyancy) / area
   // (~47.5 Pa here, 272 Pa for the seed's bed) less what the distributor and the side walls carry. Two checks:
-  //  * the momentum balance of the bed, dp A + F_floor + F_walls = W - B, within 2 %: the gas and the particles
-  //    exchange their momentum consistently (the rest is the bed's momentum change over the window, bounded by
-  //    2 M v_cm / T ~ 1 % here);
+  //  * the momentum balance of the bed over the window [t0, t1]:
+  //      mean(dp A + F_floor + F_walls) - (W - B) = M (v_cm(t1) - v_cm(t0)) / (t1 - t0),
+  //    within 2 % of W - B: the gas and the particles exchange their momentum consistently. The bed's momentum
+  //    change is measured (a slugging bed's centre of mass moves at ~0.1 m/s, which over 0.35 s is a few
+  //    per cent of the weight, so it must be accounted, not bounded); what is left is the sampling of the floor
+  //    force once per flow step (impacts last t_c ~ 5e-5 s, the flow step is 1e-4 s): 3500 samples of a force
+  //    that is 4 % of the weight, a relative scatter ~ 1, give ~ 0.1 %; dp A also carries the gas's shear on
+  //    the side walls (laminar duct flow at the interstitial velocity over the bed height: ~0.5 %), so 1 and 2
+  //    ranks measure 1.010-1.013; 2 % is that plus the sampling;
   //  * dp itself within 6 % of (W - B) / A: in a column 10 particles wide the distributor carries 2-5 % of the
   //    weight (particles rain onto it behind each slug); docs/coupling.md.
+  const double t_avg = 0.25;
+  double v0 = 0, v1 = 0, t0 = -1, t1 = 0;
+  fb::RunHooks hooks;
+  hooks.after_macro_step = [&](const fb::io::RunClock &clock, fb::DemSystem &dem) {
+    if (clock.t <= t_avg) return;
+    fb::DemStats st;
+    if (dem.stats(&st) != PETSC_SUCCESS) return;
+    if (t0 < 0) t0 = clock.t, v0 = st.mean_velocity[2];
+    t1 = clock.t, v1 = st.mean_velocity[2];
+  };
   RunSummary s;
   ASSERT_EQ(run_case("-domain_lx 0.005 -domain_ly 0.005 -domain_lz 0.04 -grid_nx 4 -grid_ny 4 -grid_nz 32 "
                      "-bed_count 2000 -bed_zmax 0.022 -bed_insertion lattice -gas_enabled -run_time 0.6 "
                      "-run_average_start 0.25 -checkpoint_at_end false -output_dir " +
                          fb::testing::scratch_dir("fluidized"),
-                     &s),
+                     &s, &hooks),
             0);
   const double A = 0.005 * 0.005, wb = s.bed_weight_per_area;
-  const double balance = (s.bed_pressure_drop * A + s.mean_floor_force + s.mean_side_wall_z) / (wb * A);
+  const double m = 925 * 3.14159265358979 / 6 * 1.25e-10, weight = 2000 * m * 9.81;
+  ASSERT_GT(t1, t0 + 0.3);
+  // the samples of the mean start one flow step after t0's state: the window's momentum change is v1 - v0 over
+  // t1 - t0 (the first sample's force acts over the step that ends at t0)
+  const double dP_dt = 2000 * m * (v1 - v0) / (t1 - t0);
+  const double sum = s.bed_pressure_drop * A + s.mean_floor_force + s.mean_side_wall_z;
+  const double balance = (sum - dP_dt) / (wb * A);
   if (root())
     printf("  fluidized bed: dp %.3f Pa against (W - B)/A = %.3f Pa (%.3f); distributor %.3f, side walls %.3f; "
-           "balance %.4f\n",
+           "bed momentum change %.4f (v_cm %.4f -> %.4f m/s); balance %.4f (%.4f without the momentum change)\n",
            s.bed_pressure_drop, wb, s.bed_pressure_drop / wb, s.mean_floor_force / (wb * A),
-           s.mean_side_wall_z / (wb * A), balance);
+           s.mean_side_wall_z / (wb * A), dP_dt / (wb * A), v0, v1, balance, sum / (wb * A));
   EXPECT_NEAR(balance, 1.0, 0.02);
   EXPECT_NEAR(s.bed_pressure_drop, wb, 0.06 * wb);
-  EXPECT_NEAR(wb, 2000 * 925 * 3.14159265358979 / 6 * 1.25e-10 * 9.81 * (1 - 1.1887 / 925) / A, 1e-3 * wb);
+  EXPECT_NEAR(wb, weight * (1 - 1.1887 / 925) / A, 1e-3 * wb);
 }
