@@ -7,6 +7,8 @@
 # superficial velocity of Table 2 (0.253 m/s), hence the excess velocity u - u_mf = 0.177 m/s that drives the
 # bubbles. A narrower bed makes smaller, wall-bounded bubbles (slugging sets in sooner) and mixes over a shorter
 # distance, 10 particles across: compare trends with pressure, not absolute mixing times.
+# Models: DEM (friction, rotation, walls: the contact law of the paper), gas with Koch-Hill drag (implicit), two-way
+# coupling; constant gas density (the run checks dp/p, ~1e-3 here). Output: snapshots every 10 ms for the mixing tool.
 case:
   name: scaled_04bar
 domain:

@@ -372,8 +372,8 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
   }
   PetscCall(f.close());
   if (snap_every_ > 0) PetscCall(series_.open(comm_, dir_, clock->macro / snap_every_ + 1));
-  PetscCall(PetscPrintf(comm_, "restart: %s at t = %.6f s, step %lld (written on %lld ranks, read on %d%s)\n",
-                        path.c_str(), clock->t, (long long)steps, (long long)ranks, (int)size,
+  PetscCall(PetscPrintf(comm_, "restart: %s at t = %.6f s, step %lld, %lld particles (written on %lld ranks, read on %d%s)\n",
+                        path.c_str(), clock->t, (long long)steps, (long long)N, (long long)ranks, (int)size,
                         ranks == size && file_gas == (gas_ != nullptr) ? ": continues bit for bit"
                                                                         : ": continues to round-off"));
   *restarted = true;

@@ -92,13 +92,13 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   PetscCall(PetscPrintf(comm,
                         "fluidbed %s | case '%s' (%s) | %d ranks, process grid %d x %d x %d\n"
                         "  box %.4g x %.4g x %.4g m, gas grid %d x %d x %d, %d x %d x %d ownership blocks\n"
-                        "  %lld particles, d = %.4g m, rho = %.4g kg/m^3; k_n = %.4g N/m, e_n = %.3g, e_t = %.3g, mu = %.3g\n"
+                        "  %s particles, d = %.4g m, rho = %.4g kg/m^3; k_n = %.4g N/m, e_n = %.3g, e_t = %.3g, mu = %.3g\n"
                         "  t_c = %.4g s, DEM dt = %.4g s (%.3g steps per collision), %ld DEM steps to t = %.4g s\n",
                         FLUIDBED_VERSION, P.get_text("case_name").c_str(),
                         case_file.empty() ? "options only" : case_file.c_str(), size, grid.procs[0], grid.procs[1],
                         grid.procs[2], grid.box().length(0), grid.box().length(1), grid.box().length(2), grid.n[0],
                         grid.n[1], grid.n[2], dem.map().nb[0], dem.map().nb[1], dem.map().nb[2],
-                        (long long)dem.n_global(), cm.d, cm.rho, cm.pp.kn, cm.e_n, cm.e_t, cm.mu, cm.pp.t_contact,
+                        restarting ? "the checkpoint's" : std::to_string(dem.n_global()).c_str(), cm.d, cm.rho, cm.pp.kn, cm.e_n, cm.e_t, cm.mu, cm.pp.t_contact,
                         dem.dt(), cm.pp.t_contact / dem.dt(), n_macro * n_sub, t_end));
   if (with_gas)
     PetscCall(PetscPrintf(comm,

@@ -32,15 +32,15 @@ double noise(int c, int i, int j, int k) {
   return (double)(x >> 11) / (double)(1ull << 52) - 1.0;
 }
 
-double ratio_r(double rho, double mu) {
-  return fb::drag::beta(fb::drag::Law::KochHill, kEps, kU / kEps, kD, rho, mu) * kDt / (kEps * rho);
+double ratio_r(double rho, double mu, double eps = kEps) {
+  return fb::drag::beta(fb::drag::Law::KochHill, eps, kU / eps, kD, rho, mu) * kDt / (eps * rho);
 }
 
-PetscErrorCode prepare(GasCase &c) {
+PetscErrorCode prepare(GasCase &c, double eps = kEps) {
   PetscFunctionBeginUser;
   auto &g = c.gas;
-  const double beta = fb::drag::beta(fb::drag::Law::KochHill, kEps, kU / kEps, kD, g.density(), g.viscosity());
-  PetscCall(VecSet(g.porosity(), kEps));
+  const double beta = fb::drag::beta(fb::drag::Law::KochHill, eps, kU / eps, kD, g.density(), g.viscosity());
+  PetscCall(VecSet(g.porosity(), eps));
   PetscCall(VecSet(g.drag_coefficient(), beta));
   PetscCall(g.set_uniform_flow());
   const int n[3] = {c.grid.n[0], c.grid.n[1], c.grid.n[2]};
@@ -62,12 +62,12 @@ PetscErrorCode prepare(GasCase &c) {
 }
 
 // max |u - (0, 0, U/eps)| over the real faces.
-double deviation(GasCase &c) {
+double deviation(GasCase &c, double eps = kEps) {
   const int nx = c.grid.n[0], ny = c.grid.n[1], nz = c.grid.n[2];
   return fb::testing::max_over_faces(c.gas.face_dm(), c.gas.velocity(), [&](int cc, int i, int j, int k, double v) {
     if (cc == 0) return (j < ny && k < nz) ? std::fabs(v) : 0.0;
     if (cc == 1) return (i < nx && k < nz) ? std::fabs(v) : 0.0;
-    return (i < nx && j < ny) ? std::fabs(v - kU / kEps) : 0.0;
+    return (i < nx && j < ny) ? std::fabs(v - kU / eps) : 0.0;
   });
 }
 } // namespace
@@ -126,4 +126,33 @@ TEST(GasDragStability, ExplicitBlowsUpImplicitDecays) {
               r, ge, std::fabs(1 - r), gi, 1 / (1 + r), dev_e.size(), dev_e.back());
   EXPECT_NEAR(ge, std::fabs(1 - r), 0.1 * std::fabs(1 - r));
   EXPECT_NEAR(gi, 1 / (1 + r), 0.1 / (1 + r));
+}
+
+// Very dense packing (issue: seed study, section 6): toward random close packing (eps 0.36) and past it (0.30,
+// and 0.26, the densest packing of spheres) the drag grows as phi^2/eps^3, so r = B dt/(eps rho) grows to
+// 3.6, 6.3 and 9.5 at the seed's flow step. The implicit drag is unconditionally stable: the perturbation
+// decays by 1/(1+r) per step (within 10 %, as above) and the flow returns to U/eps; the explicit drag (|1-r| > 1)
+// is refused. The DEM keeps eps above ~0.26 by its contacts; coupling_min_porosity (0.2) guards the kernel.
+TEST(GasDragStability, DensePackingStaysStableWithImplicitDrag) {
+  for (double eps : {0.36, 0.30, 0.26}) {
+    GasCase c;
+    ASSERT_EQ(c.make(std::string(kBase) + "-gas_drag_scheme implicit"), 0);
+    ASSERT_EQ(prepare(c, eps), 0);
+    const double r = ratio_r(c.gas.density(), c.gas.viscosity(), eps);
+    std::vector<double> dev;
+    for (int s = 0; s < 20; ++s) {
+      ASSERT_EQ(c.gas.step(kDt), 0) << "eps " << eps;
+      dev.push_back(deviation(c, eps));
+    }
+    const double g = std::pow(dev[6] / dev[2], 1.0 / 4); // 4 steps: 1e-4 at r = 9.5, above the solve tolerance
+    PetscPrintf(PETSC_COMM_WORLD, "dense packing eps %.2f: r = %.3f, implicit decay %.4f per step (1/(1+r) = %.4f)\n",
+                eps, r, g, 1 / (1 + r));
+    EXPECT_GT(r, 3.0);
+    EXPECT_NEAR(g, 1 / (1 + r), 0.1 / (1 + r)) << "eps " << eps;
+    EXPECT_LT(dev.back(), 1e-6 * kAmp) << "eps " << eps;
+    GasCase e;
+    ASSERT_EQ(e.make(std::string(kBase) + "-gas_drag_scheme explicit"), 0);
+    ASSERT_EQ(prepare(e, eps), 0);
+    EXPECT_NE(fb::testing::expect_petsc_error([&] { return e.gas.step(kDt); }), 0) << "eps " << eps;
+  }
 }

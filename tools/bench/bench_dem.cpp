@@ -66,7 +66,7 @@ void declare_bench(fb::Params &P) {
   P.text("bench_write_settled", "path",
          "Settle mode: insert bed_count particles at random below bed_zmax, settle, write this LAMMPS data file",
          std::string(""));
-  P.real("bench_settle_gmul", "-", "Settle mode: gravity of the first stage in units of dem_gravity", 3.0,
+  P.real("bench_settle_gmul", "-", "Settle mode: gravity of the first stage in units of domain_gravity", 3.0,
          fb::Range::positive());
   P.integer("bench_settle_steps1", "steps", "Settle mode: steps of the first stage (bench_settle_gmul g)", 12000,
             fb::Range::at_least(0));
@@ -316,12 +316,12 @@ PetscErrorCode gather_particles(const fb::DemSystem &dem, std::vector<fb::Partic
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-// A fresh Params from the options database with dem_gravity replaced (the settle mode's two stages).
+// A fresh Params from the options database with domain_gravity replaced (the settle mode's two stages).
 PetscErrorCode params_with_gravity(MPI_Comm comm, double g, fb::Params &Q) {
   PetscFunctionBeginUser;
   char v[64];
   std::snprintf(v, sizeof v, "%.17g", g);
-  PetscCall(PetscOptionsSetValue(nullptr, "-dem_gravity", v));
+  PetscCall(PetscOptionsSetValue(nullptr, "-domain_gravity", v));
   declare_all(Q);
   PetscCall(Q.read(comm));
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -382,7 +382,7 @@ PetscErrorCode write_lammps_data(MPI_Comm comm, const std::string &path, const s
 PetscErrorCode settle(MPI_Comm comm, const fb::Params &P, const fb::Grid &grid) {
   PetscFunctionBeginUser;
   const std::string out = P.get_text("bench_write_settled");
-  const double g = P.get_real("dem_gravity");
+  const double g = P.get_real("domain_gravity");
   const bool peer_walls = P.get_flag("bench_peer_walls");
   fb::ContactModel cm;
   PetscCall(cm.setup(comm, P));

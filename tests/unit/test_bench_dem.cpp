@@ -1,0 +1,81 @@
+// fluidbed-test: ranks=1 timeout=240 labels=bench
+// The benchmark's own executable (tools/bench-dem runs it; docs/benchmark.md) still works end to end on a small
+// bed (1000 particles in a 5 x 5 mm column, settled in 20,000 steps at 3 g then 1 g: ~4 contacts per particle):
+// the settle mode writes a LAMMPS data file with every particle, and the timed mode reads it back, runs both
+// phases and reports the same final state on 1 and 2 ranks (its state hash covers every particle's position,
+// velocity and angular velocity bit for bit: the DEM is rank-count invariant, so any difference is a defect).
+// Not a timing test: the throughput it prints is not asserted.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <string>
+
+#include "run_case.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+std::string bin(const char *name) {
+  return (fs::canonical("/proc/self/exe").parent_path().parent_path() / "bin" / name).string();
+}
+
+int sh(const std::string &cmd, std::string *out) {
+  const std::string full = "env -i PATH=\"$PATH\" HOME=\"${HOME:-/tmp}\" OMPI_ALLOW_RUN_AS_ROOT=1 "
+                           "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 "
+                           "OMPI_MCA_btl_vader_single_copy_mechanism=none " + cmd + " 2>&1";
+  FILE *p = popen(full.c_str(), "r");
+  if (!p) return -1;
+  char buf[4096];
+  out->clear();
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) out->append(buf, n);
+  const int st = pclose(p);
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+std::string field(const std::string &text, const std::string &phase, const std::string &key) {
+  std::smatch m;
+  const std::regex re("RESULT code=fluidbed [^\\n]*phase=" + phase + "[^\\n]* " + key + "=([^ \\n]+)");
+  return std::regex_search(text, m, re) ? m[1].str() : std::string();
+}
+const std::string kBox = " -domain_lx 0.005 -domain_ly 0.005 -grid_nx 4 -grid_ny 4";
+} // namespace
+
+TEST(BenchDem, SettlesAndTimesTheSameStateOnOneAndTwoRanks) {
+  const std::string dir = fb::testing::scratch_dir("bench_dem");
+  const std::string data = dir + "/bed_1000.data", exe = bin("fluidbed-bench-dem");
+  std::string out;
+  ASSERT_EQ(sh("mpiexec -n 2 " + exe + " -bench_write_settled " + data +
+                   kBox + " -bed_count 1000 -bench_settle_steps1 15000 -bench_settle_steps2 5000",
+               &out),
+            0)
+      << out;
+  std::ifstream f(data);
+  ASSERT_TRUE(f.good()) << data << "\n" << out;
+  std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("1000 atoms"), std::string::npos) << text.substr(0, 400);
+
+  const std::string timed = kBox + " -bench_data " + data + " -bench_warmup 20 -bench_steps 100 -bench_kick_interval 50";
+  std::string one, two;
+  ASSERT_EQ(sh("mpiexec -n 1 " + exe + timed, &one), 0) << one;
+  ASSERT_EQ(sh("mpiexec -n 2 " + exe + timed, &two), 0) << two;
+  for (const char *phase : {"static", "agitated"}) {
+    EXPECT_EQ(field(one, phase, "n"), "1000") << one;
+    EXPECT_EQ(field(two, phase, "n"), "1000") << two;
+    const std::string h1 = field(one, phase, "state"), h2 = field(two, phase, "state");
+    EXPECT_FALSE(h1.empty()) << one;
+    EXPECT_EQ(h1, h2) << phase << ": the 1- and 2-rank runs end in different states";
+    EXPECT_GT(std::stod(field(one, phase, "contacts")), 2.0) << "a settled bed has contacts: " << one;
+  }
+}
+
+// a bad data file is refused with a message naming it, not a crash
+TEST(BenchDem, MissingDataFileIsRefused) {
+  std::string out;
+  EXPECT_NE(sh("mpiexec -n 1 " + bin("fluidbed-bench-dem") + " -bench_data /nonexistent/bed.data", &out), 0);
+  EXPECT_NE(out.find("/nonexistent/bed.data"), std::string::npos) << out;
+  EXPECT_EQ(out.find("Signal"), std::string::npos) << out;
+}
