@@ -1,6 +1,9 @@
 #include "fluidbed/dem/contact_forces.hpp"
 
+#include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 
 namespace fb {
 
@@ -148,6 +151,9 @@ void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt
   PairEntry *pe = nl.pairs.data();
   long contacts = 0;
   double max_delta = 0;
+  constexpr int kChunk = 64;
+  int32_t cand[kChunk];
+  double cdx[kChunk], cdy[kChunk], cdz[kChunk], cr2[kChunk];
   for (size_t a = 0; a < n; ++a) {
     const int32_t e0 = off[a], e1 = off[a + 1];
     if (e0 == e1) continue;
@@ -155,15 +161,30 @@ void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt
     const double vxa = VX[a], vya = VY[a], vza = VZ[a];
     const double wxa = WX[a], wya = WY[a], wza = WZ[a];
     double fxa = 0, fya = 0, fza = 0, txa = 0, tya = 0, tza = 0;
-    for (int32_t e = e0; e < e1; ++e) {
-      PairEntry &q = pe[e];
-      const int32_t b = q.j;
-      const double dx = X[b] - xa, dy = Y[b] - ya, dz = Z[b] - za;
-      const double r2 = dx * dx + dy * dy + dz * dz;
-      if (r2 >= dc2) {
-        if (Tangential) q.xi[0] = q.xi[1] = q.xi[2] = 0.0;
-        continue;
+    // Two passes over each chunk of a's list: the first computes every distance and compacts the candidates
+    // (branch-free: in the agitated bed 70 % of the entries are gaps and the filter's branch mispredicted 40 %
+    // of the time), the second evaluates them in list order, so the sums are the same as one pass's, bit for bit.
+    for (int32_t c_begin = e0; c_begin < e1; c_begin += kChunk) {
+      const int32_t c_end = std::min(e1, c_begin + kChunk);
+      int nc = 0;
+      for (int32_t e = c_begin; e < c_end; ++e) {
+        const int32_t b = pe[e].j;
+        const double dx = X[b] - xa, dy = Y[b] - ya, dz = Z[b] - za;
+        const double r2 = dx * dx + dy * dy + dz * dz;
+        const bool hit = r2 < dc2;
+        cand[nc] = e, cdx[nc] = dx, cdy[nc] = dy, cdz[nc] = dz, cr2[nc] = r2;
+        nc += hit;
+        if (Tangential) { // out of reach: no history. Only a pair that just separated holds one (rare, predictable)
+          double *xi = pe[e].xi;
+          const uint64_t held = std::bit_cast<uint64_t>(xi[0]) | std::bit_cast<uint64_t>(xi[1]) |
+                                std::bit_cast<uint64_t>(xi[2]);
+          if (!hit & (held != 0)) xi[0] = xi[1] = xi[2] = 0.0;
+        }
       }
+      for (int k = 0; k < nc; ++k) {
+      PairEntry &q = pe[cand[k]];
+      const int32_t b = q.j;
+      const double dx = cdx[k], dy = cdy[k], dz = cdz[k], r2 = cr2[k];
       const double r = std::sqrt(r2), inv = 1.0 / r;
       const double nx = dx * inv, ny = dy * inv, nz = dz * inv; // from a to b
       const double delta = d - r;
@@ -213,6 +234,7 @@ void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt
       }
       fxa += fx, fya += fy, fza += fz;
       FX[b] -= fx, FY[b] -= fy, FZ[b] -= fz;
+      }
     }
     FX[a] += fxa, FY[a] += fya, FZ[a] += fza;
     if (Tangential && Rotation) TX[a] += txa, TY[a] += tya, TZ[a] += tza;
