@@ -34,6 +34,8 @@ gas:
   enabled: true
   pressure: 8.0e5     # Pa
   inflow_velocity: 0.244  # m/s (Table 2)
+  inflow_ramp: 0.5       # s: the flow rises from 0 over 0.5 s; at full flow at once the 8 and 16 bar beds rose as a
+                      # plug in this 10-particle-wide column (16 bar: locked against the lid, dp = 1.5 W/A)
   drag: koch_hill
 run:
   time: 5.0

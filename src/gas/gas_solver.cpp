@@ -104,6 +104,10 @@ void GasSolver::declare(Params &P) {
   P.real("gas_inflow_velocity", "m/s",
          "Superficial gas velocity through the bottom, eps u = U at z = 0 (seed paper at 1 bar: 0.265)", 0.265,
          Range::nonnegative());
+  P.real("gas_inflow_ramp", "s",
+         "Start-up: the inflow rises linearly from 0 to gas_inflow_velocity over this time (0: full flow at once). "
+         "A bed hit by the full flow at once can rise as a plug in a narrow column and lock against the lid",
+         0.0, Range::nonnegative());
   P.real("gas_flow_step", "s", "Flow time step", 1e-4, Range::positive());
   P.choice("gas_drag", "Drag closure beta(eps, Re) used by the coupling", {"koch_hill", "gidaspow", "beetstra"},
            "koch_hill");
@@ -174,7 +178,9 @@ PetscErrorCode GasSolver::setup(const Grid &grid, const Params &P) {
   p_op_ = P.get_real("gas_pressure");
   rho_ = p_op_ * P.get_real("gas_molar_mass") / (kGasConstant * P.get_real("gas_temperature"));
   mu_ = P.get_real("gas_viscosity");
-  U_in_ = P.get_real("gas_inflow_velocity");
+  U_target_ = P.get_real("gas_inflow_velocity");
+  ramp_ = P.get_real("gas_inflow_ramp");
+  U_in_ = ramp_ > 0 ? 0.0 : U_target_; // the flow at step 0 (the ramp sets it in every step)
   dt_default_ = P.get_real("gas_flow_step");
   g_ = P.get_real("domain_gravity"); // one gravity for gas and particles (fb::Grid declares it)
   law_ = drag::parse_law(P.get_choice("gas_drag"));
@@ -189,7 +195,7 @@ PetscErrorCode GasSolver::setup(const Grid &grid, const Params &P) {
                               P.get_real("gas_min_cell_diameters")));
   // The pressure system is scaled to units of one cell's inflow flux, so KSP tolerances and the reported mass
   // residual read the same whatever the grid and velocity (1 mm/s floor for a closed box).
-  flux_scale_ = 1.0 / (std::max(U_in_, 1e-3) * h_[0] * h_[1]);
+  flux_scale_ = 1.0 / (std::max(U_target_, 1e-3) * h_[0] * h_[1]);
 
   PetscCall(create_dms());
   PetscCall(DMCreateGlobalVector(cell_, &eps_));
@@ -736,6 +742,7 @@ PetscErrorCode GasSolver::step(double dt) {
   PetscFunctionBeginUser;
   PetscCheck(dt > 0 && finite(dt), comm_, PETSC_ERR_ARG_OUTOFRANGE, "gas step: flow step %g s must be positive (gas_flow_step)", dt);
   if (first_step_) PetscCall(VecCopy(eps_, eps_old_)); // no history yet: d eps/dt = 0 in the first step
+  if (ramp_ > 0) U_in_ = U_target_ * std::min(1.0, (nsteps_ + 1) * dt / ramp_); // the inflow at the end of this step
   first_step_ = false;
   PetscCall(PetscLogEventBegin(ev_load, 0, 0, 0, 0));
   PetscCall(load_ghosted());

@@ -206,6 +206,19 @@ PetscErrorCode list_run(MPI_Comm comm, const std::string &dir, std::vector<Snaps
 
 // ---------------------------------------------------------------------------------------------------------------
 namespace {
+// The bin of porosity e among `bins` over [0, 1]; e == 1 exactly belongs to the last bin, values outside
+// [0, 1] go to the end bins and are counted.
+int pdf_bin(double e, int bins, int64_t *clipped) {
+  int b = (int)std::floor(e * bins);
+  if (b < 0 || b >= bins) {
+    if (e < 0 || e > 1) ++*clipped;
+    b = std::clamp(b, 0, bins - 1);
+  }
+  return b;
+}
+} // namespace
+
+namespace {
 
 constexpr int kMinSamples = 6;
 
@@ -303,6 +316,8 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
   const int nx = s0.grid_cells[0], ny = s0.grid_cells[1], nz = s0.grid_cells[2];
   auto [z0, z1] = z_slab(std::max(nz, 0), rank, size);
   std::vector<double> eps_sum, eps_buf;
+  std::vector<int64_t> inst_count; // instantaneous PDF: this rank's counts per bin
+  int64_t inst_clipped = 0;
   bool pdf_grid_known = false;
 
   if (opt.verbose)
@@ -384,7 +399,12 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
       if (!pdf_grid_known) eps_sum.assign(cells, 0.0), pdf_grid_known = true;
       eps_buf.resize(cells);
       PetscCall(rd.read_porosity(z0, z1, eps_buf.data()));
-      for (size_t c = 0; c < cells; ++c) eps_sum[c] += eps_buf[c];
+      if (opt.pdf_cell_mean) {
+        for (size_t c = 0; c < cells; ++c) eps_sum[c] += eps_buf[c];
+      } else {
+        if (inst_count.empty()) inst_count.assign(std::max(opt.pdf_bins, 1), 0);
+        for (size_t c = 0; c < cells; ++c) ++inst_count[pdf_bin(eps_buf[c], (int)inst_count.size(), &inst_clipped)];
+      }
       if (out->pdf_snapshots == 0) out->pdf_t0 = info.time;
       out->pdf_t1 = info.time;
       ++out->pdf_snapshots;
@@ -422,33 +442,31 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
     out->gamma[d] = mean_two_sigma(g), out->omega[d] = mean_two_sigma(om);
   }
 
-  // Porosity PDF: histogram of the per-cell time averages over [0, 1], normalised to unit area.
+  // Porosity PDF over [0, 1], normalised to unit area: a histogram of every cell of every snapshot
+  // (instantaneous), or of the per-cell time averages (cell_mean).
   if (out->pdf_snapshots > 0) {
     const int bins = std::max(opt.pdf_bins, 1);
     std::vector<int64_t> count(bins, 0), total(bins, 0);
     int64_t clipped = 0;
-    for (double sum : eps_sum) {
-      const double e = sum / out->pdf_snapshots;
-      int b = (int)std::floor(e * bins);
-      if (b < 0 || b >= bins) {
-        if (e < 0 || e > 1) ++clipped;
-        b = std::clamp(b, 0, bins - 1); // e == 1 exactly belongs to the last bin
-      }
-      ++count[b];
+    if (opt.pdf_cell_mean) {
+      for (double sum : eps_sum) ++count[pdf_bin(sum / out->pdf_snapshots, bins, &clipped)];
+    } else if (!inst_count.empty()) {
+      count = inst_count, clipped = inst_clipped;
     }
     PetscCallMPI(MPI_Allreduce(count.data(), total.data(), bins, MPI_INT64_T, MPI_SUM, comm));
     int64_t clipped_all = 0;
     PetscCallMPI(MPI_Allreduce(&clipped, &clipped_all, 1, MPI_INT64_T, MPI_SUM, comm));
-    const double cells = (double)nx * ny * nz, width = 1.0 / bins;
+    const double cells = (double)nx * ny * nz * (opt.pdf_cell_mean ? 1 : out->pdf_snapshots), width = 1.0 / bins;
     out->pdf_edges.resize(bins + 1);
     out->pdf.resize(bins);
     for (int b = 0; b <= bins; ++b) out->pdf_edges[b] = b * width;
     for (int b = 0; b < bins; ++b) out->pdf[b] = total[b] / (cells * width);
     out->has_pdf = true;
-    out->pdf_note = "time average of " + std::to_string(out->pdf_snapshots) + " porosity fields over " +
-                    fmt(out->pdf_t0) + " .. " + fmt(out->pdf_t1) + " s, " + std::to_string(bins) + " bins";
+    out->pdf_note = std::string(opt.pdf_cell_mean ? "cell time averages" : "instantaneous cell porosities") +
+                    " of " + std::to_string(out->pdf_snapshots) + " porosity fields over " + fmt(out->pdf_t0) +
+                    " .. " + fmt(out->pdf_t1) + " s, " + std::to_string(bins) + " bins";
     if (clipped_all)
-      out->pdf_note += "; " + std::to_string(clipped_all) + " cells with a mean porosity outside [0, 1] were put in "
+      out->pdf_note += "; " + std::to_string(clipped_all) + " samples with a porosity outside [0, 1] were put in "
                                                              "the end bins";
   } else {
     out->pdf_note = "no /gas/porosity in the analysed snapshots: porosity PDF skipped";
@@ -704,6 +722,15 @@ PetscErrorCode options_from_command_line(MPI_Comm comm, int argc, char **argv, O
     PetscCheck(k >= 1, comm, PETSC_ERR_USER_INPUT, "-mixing_pdf_bins %d: it must be at least 1", (int)k);
     opt->pdf_bins = (int)k;
   }
+  {
+    const char *modes[] = {"instantaneous", "cell_mean"};
+    PetscInt m = opt->pdf_cell_mean ? 1 : 0;
+    PetscCall(PetscOptionsEList("-mixing_pdf_mode",
+                                "Porosity PDF samples: every cell of every snapshot (instantaneous, the paper's Fig. 2) "
+                                "or each cell's time average (cell_mean)",
+                                nullptr, modes, 2, modes[m], &m, &set));
+    opt->pdf_cell_mean = m == 1;
+  }
   PetscBool b = opt->plot ? PETSC_TRUE : PETSC_FALSE;
   PetscCall(PetscOptionsBool("-mixing_plot", "Run the plotting script (tools/plot_mixing.py)", nullptr, b, &b, &set));
   opt->plot = b;
@@ -717,7 +744,7 @@ PetscErrorCode options_from_command_line(MPI_Comm comm, int argc, char **argv, O
 
   // A misspelt -mixing_ option would otherwise be ignored silently.
   const char *known[] = {"mixing_window_length", "mixing_window_start", "mixing_window_stride", "mixing_windows",
-                         "mixing_directions",    "mixing_out",          "mixing_pdf_bins",      "mixing_plot",
+                         "mixing_directions",    "mixing_out",          "mixing_pdf_bins",      "mixing_pdf_mode",      "mixing_plot",
                          "mixing_plot_script",   "mixing_python"};
   PetscInt nleft;
   char **names, **vals;

@@ -102,9 +102,11 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
                         dem.dt(), cm.pp.t_contact / dem.dt(), n_macro * n_sub, t_end));
   if (with_gas)
     PetscCall(PetscPrintf(comm,
-                          "  gas: p = %.4g Pa, rho = %.4g kg/m^3, mu = %.3g Pa s, U = %.4g m/s, drag %s (%s), flow step "
+                          "  gas: p = %.4g Pa, rho = %.4g kg/m^3, mu = %.3g Pa s, U = %.4g m/s%s, drag %s (%s), flow step "
                           "%.3g s with %d DEM sub-steps, coupling %s\n",
                           gas.operating_pressure(), gas.density(), gas.viscosity(), gas.inflow_velocity(),
+                          gas.inflow_ramp() > 0 ? (" (reached after a " + std::to_string(gas.inflow_ramp()).substr(0, 5) +
+                                                   " s ramp)").c_str() : "",
                           drag::law_name(gas.drag_law()), gas.implicit_drag() ? "implicit" : "explicit", flow_dt,
                           n_sub, coupling.two_way() ? "two-way" : "one-way"));
   else PetscCall(PetscPrintf(comm, "  granular scene: no gas phase (gas_enabled: false)\n"));

@@ -53,7 +53,9 @@ TEST(MixingSynthetic, FitRecoversKnownCurvesOnEveryRankCount) {
   ASSERT_FALSE(fx.run.empty());
   const Synthetic &s = fx.syn;
   RunResult r;
-  ASSERT_EQ(analyse_run(PETSC_COMM_WORLD, fx.run, s.options(fx.tmp.path + "/out"), &r), 0);
+  auto opt = s.options(fx.tmp.path + "/out");
+  opt.pdf_cell_mean = true; // the PDF check at the end: cell time averages
+  ASSERT_EQ(analyse_run(PETSC_COMM_WORLD, fx.run, opt, &r), 0);
   EXPECT_EQ(r.n_particles, s.N);
   EXPECT_EQ(r.n_snapshots, s.K * s.J);
   EXPECT_EQ(r.gas_pressure, "400000");
@@ -93,6 +95,24 @@ TEST(MixingSynthetic, FitRecoversKnownCurvesOnEveryRankCount) {
     area += r.pdf[b] * 0.02;
     const bool spike = b == 20 || b == 32 || b == 47;
     EXPECT_NEAR(r.pdf[b], spike ? (1.0 / 3.0) / 0.02 : 0.0, 1e-9) << "bin " << b;
+  }
+  EXPECT_NEAR(area, 1.0, 1e-12);
+}
+
+// The default PDF takes every cell of every snapshot as a sample: the +-0.02 alternation splits each spike in
+// two of one sixth each, 0.39/0.43 (bins 19, 21), 0.63/0.67 (31, 33), 0.93/0.97 (46, 48).
+TEST(MixingSynthetic, InstantaneousPorosityPdf) {
+  Fixture &fx = fixture();
+  ASSERT_FALSE(fx.run.empty());
+  RunResult r;
+  ASSERT_EQ(analyse_run(PETSC_COMM_WORLD, fx.run, fx.syn.options(fx.tmp.path + "/out_inst"), &r), 0);
+  ASSERT_TRUE(r.has_pdf);
+  ASSERT_EQ(r.pdf.size(), 50u);
+  double area = 0;
+  for (int b = 0; b < 50; ++b) {
+    area += r.pdf[b] * 0.02;
+    const bool spike = b == 19 || b == 21 || b == 31 || b == 33 || b == 46 || b == 48;
+    EXPECT_NEAR(r.pdf[b], spike ? (1.0 / 6.0) / 0.02 : 0.0, 1e-9) << "bin " << b;
   }
   EXPECT_NEAR(area, 1.0, 1e-12);
 }

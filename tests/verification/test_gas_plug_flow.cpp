@@ -75,3 +75,24 @@ TEST(GasPlugFlow, TimeVaryingPorosityMassBalance) {
     EXPECT_LT(dev, 1e-8) << "step " << s;
   }
 }
+
+// The start-up ramp (gas_inflow_ramp): the inflow rises linearly, U(t) = U min(1, t / ramp), with t the end of
+// the step, and every step's field is the uniform plug flow of that step's inflow; after the ramp the full U.
+TEST(GasPlugFlow, InflowRampRisesLinearly) {
+  GasCase c;
+  ASSERT_EQ(c.make(std::string(kOpts) + " -gas_inflow_ramp 2e-3"), 0); // 20 flow steps of 1e-4 s
+  auto &g = c.gas;
+  const int nx = c.grid.n[0], ny = c.grid.n[1];
+  EXPECT_DOUBLE_EQ(g.inflow_velocity(), kU); // the case's velocity, as the run header prints it
+  for (int s = 1; s <= 30; ++s) {
+    ASSERT_EQ(g.step(1e-4), 0);
+    const double U = kU * std::min(1.0, s * 1e-4 / 2e-3);
+    EXPECT_NEAR(g.current_inflow_velocity(), U, 1e-15) << "step " << s;
+    EXPECT_NEAR(g.last_balance().inflow, U * 0.01 * 0.01, 1e-12 * kU * 1e-4) << "step " << s;
+    double dev = fb::testing::max_over_faces(g.face_dm(), g.velocity(), [&](int cc, int i, int j, int k, double v) {
+      if (cc == 2 && i < nx && j < ny) return std::fabs(v - U) / kU;
+      return std::fabs(v) / kU;
+    });
+    EXPECT_LT(dev, 1e-8) << "step " << s;
+  }
+}

@@ -106,6 +106,10 @@ struct Options {
   WindowOptions windows;
   std::array<bool, 3> directions{true, true, true};
   int pdf_bins = 50;                        // porosity histogram bins over [0, 1]
+  // instantaneous: every cell of every analysed snapshot is a sample (the PDF over time, whose emulsion peak
+  // at 0.40-0.45 and bubble peak above 0.95 the paper's Fig. 2 shows); cell_mean: each cell's time average is one
+  // sample (a map of where the bed is on average; bubbles blur into the 0.5-0.9 range)
+  bool pdf_cell_mean = false;
   bool plot = true;
   std::string plot_script;                  // default: tools/plot_mixing.py of the source tree
   std::string python = "";                  // default: /usr/bin/python3 when present, else python3
