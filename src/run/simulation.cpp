@@ -23,6 +23,9 @@ void declare_run(Params &P) {
   P.text("case_name", "-", "Name of the case (for output and logs)", std::string("fluidbed"));
   P.real("run_time", "s", "Simulated time to run", 0.1, Range::positive());
   P.real("run_progress_interval", "s", "Wall time between progress lines (0: none)", 5.0, Range::nonnegative());
+  P.real("run_average_block", "s",
+         "Block length for the standard error of the time averages (longer than a bubble's passage)", 0.1,
+         Range::positive());
   P.real("run_average_start", "s", "Start of the time averages in the summary (bed pressure drop); 0: half the run",
          0.0, Range::nonnegative());
   P.integer("run_id_check_interval", "steps", "DEM steps between global particle count/id checks (Debug: every rebuild)",
@@ -136,6 +139,11 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   double dp_sum = 0, floor_sum = 0, side_sum = 0; // time averages over t > avg_start: bed pressure drop,
                                                   // floor force, side-wall friction (z)
   long dp_n = 0;
+  // the statistical error of the mean: block means over run_average_block s (longer than a bubble's passage, so
+  // that the blocks are nearly independent); standard error = std of the block means / sqrt(blocks)
+  const double block_len = P.get_real("run_average_block");
+  double block_sum = 0, block_t0 = avg_start, blocks_sum = 0, blocks_sq = 0;
+  long block_n = 0, n_blocks = 0;
   double last_wall = 0;
   DemStats st;
   for (long macro = macro0 + 1; macro <= n_macro; ++macro) {
@@ -181,6 +189,12 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
       double walls[2];
       PetscCallMPI(MPI_Allreduce(local, walls, 2, MPI_DOUBLE, MPI_SUM, comm));
       dp_sum += coupling.bed_pressure_drop(), floor_sum += walls[0], side_sum += walls[1], ++dp_n;
+      block_sum += coupling.bed_pressure_drop(), ++block_n;
+      if (t >= block_t0 + block_len - 1e-12) {
+        const double m = block_sum / block_n;
+        blocks_sum += m, blocks_sq += m * m, ++n_blocks;
+        block_sum = 0, block_n = 0, block_t0 = t;
+      }
     }
     if (hooks && hooks->after_macro_step) hooks->after_macro_step(clock, dem);
     if (progress.due(macro)) {
@@ -227,6 +241,14 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
                         2.0 * st.pair_contacts / std::max<double>(1, st.n_global), st.wall_contacts, st.max_overlap,
                         st.ke_translational, st.ke_rotational, st.z_max, st.floor_force,
                         weight > 0 ? st.floor_force / weight : 0.0, weight));
+  double dp_se = -1; // standard error of the mean bed pressure drop; -1: fewer than 3 blocks
+  if (n_blocks >= 3) {
+    const double mb = blocks_sum / n_blocks, var = std::max(0.0, blocks_sq / n_blocks - mb * mb) * n_blocks / (n_blocks - 1);
+    dp_se = std::sqrt(var / n_blocks);
+  }
+  if (with_gas && dp_n > 0 && dp_se >= 0)
+    PetscCall(PetscPrintf(comm, "  dp_bed standard error %.3g Pa (%.2f %%) from %ld blocks of %.3g s\n",
+                          dp_se, 100 * dp_se / std::max(1e-300, std::fabs(dp_sum / dp_n)), n_blocks, block_len));
   if (with_gas && dp_n > 0)
     PetscCall(PetscPrintf(comm,
                           "  bed pressure drop (mean over t > %.4g s) %.5g Pa; bed weight less buoyancy per area %.5g Pa "
@@ -238,6 +260,7 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
     summary->dem = st;
     summary->wall_seconds = wall;
     summary->bed_pressure_drop = dp_n > 0 ? dp_sum / dp_n : 0.0;
+    summary->bed_pressure_drop_se = dp_se;
     summary->mean_floor_force = dp_n > 0 ? floor_sum / dp_n : 0.0;
     summary->mean_side_wall_z = dp_n > 0 ? side_sum / dp_n : 0.0;
     summary->bed_weight_per_area = buoyant / area;

@@ -175,5 +175,9 @@ TEST(FluidizedBed, PressureDropCarriesTheBed) {
            s.mean_side_wall_z / (wb * A), dP_dt / (wb * A), v0, v1, balance, sum / (wb * A));
   EXPECT_NEAR(balance, 1.0, 0.02);
   EXPECT_NEAR(s.bed_pressure_drop, wb, 0.06 * wb);
+  // the summary's standard error (3 blocks of 0.1 s): positive, and the mean's scatter is small against the 6 %
+  if (root()) printf("  dp standard error %.3f Pa (%.2f %%)\n", s.bed_pressure_drop_se, 100 * s.bed_pressure_drop_se / wb);
+  EXPECT_GT(s.bed_pressure_drop_se, 0.0);
+  EXPECT_LT(s.bed_pressure_drop_se, 0.03 * wb);
   EXPECT_NEAR(wb, weight * (1 - 1.1887 / 925) / A, 1e-3 * wb);
 }

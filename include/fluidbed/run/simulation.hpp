@@ -23,6 +23,7 @@ struct RunSummary {
   DemStats dem;             // final statistics
   double wall_seconds = 0;
   double bed_pressure_drop = 0; // [Pa], coupled runs: time average over the second half of the run
+  double bed_pressure_drop_se = -1; // [Pa], its standard error from block means (run_average_block); -1: too few
   double bed_weight_per_area = 0; // (N m g - buoyancy) / A [Pa]
   double mean_floor_force = 0;    // [N], time average over the same window as bed_pressure_drop
   double mean_side_wall_z = 0;    // [N], vertical force of the side walls on the particles, same window
