@@ -3,7 +3,7 @@
 
   OUT/mixing_M_<run>.png  mixing number M(t) of every window with its fit (paper Fig. 3), one panel a direction
   OUT/t95_vs_run.png      t95 per direction against the operating pressure (or the run), 2-sigma bars (Fig. 4)
-  OUT/porosity_pdf.png    PDFs of the time-averaged porosity of all runs (Fig. 2)
+  OUT/porosity_pdf.png    porosity PDFs of all runs over the analysed period (Fig. 2; -mixing_pdf_mode)
 
 Usage: plot_mixing.py OUT [RUN_LABEL ...]   (default: every OUT/<label>/ holding run_info.csv)
 Reads only the CSV files the tool wrote, so it can be re-run by hand to restyle the figures.
@@ -127,11 +127,11 @@ def plot_pdfs(out, labels):
     if not any_pdf:
         plt.close(fig)
         return
-    ax.set_xlabel("time-averaged porosity [-]")
+    ax.set_xlabel("cell porosity [-]")
     ax.set_ylabel("PDF [-]")
     ax.set_xlim(0, 1)
     ax.legend(fontsize=8)
-    ax.set_title("PDF of the time-averaged porosity", fontsize=10)
+    ax.set_title("Porosity PDF over the analysed period (paper Fig. 2)", fontsize=10)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "porosity_pdf.png"), dpi=150)
     plt.close(fig)
