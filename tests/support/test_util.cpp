@@ -1,5 +1,6 @@
 #include "test_util.hpp"
 
+#include <cstdio>
 #include <cstdlib>
 #include <functional>
 
@@ -65,6 +66,7 @@ const std::string &last_error_message() { return g_last_error; }
 } // namespace fb::testing
 
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 namespace fb::testing {
@@ -77,4 +79,20 @@ std::string scratch_dir(const std::string &name) {
   MPI_Barrier(PETSC_COMM_WORLD);
   return d;
 }
+int run_shell(const std::string &cmd, std::string *out, const std::string &dir) {
+  const std::string full = (dir.empty() ? std::string() : "cd '" + dir + "' && ") +
+                           "env -i PATH=\"$PATH\" HOME=\"${HOME:-/tmp}\" OMPI_ALLOW_RUN_AS_ROOT=1 "
+                           "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 "
+                           "OMPI_MCA_btl_vader_single_copy_mechanism=none " +
+                           cmd + " 2>&1";
+  FILE *p = popen(full.c_str(), "r");
+  if (!p) return -1;
+  char buf[4096];
+  out->clear();
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) out->append(buf, n);
+  const int st = pclose(p);
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
 } // namespace fb::testing

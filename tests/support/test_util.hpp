@@ -35,4 +35,9 @@ std::string source_path(const std::string &relative);
 PetscErrorCode expect_petsc_error(const std::function<PetscErrorCode()> &fn);
 const std::string &last_error_message();
 
+// Runs a shell command with a clean environment (no MPI variables of this test's own launch: PATH, HOME and
+// Open MPI's root and shared-memory settings only), in directory dir when given; returns the exit status (-1
+// when it did not exit) and puts stdout and stderr in *out.
+int run_shell(const std::string &cmd, std::string *out, const std::string &dir = "");
+
 } // namespace fb::testing

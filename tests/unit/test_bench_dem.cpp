@@ -22,19 +22,7 @@ std::string bin(const char *name) {
   return (fs::canonical("/proc/self/exe").parent_path().parent_path() / "bin" / name).string();
 }
 
-int sh(const std::string &cmd, std::string *out) {
-  const std::string full = "env -i PATH=\"$PATH\" HOME=\"${HOME:-/tmp}\" OMPI_ALLOW_RUN_AS_ROOT=1 "
-                           "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 "
-                           "OMPI_MCA_btl_vader_single_copy_mechanism=none " + cmd + " 2>&1";
-  FILE *p = popen(full.c_str(), "r");
-  if (!p) return -1;
-  char buf[4096];
-  out->clear();
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) out->append(buf, n);
-  const int st = pclose(p);
-  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-}
+int sh(const std::string &cmd, std::string *out) { return fb::testing::run_shell(cmd, out); }
 
 std::string field(const std::string &text, const std::string &phase, const std::string &key) {
   std::smatch m;

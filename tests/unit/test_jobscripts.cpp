@@ -27,21 +27,7 @@ namespace fs = std::filesystem;
 namespace {
 const std::string kSrc = FLUIDBED_SOURCE_DIR;
 
-// Runs a shell command with a clean environment (no MPI variables of this test's own launch), returns exit
-// status and output.
-int sh(const std::string &cmd, std::string *out) {
-  const std::string full = "cd '" + kSrc + "' && env -i PATH=\"$PATH\" HOME=\"${HOME:-/tmp}\" " +
-                           "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 " +
-                           "OMPI_MCA_btl_vader_single_copy_mechanism=none " + cmd + " 2>&1";
-  FILE *p = popen(full.c_str(), "r");
-  if (!p) return -1;
-  char buf[4096];
-  out->clear();
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) out->append(buf, n);
-  const int st = pclose(p);
-  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-}
+int sh(const std::string &cmd, std::string *out) { return fb::testing::run_shell(cmd, out, kSrc); }
 
 int count(const std::string &s, const std::string &what) {
   int n = 0;
