@@ -29,6 +29,7 @@ gas:
   pressure: 1.0e5     # Pa
   temperature: 293.15  # K
   inflow_velocity: 0.265  # m/s, superficial (Table 2)
+  inflow_ramp: 0.5       # s: start-up ramp, inside the first second the analysis excludes (docs/reproduction.md)
   flow_step: 1.0e-4    # s (Table 1)
   drag: koch_hill
 run:

@@ -1,8 +1,11 @@
 // fluidbed-test: ranks=1,2 timeout=300 labels=input
 // Bad input never crashes and never silently runs: each case below stops before the run starts with a message
 // that names the key and the allowed range (issue: case input). Every message is checked for those words.
+#include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
+#include <vector>
 
 #include "run_case.hpp"
 
@@ -116,4 +119,18 @@ TEST(CaseInput, GasGuards) {
 TEST(CaseInput, MissingCaseFile) {
   std::string m = error_of("", "/nonexistent/case.yaml");
   EXPECT_MENTIONS(m, "case file '/nonexistent/case.yaml' cannot be opened");
+}
+
+// Every case shipped in cases/ is valid input: its keys are known, its values in range, and the run sets up and
+// takes a step (with 100 particles instead of the case's bed, so that the full seed cases stay cheap here).
+TEST(CaseInput, EveryShippedCaseIsValid) {
+  std::vector<std::string> cases;
+  for (const auto &e : std::filesystem::directory_iterator(fb::testing::source_path("cases")))
+    if (e.path().extension() == ".yaml") cases.push_back(e.path().string());
+  std::sort(cases.begin(), cases.end());
+  ASSERT_GE(cases.size(), 12u); // demo, settle, bench_coupled, five seed and five scaled cases
+  for (const auto &c : cases) {
+    SCOPED_TRACE(c);
+    EXPECT_EQ(error_of("-bed_count 100 -bed_source random -run_time 1e-6 -output_interval 0 -checkpoint_at_end false", c), "");
+  }
 }
