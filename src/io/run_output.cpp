@@ -191,6 +191,7 @@ PetscErrorCode RunOutput::write_snapshot(const RunClock &clock) {
   pv.n_local = (int64_t)ids_.size();
   pv.id = ids_.data();
   for (int c = 0; c < 3; ++c) pv.x[c] = xs_[c].data(), pv.v[c] = vs_[c].data(), pv.w[c] = ws_[c].data();
+  pv.box = &dem_->box();
   GasView gv;
   if (gas_fields_) PetscCall(gas_view(&gv));
   const Box box = grid_->box();

@@ -68,7 +68,8 @@ PetscErrorCode write_gas_field(const h5::File &f, const Grid &g, Vec v, int dof,
 PetscErrorCode write_file(MPI_Comm comm, const std::string &tmp, double time, int64_t step, int64_t n_global,
                           const Box &b, std::array<int, 3> cells, const ParamList &params, IdRange range,
                           const std::vector<int64_t> &ids, const std::vector<double> &pos,
-                          const std::vector<double> &vel, const std::vector<double> &ang, const GasView *gas) {
+                          const std::vector<double> &vel, const std::vector<double> &ang, const GasView *gas,
+                          const Box *particle_box) {
   PetscFunctionBeginUser;
   const int64_t n_own = range.size();
   const Grid *grid = gas ? gas->grid : nullptr;
@@ -81,6 +82,10 @@ PetscErrorCode write_file(MPI_Comm comm, const std::string &tmp, double time, in
   PetscCall(h5::write_attribute(f, "/", "domain_lo", b.lo.data(), 3));
   PetscCall(h5::write_attribute(f, "/", "domain_hi", b.hi.data(), 3));
   PetscCall(h5::write_attribute(f, "/", "grid_cells", cells.data(), 3));
+  if (particle_box) {
+    PetscCall(h5::write_attribute(f, "/", "particles_lo", particle_box->lo.data(), 3));
+    PetscCall(h5::write_attribute(f, "/", "particles_hi", particle_box->hi.data(), 3));
+  }
   PetscCall(h5::create_group(f, "/parameters"));
   for (const auto &kv : params) PetscCall(h5::write_attribute(f, "/parameters", kv.first, kv.second));
 
@@ -145,7 +150,7 @@ PetscErrorCode write_snapshot(MPI_Comm comm, const std::string &path, double tim
 
   const std::string tmp = path + ".part";
   PetscErrorCode ierr = write_file(comm, tmp, time, step, p.n_global, b, cells, params, out.range, ids, pos, vel, ang,
-                                   grid ? gas : nullptr);
+                                   grid ? gas : nullptr, p.box);
   PetscMPIInt rank;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
   if (ierr) { // leave no half-written file behind; the error itself is already collective

@@ -13,6 +13,7 @@
 #include "fluidbed/coupling/coupling.hpp"
 #include "fluidbed/dem/dem_system.hpp"
 #include "fluidbed/gas/gas_solver.hpp"
+#include "fluidbed/io/pressure_log.hpp"
 #include "fluidbed/io/run_output.hpp"
 #include "fluidbed/parallel/rebalance.hpp"
 
@@ -54,6 +55,7 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   gas::GasSolver::declare(P);
   GasParticleCoupling::declare(P);
   io::RunOutput::declare(P);
+  io::PressureLog::declare(P);
   PartitionBalancer::declare(P);
   P.passthrough("case", "the case file itself (-case PATH)");
   if (!case_file.empty()) PetscCall(P.load_case_file(comm, case_file));
@@ -120,6 +122,8 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   bool restarted = false;
   PetscCall(output.restart(&clock, &restarted));
   if (!restarted) PetscCall(output.start(clock));
+  io::PressureLog pressure_log; // OUT/pressure_series.csv: the bed pressure drop at every flow step
+  if (with_gas) PetscCall(pressure_log.open(comm, P, grid, dem.box().lo[2], output.dir(), clock.t));
   PartitionBalancer balancer; // partition_map, partition_rebalance_*: the particles' block -> rank map
   PetscCall(balancer.setup(P, dem, with_gas ? &coupling : nullptr, clock.macro, output.dir()));
 
@@ -184,12 +188,14 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
     PetscCall(PetscLogStagePush(stage_output));
     PetscCall(output.after_step(clock, &stop));
     PetscCall(PetscLogStagePop());
+    const double dp_bed = with_gas ? coupling.bed_pressure_drop() : 0.0;
+    if (with_gas) PetscCall(pressure_log.record(t, dp_bed, gas.pressure()));
     if (with_gas && t > avg_start) {
       const double local[2] = {dem.tally().wall_normal[4], dem.tally().side_wall_z};
       double walls[2];
       PetscCallMPI(MPI_Allreduce(local, walls, 2, MPI_DOUBLE, MPI_SUM, comm));
-      dp_sum += coupling.bed_pressure_drop(), floor_sum += walls[0], side_sum += walls[1], ++dp_n;
-      block_sum += coupling.bed_pressure_drop(), ++block_n;
+      dp_sum += dp_bed, floor_sum += walls[0], side_sum += walls[1], ++dp_n;
+      block_sum += dp_bed, ++block_n;
       if (t >= block_t0 + block_len - 1e-12) {
         const double m = block_sum / block_n;
         blocks_sum += m, blocks_sq += m * m, ++n_blocks;

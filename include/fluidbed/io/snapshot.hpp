@@ -28,6 +28,10 @@ struct ParticleView {
   const double *x[3] = {nullptr, nullptr, nullptr};
   const double *v[3] = {nullptr, nullptr, nullptr};
   const double *w[3] = {nullptr, nullptr, nullptr};
+  // The particles' own walls (their floor lies above the gas grid's plenum layer), written as the attributes
+  // particles_lo / particles_hi so that an analysis measures positions from them without re-deriving solver
+  // rules. Null: not written (a reader then falls back to domain_lo / domain_hi).
+  const fb::Box *box = nullptr;
 };
 
 // Gas fields as DMDA global Vecs: porosity and pressure on the grid's cell DM (dof 1), velocity_cc the

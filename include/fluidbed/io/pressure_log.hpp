@@ -1,0 +1,49 @@
+#pragma once
+// The pressure time series of a coupled run: OUT/pressure_series.csv, one row per flow step with the simulated
+// time, the bed pressure drop and the plane-averaged gauge pressure at a few heights. Pressure fluctuations are
+// the standard diagnostic of (pressurized) bubbling beds; their spectrum needs every flow step, which the
+// snapshots (every output_interval) cannot give. The analysis (fluidbed-mixing) reads this file beside the
+// snapshots. Rank 0 writes; every row is flushed, and a restart first drops the rows after the checkpoint's time,
+// so a stopped and restarted run leaves the same file as an uninterrupted one.
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "fluidbed/core/grid.hpp"
+#include "fluidbed/core/params.hpp"
+
+#include <petscvec.h>
+
+namespace fb::io {
+
+inline constexpr const char *kPressureSeriesFile = "pressure_series.csv";
+
+class PressureLog {
+public:
+  static void declare(Params &P); // output_pressure_series, output_pressure_probes
+  PressureLog() = default;
+  ~PressureLog();
+  PressureLog(const PressureLog &) = delete;
+  PressureLog &operator=(const PressureLog &) = delete;
+
+  // Opens DIR/pressure_series.csv (collective). floor_z is the particles' floor: the probes are the cell layers
+  // spread evenly from the first layer above it to the top layer. t_start > 0 continues a restarted run: rows
+  // with t > t_start are dropped first.
+  PetscErrorCode open(MPI_Comm comm, const Params &P, const Grid &grid, double floor_z, const std::string &dir,
+                      double t_start);
+  // One row (collective): the pressure Vec is the gas solver's cell-centred gauge pressure.
+  PetscErrorCode record(double t, double bed_pressure_drop, Vec pressure);
+  bool enabled() const { return enabled_; }
+  const std::vector<double> &probe_heights() const { return probe_z_; }
+
+private:
+  MPI_Comm comm_ = MPI_COMM_NULL;
+  const Grid *grid_ = nullptr;
+  bool enabled_ = false;
+  std::vector<int> probe_k_;    // cell layers
+  std::vector<double> probe_z_; // their centre heights [m]
+  std::vector<double> local_, global_; // per probe: sum, count (no allocation per step)
+  std::FILE *file_ = nullptr;   // rank 0 only
+};
+
+} // namespace fb::io

@@ -1,0 +1,94 @@
+// fluidbed-test: ranks=1,2 timeout=300 labels=io;mpi
+// The pressure time series (OUT/pressure_series.csv, include/fluidbed/io/pressure_log.hpp): one row per flow step
+// at t = k dt, its bed pressure drop column the very numbers the run summary averages, probe heights on the cell
+// layers above the particles' floor, and a run stopped and restarted leaves the same file as one run straight.
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "run_case.hpp"
+
+using namespace fb;
+using fb::testing::run_case;
+
+namespace {
+// 1500 particles dropped into a fluidized 10 mm box: the pressure drop moves at every flow step.
+const std::string kCoupled = "-domain_lx 0.01 -domain_ly 0.01 -domain_lz 0.01 -grid_nx 8 -grid_ny 8 -grid_nz 8 "
+                             "-bed_count 1500 -bed_zmax 0.006 -bed_seed 3 -bed_velocity_rms 0.3 "
+                             "-gas_enabled -gas_inflow_velocity 0.3 -pressure_ksp_rtol 1e-12 ";
+
+struct Series {
+  std::vector<std::string> header;
+  std::vector<std::vector<double>> rows;
+  std::string text;
+};
+
+Series read_series(const std::string &dir) {
+  Series s;
+  std::ifstream in(dir + "/pressure_series.csv");
+  std::stringstream all;
+  all << in.rdbuf();
+  s.text = all.str();
+  std::istringstream lines(s.text);
+  std::string line;
+  while (std::getline(lines, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (line[0] == 't') {
+      s.header.push_back(line);
+      continue;
+    }
+    std::vector<double> row;
+    std::istringstream cells(line);
+    std::string c;
+    while (std::getline(cells, c, ',')) row.push_back(std::stod(c));
+    s.rows.push_back(row);
+  }
+  return s;
+}
+} // namespace
+
+TEST(PressureSeries, OneRowPerFlowStepMatchingTheSummary) {
+  const std::string dir = fb::testing::scratch_dir("pseries");
+  RunSummary sum;
+  // 40 flow steps of 1e-4 s; the summary averages dp_bed over t > 0.002 s (its default: the second half)
+  ASSERT_EQ(run_case(kCoupled + "-run_time 0.004 -output_pressure_probes 3 -output_dir " + dir, &sum), 0);
+  if (fb::testing::comm_rank() != 0) return;
+  Series s = read_series(dir);
+  ASSERT_EQ(s.header.size(), 1u);
+  // probes: the layers from the first above the particles' floor (one cell, 1.25 mm, above the bottom: cell 1,
+  // centre 1.875 mm) to the top layer (cell 7, centre 9.375 mm), evenly: cells 1, 4, 7
+  EXPECT_NE(s.header[0].find("p(z=0.001875 m)"), std::string::npos) << s.header[0];
+  EXPECT_NE(s.header[0].find("p(z=0.005625 m)"), std::string::npos) << s.header[0];
+  EXPECT_NE(s.header[0].find("p(z=0.009375 m)"), std::string::npos) << s.header[0];
+  ASSERT_EQ(s.rows.size(), 40u);
+  double mean = 0;
+  int n = 0;
+  for (size_t k = 0; k < s.rows.size(); ++k) {
+    ASSERT_EQ(s.rows[k].size(), 5u);
+    EXPECT_NEAR(s.rows[k][0], (k + 1) * 1e-4, 1e-12); // written with 10 significant digits
+    if (s.rows[k][0] > 0.002 + 1e-12) mean += s.rows[k][1], ++n;
+  }
+  ASSERT_EQ(n, 20);
+  mean /= n;
+  // the file holds 8 significant digits of the values the summary averaged: they agree to 1e-7 relative
+  EXPECT_NEAR(mean, sum.bed_pressure_drop, 1e-7 * std::fabs(sum.bed_pressure_drop) + 1e-9);
+  // the gauge pressure falls with height through the bed: probe 1 (in it) above probe 3 (top layer, near p = 0)
+  EXPECT_GT(s.rows.back()[2], s.rows.back()[4]);
+}
+
+TEST(PressureSeries, RestartLeavesTheSameFile) {
+  const std::string straight = fb::testing::scratch_dir("pseries_straight"),
+                    half = fb::testing::scratch_dir("pseries_half");
+  // the stop at 0.002 s (20 flow steps) is on the preconditioner's rebuild schedule: the restart is bit for bit
+  ASSERT_EQ(run_case(kCoupled + "-run_time 0.004 -output_dir " + straight), 0);
+  ASSERT_EQ(run_case(kCoupled + "-run_time 0.002 -output_dir " + half), 0);
+  ASSERT_EQ(run_case(kCoupled + "-run_time 0.003 -output_dir " + half + " -restart " + half), 0);
+  // a second restart from the same (older) checkpoint must drop the rows after it, not append them twice
+  ASSERT_EQ(run_case(kCoupled + "-run_time 0.004 -output_dir " + half + " -restart " + half + "/checkpoint_000000020.h5"), 0);
+  if (fb::testing::comm_rank() != 0) return;
+  const Series a = read_series(straight), b = read_series(half);
+  EXPECT_EQ(a.rows.size(), 40u);
+  EXPECT_EQ(a.text, b.text);
+}
