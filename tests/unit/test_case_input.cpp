@@ -128,7 +128,7 @@ TEST(CaseInput, EveryShippedCaseIsValid) {
   for (const auto &e : std::filesystem::directory_iterator(fb::testing::source_path("cases")))
     if (e.path().extension() == ".yaml") cases.push_back(e.path().string());
   std::sort(cases.begin(), cases.end());
-  ASSERT_GE(cases.size(), 12u); // demo, settle, bench_coupled, five seed and five scaled cases
+  ASSERT_GE(cases.size(), 17u); // demo, settle, bench_coupled, five seed, five scaled and five medium cases
   for (const auto &c : cases) {
     SCOPED_TRACE(c);
     EXPECT_EQ(error_of("-bed_count 100 -bed_source random -run_time 1e-6 -output_interval 0 -checkpoint_at_end false", c), "");
