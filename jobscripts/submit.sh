@@ -139,7 +139,8 @@ case "$mode" in
       secs=$(job_time "$((links > 1 ? maxs : est))")
       echo "# seed_${c}bar: $(fb_yaml_get "$src/$cfile" bed count) particles, $(fb_yaml_get "$src/$cfile" run time) s," \
         "DEM dt $(fb_dem_dt "$src/$cfile") s; at $tpc particle-steps/s per core x $np ranks x efficiency $eff:" \
-        "about $(fb_hms "$est"), $links job(s) of $(fb_hms "$secs")" >&3
+        "about $(fb_hms "$est"), $links job(s) of $(fb_hms "$secs");" \
+        "$(awk -v s="$est" -v p="$np" 'BEGIN { printf "%.0f", s * p / 3600 }') core-hours" >&3
       dep=""
       for ((l = 1; l <= links; l++)); do
         dep=$(submit "seed_${c}bar-$l" "$np" "$secs" "$cfile" "$out/seed_${c}bar" "$seed_opts $opts" "$dep")
