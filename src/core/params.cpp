@@ -285,7 +285,6 @@ PetscErrorCode Params::read(MPI_Comm comm) {
     for (size_t i = 0; i < errors.size(); ++i) all += (i ? "\n  " : "") + errors[i];
     SETERRQ(comm, PETSC_ERR_USER_INPUT, "invalid case input:\n  %s", all.c_str());
   }
-  read_ = true;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

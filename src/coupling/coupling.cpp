@@ -309,10 +309,6 @@ PetscErrorCode GasParticleCoupling::momentum_balance(double particles[3], double
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-} // namespace fb
-
-namespace fb {
-
 double GasParticleCoupling::bed_pressure_drop() const {
   // The lowest pressure node is the centre of the bottom cell layer. The drag of the particles below it is
   // deposited on the first solved z-face (face_kernel: the inflow face is prescribed), so the pressure there

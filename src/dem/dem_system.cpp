@@ -298,10 +298,6 @@ PetscErrorCode DemSystem::stats(DemStats *s) const {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-} // namespace fb
-
-namespace fb {
-
 PetscErrorCode DemSystem::save_state(std::vector<int64_t> &ids, std::vector<double> &rows,
                                      std::vector<int64_t> &rec_count, std::vector<double> &recs) {
   PetscFunctionBeginUser;

@@ -43,14 +43,13 @@ PetscErrorCode ParticleExchange::migrate(ParticleStore &P, ContactRecords &rec) 
   const int nf = (int)P.fluid.size();
   dest_.resize(n);
   std::fill(scount_.begin(), scount_.end(), 0);
-  long leaving = 0;
   for (size_t i = 0; i < n; ++i) {
     int o = map_->owner_of(P.x_ref[0][i], P.x_ref[1][i], P.x_ref[2][i]);
     dest_[i] = o;
-    if (o != rank_) scount_[o] += kFixed + nf + 4 * P.rec_count[i], ++leaving;
+    if (o != rank_) scount_[o] += kFixed + nf + 4 * P.rec_count[i];
   }
+  // collective: every rank takes part even with nothing to move
   PetscCallMPI(MPI_Alltoall(scount_.data(), 1, MPI_INT, rcount_.data(), 1, MPI_INT, comm_));
-  migrated_ = leaving; // the all-to-all below is collective: every rank takes part even with nothing to move
 
   int s = 0, r = 0;
   for (int q = 0; q < size_; ++q) sdispl_[q] = s, s += scount_[q], rdispl_[q] = r, r += rcount_[q];

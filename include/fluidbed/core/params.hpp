@@ -89,7 +89,6 @@ private:
   std::set<std::string> user_set_;
   std::set<std::string> from_case_file_;
   std::string case_file_;
-  bool read_ = false;
 };
 
 // The section of a key: its text up to the first '_' ("dem_diameter" -> "dem").

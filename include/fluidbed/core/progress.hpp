@@ -16,7 +16,6 @@ public:
   // throughput since the start [particle-steps per second], total over ranks
   double particle_steps_per_second(long dem_steps) const;
   std::string eta(double t_sim) const;
-  void mark_start() { t0_ = MPI_Wtime(); }
 
 private:
   MPI_Comm comm_;

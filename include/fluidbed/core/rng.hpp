@@ -28,10 +28,6 @@ public:
   }
   double uniform() { return (double)(next() >> 11) * 0x1.0p-53; } // [0, 1)
   double uniform(double a, double b) { return a + (b - a) * uniform(); }
-  const uint64_t *raw_state() const { return s_; }
-  void set_raw_state(const uint64_t s[4]) {
-    for (int i = 0; i < 4; ++i) s_[i] = s[i];
-  }
 
 private:
   static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }

@@ -29,7 +29,6 @@ public:
 
   size_t n_ghosts() const { return n_ghosts_; }
   double ghost_vmax() const { return ghost_vmax_; } // largest ghost speed of the last refresh
-  long migrated_last() const { return migrated_; }
   const BlockMap *map() const { return map_; }
 
 private:
@@ -42,7 +41,6 @@ private:
   std::vector<MPI_Request> req_;
   size_t n_ghosts_ = 0;
   double ghost_vmax_ = 0;
-  long migrated_ = 0;
   // migration scratch
   std::vector<int> dest_, scount_, rcount_, sdispl_, rdispl_, at_, slot_, scnt_, rcnt_;
   std::vector<int32_t> last_;
