@@ -1,13 +1,13 @@
 #include "fluidbed/gas/gas_solver.hpp"
 
+#include "fluidbed/core/collective.hpp"
+
 #include <petsctime.h>
 
 #include <algorithm>
-#include <climits>
 #include <cstdarg>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <string>
 
 namespace fb::gas {
@@ -31,22 +31,11 @@ std::string fmt(const char *f, ...) {
   return buf;
 }
 
-// Every rank learns whether any rank failed and gets the message of the lowest failing rank, so that the
-// error is raised collectively with a message that says where and what.
-PetscErrorCode agree_on_failure(MPI_Comm comm, bool bad, const std::string &mine, bool &any, std::string &msg) {
-  PetscFunctionBeginUser;
-  PetscMPIInt rank;
-  PetscCallMPI(MPI_Comm_rank(comm, &rank));
-  int cand = bad ? (int)rank : INT_MAX, first = INT_MAX;
-  PetscCallMPI(MPI_Allreduce(&cand, &first, 1, MPI_INT, MPI_MIN, comm));
-  any = first != INT_MAX;
-  if (any) {
-    char buf[1024] = {0};
-    if (rank == first) std::strncpy(buf, mine.c_str(), sizeof buf - 1);
-    PetscCallMPI(MPI_Bcast(buf, (int)sizeof buf, MPI_CHAR, first, comm));
-    msg = buf;
-  }
-  PetscFunctionReturn(PETSC_SUCCESS);
+// What a rank that found a non-finite value says (fb::collective_check raises it on every rank).
+std::string diverged(long step, const std::string &what) {
+  return "gas step " + std::to_string(step) + ": the gas flow diverged (non-finite " + what +
+         "). The run stops here so that no non-finite field is written. Reduce gas_flow_step, use gas_drag_scheme: "
+         "implicit, or check the drag fields of the coupling";
 }
 
 enum class Ghost { Sym, Anti, ZeroGrad };
@@ -427,10 +416,7 @@ PetscErrorCode GasSolver::check_inputs(double dt) {
     PetscCall(DMDAVecRestoreArrayDOFRead(face_, B_, &bb));
     PetscCall(DMDAVecRestoreArrayDOFRead(face_, Bv_, &bv));
   }
-  bool any;
-  std::string first;
-  PetscCall(agree_on_failure(comm_, bad, msg, any, first));
-  PetscCheck(!any, comm_, PETSC_ERR_USER_INPUT, "%s", first.c_str());
+  PetscCall(collective_check(comm_, !bad, msg, PETSC_ERR_USER_INPUT));
   double gmax;
   PetscCallMPI(MPI_Allreduce(&max_ratio, &gmax, 1, MPI_DOUBLE, MPI_MAX, comm_));
   if (!implicit_ && gmax > kExplicitDragLimit) {
@@ -550,14 +536,7 @@ PetscErrorCode GasSolver::predictor(double dt) {
   }
   PetscCall(DMDAVecRestoreArrayDOF(face_, ustar_, &us));
   PetscCall(DMDAVecRestoreArrayDOFRead(face_, Bv_, &bv));
-  bool any;
-  std::string first;
-  PetscCall(agree_on_failure(comm_, bad, msg, any, first));
-  PetscCheck(!any, comm_, PETSC_ERR_FP,
-             "gas step %ld: the gas flow diverged (non-finite %s). The run stops here so that no non-finite field "
-             "is written. Reduce gas_flow_step, use gas_drag_scheme: implicit, or check the drag fields of the "
-             "coupling",
-             nsteps_, first.c_str());
+  PetscCall(collective_check(comm_, !bad, bad ? diverged(nsteps_, msg) : std::string(), PETSC_ERR_FP));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -697,13 +676,7 @@ PetscErrorCode GasSolver::diagnostics(double dt) {
           if (c == 2 && x[2] == n_[2]) loc[2] += ef_p_[2](x) * u * h_[0] * h_[1];
         }
   }
-  bool any;
-  std::string first;
-  PetscCall(agree_on_failure(comm_, bad, msg, any, first));
-  PetscCheck(!any, comm_, PETSC_ERR_FP,
-             "gas step %ld: the gas flow diverged (non-finite %s). The run stops here so that no non-finite field is written. "
-             "Reduce gas_flow_step, use gas_drag_scheme: implicit, or check the drag fields of the coupling",
-             nsteps_, first.c_str());
+  PetscCall(collective_check(comm_, !bad, bad ? diverged(nsteps_, msg) : std::string(), PETSC_ERR_FP));
   double mx[3], sums[3], pr[2], ploc[2] = {loc[4], -loc[5]};
   PetscCallMPI(MPI_Allreduce(umax, mx, 3, MPI_DOUBLE, MPI_MAX, comm_));
   PetscCallMPI(MPI_Allreduce(&loc[1], sums, 3, MPI_DOUBLE, MPI_SUM, comm_));

@@ -54,23 +54,6 @@ std::string shape_text(const std::vector<hsize_t> &dims) {
   return s;
 }
 
-PetscErrorCode collective_check(MPI_Comm comm, bool ok, const std::string &message, PetscErrorCode code) {
-  PetscFunctionBeginUser;
-  PetscMPIInt rank, size;
-  PetscCallMPI(MPI_Comm_rank(comm, &rank));
-  PetscCallMPI(MPI_Comm_size(comm, &size));
-  int mine = ok ? size : rank, first = size;
-  PetscCallMPI(MPI_Allreduce(&mine, &first, 1, MPI_INT, MPI_MIN, comm));
-  if (first == size) PetscFunctionReturn(PETSC_SUCCESS);
-  // Every rank reports the first failing rank's text, so the error is the same wherever it is read.
-  int len = rank == first ? (int)message.size() : 0;
-  PetscCallMPI(MPI_Bcast(&len, 1, MPI_INT, first, comm));
-  std::string text(len, '\0');
-  if (rank == first) text = message;
-  if (len) PetscCallMPI(MPI_Bcast(text.data(), len, MPI_CHAR, first, comm));
-  SETERRQ(comm, code, "%s", text.c_str());
-}
-
 // ---------------------------------------------------------------------------------------------------------------
 File::~File() {
   xfer_.reset();

@@ -1,5 +1,7 @@
 #include "fluidbed/io/redistribute.hpp"
 
+#include "fluidbed/core/collective.hpp"
+
 #include <algorithm>
 #include <climits>
 #include <cstring>
@@ -30,12 +32,10 @@ PetscErrorCode fits_int(MPI_Comm comm, const std::vector<int64_t> &v, const char
   PetscFunctionBeginUser;
   int64_t total = 0;
   for (auto c : v) total += c;
-  int bad = total > INT_MAX ? 1 : 0, any = 0;
-  PetscCallMPI(MPI_Allreduce(&bad, &any, 1, MPI_INT, MPI_MAX, comm));
-  PetscCheck(!any, comm, PETSC_ERR_SUP,
-             "redistribution by id: one rank would exchange more than 2^31 %s in one MPI_Alltoallv; run with more "
-             "ranks",
-             what);
+  PetscCall(collective_check(comm, total <= INT_MAX,
+                             std::string("redistribution by id: one rank would exchange more than 2^31 ") + what +
+                                 " in one MPI_Alltoallv; run with more ranks",
+                             PETSC_ERR_SUP));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -55,16 +55,13 @@ PetscErrorCode exchange(MPI_Comm comm, int64_t n_global, const PayloadIn &in, Pa
   PetscMPIInt rank, size;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
   PetscCallMPI(MPI_Comm_size(comm, &size));
-  int bad_args = (in.n_local < 0 || n_global < 0 || (in.n_local > 0 && !in.id) ||
-                  (in.width > 0 && in.n_local > 0 && !in.rows) ||
-                  (in.record_width > 0 && in.n_local > 0 && !in.record_count))
-                     ? 1
-                     : 0,
-      any_bad = 0;
-  PetscCallMPI(MPI_Allreduce(&bad_args, &any_bad, 1, MPI_INT, MPI_MAX, comm));
-  PetscCheck(!any_bad, comm, PETSC_ERR_ARG_NULL,
-             "%s: invalid particle view (negative count, or a null id/row/record pointer with particles present)",
-             what.c_str());
+  const bool bad_args = in.n_local < 0 || n_global < 0 || (in.n_local > 0 && !in.id) ||
+                        (in.width > 0 && in.n_local > 0 && !in.rows) ||
+                        (in.record_width > 0 && in.n_local > 0 && !in.record_count);
+  PetscCall(collective_check(
+      comm, !bad_args,
+      what + ": invalid particle view (negative count, or a null id/row/record pointer with particles present)",
+      PETSC_ERR_ARG_NULL));
   int64_t nmin = 0, nmax = 0;
   PetscCallMPI(MPI_Allreduce(&n_global, &nmin, 1, MPI_INT64_T, MPI_MIN, comm));
   PetscCallMPI(MPI_Allreduce(&n_global, &nmax, 1, MPI_INT64_T, MPI_MAX, comm));

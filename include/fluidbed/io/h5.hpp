@@ -9,6 +9,7 @@
 #include <hdf5.h>
 #include <petscsys.h>
 
+#include "fluidbed/core/collective.hpp"
 #include "fluidbed/core/petsc_compat.hpp"
 
 #include <array>
@@ -49,10 +50,11 @@ std::string error_stack();
 // Shape as text: "[286000][3]", "scalar".
 std::string shape_text(const std::vector<hsize_t> &dims);
 
-// Errors on every rank of comm when ok is false on any rank; the message is the one of the lowest failing rank,
-// so every rank reports the same text and reaches the same return.
-PetscErrorCode collective_check(MPI_Comm comm, bool ok, const std::string &message,
-                                PetscErrorCode code = PETSC_ERR_FILE_UNEXPECTED);
+// fb::collective_check (fluidbed/core/collective.hpp) with a file-format error as the default code.
+inline PetscErrorCode collective_check(MPI_Comm comm, bool ok, const std::string &message,
+                                       PetscErrorCode code = PETSC_ERR_FILE_UNEXPECTED) {
+  return fb::collective_check(comm, ok, message, code);
+}
 
 class File {
 public:

@@ -1,0 +1,18 @@
+#pragma once
+// Errors found on some ranks only, raised on all of them: every module that checks rank-local data (a field
+// value, a file a rank opened, a row it read) agrees through this one call, so that every rank reaches the same
+// return with the same message and a run never hangs in a collective that a failing rank skipped.
+#include <petscsys.h>
+
+#include <string>
+
+#include "fluidbed/core/petsc_compat.hpp"
+
+namespace fb {
+
+// Collective over comm. When ok is false on any rank, raises `code` on every rank with the message of the
+// lowest failing rank (so the text is the same wherever it is read); otherwise returns PETSC_SUCCESS. Only the
+// failing ranks' messages matter: the others may pass "".
+PetscErrorCode collective_check(MPI_Comm comm, bool ok, const std::string &message, PetscErrorCode code);
+
+} // namespace fb
