@@ -1,4 +1,4 @@
-"""The three drag closures written out from their papers (as in DESIGN.md section 2 and src/gas/drag.cpp),
+"""The three drag closures written out from their papers (as in docs/design.md §2, docs/gas.md §8 and src/gas/drag.cpp),
 for the tools' analytic numbers: beta [kg m^-3 s^-1] at porosity eps and interstitial slip s, and the minimum
 fluidization velocity where the drag on a packed bed at eps carries its weight."""
 import math

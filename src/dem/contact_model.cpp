@@ -19,7 +19,7 @@ void ContactModel::declare(Params &P) {
   P.real("dem_friction", "-", "Coulomb friction coefficient mu (0: frictionless, no tangential work)", 0.1,
          Range::nonnegative());
   P.choice("dem_tangential_model",
-           "Tangential spring/dashpot: 'restitution' from e_t (DESIGN.md), 'ratio' k_t = kt_ratio k_n, "
+           "Tangential spring/dashpot: 'restitution' from e_t (docs/dem.md), 'ratio' k_t = kt_ratio k_n, "
            "eta_t = etat_ratio eta_n (the LIGGGHTS/LAMMPS peers' form)",
            {"restitution", "ratio"}, std::string("restitution"));
   P.real("dem_kt_ratio", "-", "k_t / k_n with dem_tangential_model ratio", 2.0 / 7.0, Range::nonnegative());

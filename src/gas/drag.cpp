@@ -34,7 +34,7 @@ const char *law_name(Law law) {
 
 namespace detail {
 
-// Koch & Hill (2001, J. Fluid Mech. 448) as written in DESIGN.md: the Pade fit below phi = 0.4 and the
+// Koch & Hill (2001, J. Fluid Mech. 448) as written in docs/design.md §2: the Pade fit below phi = 0.4 and the
 // Carman-Kozeny-like 10 phi / eps^3 above. F is normalised such that beta = 18 mu eps^2 phi F / d^2
 // (F0 -> 1 as phi -> 0: Stokes drag on an isolated sphere).
 double koch_hill_F0(double phi) {
@@ -82,7 +82,7 @@ double beetstra_F(double phi, double re) {
 // Normalisations (checked against the Carman-Kozeny limit -dp/dz = 180 mu U phi^2 / (eps^3 d^2) and
 // -dp/dz = beta U / eps^2 of this convention):
 //  * Koch-Hill F0 = 10 phi / eps^3 is normalised by the total fluid force on a particle, hence
-//    beta = 18 mu eps^2 phi F / d^2 (DESIGN.md).
+//    beta = 18 mu eps^2 phi F / d^2 (docs/design.md §2).
 //  * Beetstra's F(phi -> dense) = 10 phi / eps^2 is normalised by the drag force alone (eps times the total),
 //    hence beta = 18 mu eps phi F / d^2 -- one power of eps fewer. This is how van der Hoef et al. (2005,
 //    J. Fluid Mech. 528, eq. 5) and Beetstra et al. (2007) use it and how MFiX evaluates its BVK law

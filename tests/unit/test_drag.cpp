@@ -2,7 +2,7 @@
 // Drag closures against values computed independently from the published formulas.
 //
 // The reference table below was made by this python3/mpmath script (40 digits, from the exact double inputs),
-// written from the papers / DESIGN.md, not from src/gas/drag.cpp. Each row: law, eps, slip |u - v| [m/s],
+// written from the papers (as docs/design.md §2 and docs/gas.md §8 give them), not from src/gas/drag.cpp. Each row: law, eps, slip |u - v| [m/s],
 // beta [kg m^-3 s^-1], for mu = 1.8e-5 Pa s, rho = 1.2 kg/m^3, d = 5e-4 m. Slips were chosen to give
 // Re = eps rho |u-v| d / mu in {0, 1, 20, 300} (Koch-Hill, Ergun/Wen-Yu), {0, 0.5, 10, 200, 1000}
 // (Beetstra) and 999.999 / 1000.001 / 5000 for the Wen-Yu Cd switch.
@@ -14,7 +14,7 @@
 // mu, rho, d = mpf(1.8e-5), mpf(1.2), mpf(5e-4)
 //
 // def Re(eps, s): return eps*rho*s*d/mu
-// # Koch & Hill as DESIGN.md
+// # Koch & Hill as docs/design.md section 2
 // def kh(eps, s):
 //     phi = 1 - eps; re = Re(eps, s)
 //     if phi == 0: F0 = mpf(1)

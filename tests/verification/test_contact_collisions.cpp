@@ -1,5 +1,5 @@
 // fluidbed-test: ranks=1,2,4 timeout=180 labels=dem
-// Binary collisions against the analytic linear spring-dashpot solution (DESIGN.md section 5, rung 1).
+// Binary collisions against the analytic linear spring-dashpot solution (docs/design.md §4, rung 1).
 // The two particles straddle the rank boundary on 2 and 4 ranks, so the pair is computed through ghosts.
 // Every case is run at several onset phases (where inside a step the contact begins), because the dashpot
 // switches on and off inside a step and the error depends on that phase.
@@ -131,7 +131,7 @@ TEST(BinaryCollision, ObliqueStickingRecoversTangentialRestitution) {
   // v_t / v_n = 0.005 with the seed's mu = 0.1: |F_t| < mu |F_n| except in a sliver where the dashpot takes F_n
   // through zero at the end (< 0.1 % of the impulse); v_n = 0.02 m/s keeps the turn of the line of centres
   // (v_n t_c / d) below 0.2 %. Then the tangential spring completes one damped half period in t_c (k_t, eta_t of
-  // DESIGN.md are built for that) and the contact-point velocity reverses by e_t.
+  // docs/design.md §2 are built for that) and the contact-point velocity reverses by e_t.
   const double vn = 0.02, vt = 1e-4;
   double sum = 0, worst = 0, e_t = 0, two_beta_t_dt = 0;
   for (int k = 0; k < kPhases; ++k) {

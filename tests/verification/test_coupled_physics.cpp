@@ -1,5 +1,5 @@
 // fluidbed-test: ranks=1,2 timeout=900 labels=coupling
-// Coupled gas-particle physics against analytic or published values (DESIGN.md section 5, rungs 2 and 4).
+// Coupled gas-particle physics against analytic or published values (docs/design.md §4, rungs 2 and 4).
 #include <array>
 #include <cmath>
 #include <fstream>
@@ -14,7 +14,7 @@ bool root() { return fb::testing::comm_rank() == 0; }
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kR = 8.314462618, kM = 0.02897;
 
-// Koch-Hill written out again from DESIGN.md (independently of src/gas/drag.cpp), beta / (1 - eps).
+// Koch-Hill written out again from docs/design.md §2 (independently of src/gas/drag.cpp), beta / (1 - eps).
 double koch_hill_beta_over_phi(double eps, double slip, double d, double rho, double mu) {
   const double phi = 1 - eps, re = eps * rho * slip * d / mu;
   const double F0 = phi < 0.4 ? (1 + 3 * std::sqrt(phi / 2) + 135.0 / 64 * phi * std::log(phi) + 16.14 * phi) /

@@ -1,5 +1,5 @@
 // fluidbed-test: ranks=1,2 timeout=120 labels=gas
-// Explicit vs implicit drag at the seed's emulsion conditions (DESIGN.md section 2): 1 bar air, eps = 0.4,
+// Explicit vs implicit drag at the seed's emulsion conditions (docs/design.md §2, docs/gas.md §5): 1 bar air, eps = 0.4,
 // Koch-Hill beta at low slip, flow step 1e-4 s, seed cells of 1.25 mm. There r = B dt/(eps rho) = 2.56.
 //
 // A divergence-free velocity perturbation dv is untouched by the projection, so per step it is multiplied by
@@ -77,7 +77,7 @@ TEST(GasDragStability, ExplicitIsRefusedWithoutOverride) {
   ASSERT_EQ(c.make(std::string(kBase) + "-gas_drag_scheme explicit"), 0);
   ASSERT_EQ(prepare(c), 0);
   double r = ratio_r(c.gas.density(), c.gas.viscosity());
-  EXPECT_NEAR(r, 2.5, 0.1); // DESIGN.md's estimate for the seed emulsion
+  EXPECT_NEAR(r, 2.5, 0.1); // the seed emulsion's r (docs/gas.md §5: 2.55 at eps 0.4)
   PetscErrorCode ierr = fb::testing::expect_petsc_error([&] { return c.gas.step(kDt); });
   EXPECT_NE(ierr, 0);
   const std::string &m = fb::testing::last_error_message();

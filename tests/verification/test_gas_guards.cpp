@@ -1,6 +1,6 @@
 // fluidbed-test: ranks=1,2 timeout=60 labels=gas
 // The face layout the coupling relies on, the pressure-solver options, and the guards that stop a run with a
-// message naming the key to change (DESIGN.md section 5, item 6).
+// message naming the key to change (docs/design.md §4, rung 6).
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -1,5 +1,5 @@
 // fluidbed-test: ranks=1,2,4 timeout=120 labels=dem
-// Particle-wall impacts on the floor against the analytic solution with m_eff = m (DESIGN.md section 2):
+// Particle-wall impacts on the floor against the analytic solution with m_eff = m (docs/design.md §2):
 // normal restitution and contact time sqrt(2) t_c, oblique sticking (e_t of the contact point) and sliding
 // (tangential impulse = mu times the integral of |F_n|). The wall normal is fixed, so these are exact 1-D
 // problems up to the integrator's error.

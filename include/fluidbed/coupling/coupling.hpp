@@ -1,5 +1,5 @@
 #pragma once
-// Two-way coupling of the particles and the gas (paper eqs. 2 and 3, DESIGN.md section 2).
+// Two-way coupling of the particles and the gas (paper eqs. 2 and 3, docs/design.md §2, docs/coupling.md).
 //
 // Per flow step, in the time loop's order:
 //   deposit():     porosity eps = 1 - sum w V_p / V_cell on the cells; per particle beta from the held slip;

@@ -1,6 +1,6 @@
 #pragma once
 // Linear spring-dashpot contact law with a tangential spring, history and Coulomb limit (Deen et al. 2007;
-// DESIGN.md section 2), for one species of spheres. Coefficients follow from (k_n, e_n, e_t, mu) and the pair's
+// docs/design.md §2, docs/dem.md), for one species of spheres. Coefficients follow from (k_n, e_n, e_t, mu) and the pair's
 // effective mass: m/2 between two particles, m against a wall.
 #include "fluidbed/core/params.hpp"
 
@@ -25,7 +25,7 @@ struct ContactModel {
   bool tangential = true;     // friction and tangential spring (off when mu = 0: no history is kept)
   bool rotation = true;       // angular velocity integrated (off: no torque work)
 
-  // The closed forms of DESIGN.md section 2, exposed for the tests.
+  // The closed forms of docs/design.md §2, exposed for the tests.
   static double eta_normal(double e_n, double m_eff, double kn);
   static double kt_from_restitution(double kn, double e_n, double e_t);
   static double eta_tangential(double e_t, double m_eff, double kt);

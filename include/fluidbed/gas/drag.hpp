@@ -1,7 +1,7 @@
 #pragma once
 // Gas-particle drag closures: the interphase momentum-transfer coefficient beta [kg m^-3 s^-1].
 //
-// Convention (DESIGN.md section 2, the one the Kuipers group uses with the seed paper):
+// Convention (docs/design.md §2, the one the Kuipers group uses with the seed paper):
 //   gas momentum sink     S_p = beta (u - v)                     (continuum limit of paper eq. 2)
 //   force on one particle F_d = V_p beta / (1 - eps) (u - v)     (paper eq. 3, beside -V_p grad p)
 // u is the interstitial gas velocity, v the particle velocity, eps the gas volume fraction (porosity),

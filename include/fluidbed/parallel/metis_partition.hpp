@@ -1,8 +1,7 @@
 #pragma once
-// METIS partition of the particle ownership blocks (DESIGN.md section 3, issue "METIS-balanced particle
-// partition"). In a fluidized bed the particles fill the lower part of the column, so the gas DMDA's ownership
-// (balanced by cells) can leave ranks with few particles while the DEM is most of the work. Here the blocks are
-// the vertices of a graph:
+// METIS partition of the particle ownership blocks (docs/design.md §3, docs/partition.md). In a fluidized bed the
+// particles fill the lower part of the column, so the gas DMDA's ownership (balanced by cells) can leave ranks with
+// few particles while the DEM is most of the work. Here the blocks are the vertices of a graph:
 //   vertex weight  the block's work: its particles, or a cost model (particles + listed pairs, see
 //                  PartitionWeight), plus a tenth of a particle so that empty blocks still count a little and
 //                  METIS keeps parts compact through the freeboard;
