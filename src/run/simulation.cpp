@@ -15,6 +15,7 @@
 #include "fluidbed/gas/gas_solver.hpp"
 #include "fluidbed/io/run_output.hpp"
 #include "fluidbed/parallel/rebalance.hpp"
+#include "fluidbed/run/run_summary.hpp"
 
 namespace fb {
 
@@ -255,17 +256,39 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
                           "(ratio %.4f); the floor carries %.4f of it, side-wall friction %.4f; largest dp/p %.2e\n",
                           avg_start, dp_sum / dp_n, buoyant / area, dp_sum / dp_n / (buoyant / area),
                           floor_sum / dp_n / buoyant, side_sum / dp_n / buoyant, gas.last_stats().dp_over_p));
-  if (summary) {
-    summary->clock = clock;
-    summary->dem = st;
-    summary->wall_seconds = wall;
-    summary->bed_pressure_drop = dp_n > 0 ? dp_sum / dp_n : 0.0;
-    summary->bed_pressure_drop_se = dp_se;
-    summary->mean_floor_force = dp_n > 0 ? floor_sum / dp_n : 0.0;
-    summary->mean_side_wall_z = dp_n > 0 ? side_sum / dp_n : 0.0;
-    summary->bed_weight_per_area = buoyant / area;
-    summary->output_dir = output.dir();
-  }
+  RunSummary rs; // what the lines above print, as data: OUT/summary.json (run/run_summary.hpp)
+  rs.clock = clock;
+  rs.dem = st;
+  rs.wall_seconds = wall;
+  rs.bed_pressure_drop = dp_n > 0 ? dp_sum / dp_n : 0.0;
+  rs.bed_pressure_drop_se = dp_se;
+  rs.mean_floor_force = dp_n > 0 ? floor_sum / dp_n : 0.0;
+  rs.mean_side_wall_z = dp_n > 0 ? side_sum / dp_n : 0.0;
+  rs.bed_weight_per_area = buoyant / area;
+  rs.output_dir = output.dir();
+  rs.case_name = P.get_text("case_name");
+  rs.case_file = case_file;
+  rs.ranks = size;
+  rs.substeps = n_sub;
+  rs.coupled = with_gas;
+  rs.finished = clock.macro >= n_macro;
+  rs.steps = n_steps;
+  rs.t_start = macro0 * macro_dt;
+  rs.t_end = t_end;
+  rs.dem_dt = dem.dt();
+  rs.particle_steps_per_s = rate;
+  rs.bed_weight = weight;
+  rs.buoyant_weight = buoyant;
+  rs.average_start = avg_start;
+  rs.average_block = block_len;
+  rs.average_samples = dp_n;
+  rs.average_blocks = n_blocks;
+  rs.dp_over_p = with_gas ? gas.last_stats().dp_over_p : 0.0;
+  rs.metis_map = balancer.metis_map();
+  rs.rebalances = balancer.rebalances();
+  PetscCall(write_run_summary(comm, rs, &rs.summary_path));
+  PetscCall(PetscPrintf(comm, "  summary: %s\n", rs.summary_path.c_str()));
+  if (summary) *summary = rs;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

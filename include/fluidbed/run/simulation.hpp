@@ -28,6 +28,20 @@ struct RunSummary {
   double mean_floor_force = 0;    // [N], time average over the same window as bed_pressure_drop
   double mean_side_wall_z = 0;    // [N], vertical force of the side walls on the particles, same window
   std::string output_dir;
+  // the rest of what the last lines print, for summary.json (run/run_summary.hpp)
+  std::string case_name, case_file, summary_path;
+  int ranks = 1, substeps = 1;
+  bool coupled = false, finished = false; // finished: reached run_time (not stopped by a signal)
+  long steps = 0;                          // DEM steps of this run (a restart's since its checkpoint)
+  double t_start = 0, t_end = 0, dem_dt = 0;
+  double particle_steps_per_s = 0;         // this run's, total over ranks
+  double bed_weight = 0;                   // N m g [N]
+  double buoyant_weight = 0;               // N m g (1 - rho_g / rho_p) [N] (coupled), N m g otherwise
+  double average_start = 0, average_block = 0; // [s], the window and block length of the time averages
+  long average_samples = 0, average_blocks = 0;
+  double dp_over_p = 0;                    // (max p - min p) / p over the domain at the last flow step
+  bool metis_map = false;
+  long rebalances = 0;
 };
 
 // case_file may be empty (all keys as options). Collective over comm.
