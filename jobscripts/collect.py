@@ -1,84 +1,93 @@
 #!/usr/bin/env python3
-"""Scaling table and chart from fluidbed run logs (docs/jobscripts.md).
+"""Scaling table and chart from fluidbed runs (docs/jobscripts.md).
 
 Usage: collect.py DIR [DIR ...] [--out PREFIX]
-Reads every DIR/*/fluidbed.log (the layout jobscripts/submit.sh makes: one directory per point) or any *.log
-given directly; writes PREFIX.csv, PREFIX.md and, with matplotlib, PREFIX.png (PREFIX default: DIR/scaling).
+Reads every DIR/**/summary.json (the run summary each fluidbed run leaves in its output directory, docs/output.md;
+jobscripts/submit.sh makes one directory per point), or a summary.json or a point's fluidbed.log given directly
+(the summary beside it); writes PREFIX.csv, PREFIX.md and, with matplotlib, PREFIX.png (PREFIX default:
+DIR/scaling).
 
-Per run: ranks, map (DMDA or METIS), particles, DEM steps, wall time (the -log_view total when present, else the
-run's "done:" line), particle-steps/s, time per stage (-log_view: DEM, Gas, Coupling, Output, Partition), the
-owned-particle imbalance at the end and the rebalances. Runs are grouped by case and map and sorted by ranks; a
-group whose particle count grows with the ranks is weak scaling (efficiency = t(P0)/t(P) per step), otherwise
-strong (speed-up t(P0)/t(P), efficiency = speed-up x P0/P). Repeats of a point (same case, map, ranks) are
-represented by their median run (by s/step: what the efficiency uses), with the best wall time and the spread.
+Per run: ranks, map (DMDA or METIS), particles, DEM steps, wall time (the -log_view total, "Time (sec)", when the
+run had -log_view, else the time loop's), particle-steps/s, time per stage (DEM, Gas, Coupling, Output,
+Partition: the -log_view stage times, average over ranks), the owned-particle imbalance at the end and the
+rebalances. Runs are grouped by case and map and sorted by ranks; a group whose particle count grows with the
+ranks is weak scaling (efficiency = t(P0)/t(P) per step), otherwise strong (speed-up t(P0)/t(P), efficiency =
+speed-up x P0/P). Repeats of a point (same case, map, ranks) are represented by their median run (by s/step: what
+the efficiency uses), with the best wall time and the spread. The lines jobscripts/local/run-point.sh appends to
+the point's fluidbed.log (each rank's CPU share, the machine's other load) are read from there.
 """
 import csv
+import json
 import os
 import re
 import sys
 
 STAGES = ["DEM", "Gas", "Coupling", "Output", "Partition", "Main Stage"]
+SUMMARY = "summary.json"
 
 
-def parse_log(path):
-    text = open(path, errors="replace").read()
-    # the last run in the file (a restart chain appends its links)
-    starts = [m.start() for m in re.finditer(r"^fluidbed \S+ \| case ", text, re.M)]
-    if not starts:
+def parse_run(path):
+    """One run from its summary.json (None when it is not a fluidbed run summary)."""
+    try:
+        with open(path) as f:
+            d = json.load(f)
+    except (OSError, ValueError) as e:
+        sys.stderr.write("collect.py: skipping %s: %s\n" % (path, e))
         return None
-    run = text[starts[-1]:]
-    r = {"log": path}
-    m = re.search(r"^fluidbed \S+ \| case '([^']*)' .*\| (\d+) ranks, process grid (\d+) x (\d+) x (\d+)", run, re.M)
-    if not m:
+    if not str(d.get("format", "")).startswith("fluidbed-run-summary-"):
         return None
-    r["case"], r["ranks"] = m.group(1), int(m.group(2))
-    r["map"] = "METIS" if re.search(r"partition: particles on the METIS map", run) else "DMDA"
+    r = {"summary": path, "case": d["case"]["name"], "ranks": int(d["ranks"])}
+    r["map"] = "METIS" if d["partition"]["map"] == "metis" else "DMDA"
     if r["ranks"] == 1:
         r["map"] = "DMDA"  # one rank owns everything whatever the map: the common base of both maps' groups
-    d = re.search(r"^done: (\d+) steps, t = (\S+) s in (\d+):(\d+):(\d+) wall \((\S+) particle-steps/s", run, re.M)
-    if not d:
-        return None  # unfinished run
-    r["steps"] = int(d.group(1))
-    r["t_end"] = float(d.group(2))
-    r["wall"] = int(d.group(3)) * 3600 + int(d.group(4)) * 60 + int(d.group(5))
-    r["rate"] = float(d.group(6))
-    p = re.search(r"^  particles (\d+) \(owned per rank (\d+)\.\.(\d+), ghosts (\d+)\)", run, re.M)
-    if p:
-        r["particles"] = int(p.group(1))
-        r["imbalance"] = int(p.group(3)) / (int(p.group(1)) / r["ranks"]) if int(p.group(1)) else 1.0
-        r["ghosts"] = int(p.group(4))
-    t = re.search(r"^Time \(sec\):\s+(\S+)", run, re.M)
-    if t:
-        r["wall"] = float(t.group(1))  # -log_view: the precise total (max over ranks)
-        if r.get("particles"):
+    r["steps"] = int(d["time"]["steps"])
+    r["t_end"] = float(d["time"]["end_s"])
+    r["wall"] = float(d["wall_s"])
+    r["rate"] = float(d["throughput"]["particle_steps_per_s"])
+    p = d["particles"]
+    r["particles"] = int(p["count"])
+    r["imbalance"] = p["owned_max"] / (p["count"] / r["ranks"]) if p["count"] else 1.0
+    r["ghosts"] = int(p["ghosts"])
+    if d.get("log_view") and d.get("stages_total_s"):
+        r["wall"] = float(d["stages_total_s"])  # -log_view's "Time (sec)": the whole run, set-up included
+        if r["particles"]:
             r["rate"] = r["particles"] * r["steps"] / r["wall"]
-    for s in STAGES:
-        sm = re.search(r"^\s*\d+:\s+%s:\s+(\S+)\s+(\S+)%%" % re.escape(s), run, re.M)
-        if sm:
-            r["stage_" + s] = float(sm.group(1))
-    r["rebalances"] = len(re.findall(r"^partition: step \d+: METIS rebalance map", run, re.M))
-    # jobscripts/local/run-point.sh: each rank's CPU share and the machine's other load during the run
-    shares = [(float(a) + float(b)) / max(1e-9, float(c))
-              for a, b, c in re.findall(r"^rank-cpu: (\S+) user (\S+) sys (\S+) wall", run, re.M)]
-    if shares:
-        r["cpu_share"] = min(shares)
-    o = re.search(r"^local-load: other (\S+) cores", run, re.M)
-    if o:
-        r["other_cores"] = float(o.group(1))
+    for s, t in (d.get("stages") or {}).items():
+        if s in STAGES:
+            r["stage_" + s] = float(t["avg_s"])
+    r["rebalances"] = int(d["partition"]["rebalances"])
+    # jobscripts/local/run-point.sh: each rank's CPU share and the machine's other load during the run, appended
+    # to the point's log (the last run's lines: a log may hold several runs)
+    log = os.path.join(os.path.dirname(path), "fluidbed.log")
+    if os.path.isfile(log):
+        text = open(log, errors="replace").read()
+        starts = [m.start() for m in re.finditer(r"^fluidbed \S+ \| case ", text, re.M)]
+        run = text[starts[-1]:] if starts else text
+        shares = [(float(a) + float(b)) / max(1e-9, float(c))
+                  for a, b, c in re.findall(r"^rank-cpu: (\S+) user (\S+) sys (\S+) wall", run, re.M)]
+        if shares:
+            r["cpu_share"] = min(shares)
+        o = re.search(r"^local-load: other (\S+) cores", run, re.M)
+        if o:
+            r["other_cores"] = float(o.group(1))
     return r
 
 
-def find_logs(args):
-    logs = []
+def find_summaries(args):
+    found, missing = [], []
     for a in args:
         if os.path.isfile(a):
-            logs.append(a)
+            s = a if a.endswith(".json") else os.path.join(os.path.dirname(a) or ".", SUMMARY)
+            (found if os.path.isfile(s) else missing).append(s)
             continue
         for root, _dirs, files in os.walk(a):
-            for f in sorted(files):
-                if f == "fluidbed.log" or (f.endswith(".log") and root == a):
-                    logs.append(os.path.join(root, f))
-    return sorted(set(logs))
+            if SUMMARY in files:
+                found.append(os.path.join(root, SUMMARY))
+            elif "fluidbed.log" in files:
+                missing.append(os.path.join(root, SUMMARY))
+    for m in sorted(set(missing)):
+        sys.stderr.write("collect.py: no %s (the run has not finished, or is older than the run summary)\n" % m)
+    return sorted(set(found))
 
 
 def main(argv):
@@ -98,9 +107,9 @@ def main(argv):
         sys.stderr.write(__doc__)
         return 2
     out = out or os.path.join(args[0] if os.path.isdir(args[0]) else os.path.dirname(args[0]) or ".", "scaling")
-    runs = [r for r in (parse_log(p) for p in find_logs(args)) if r]
+    runs = [r for r in (parse_run(p) for p in find_summaries(args)) if r]
     if not runs:
-        sys.stderr.write("collect.py: no finished fluidbed runs (a 'done:' line) in %s\n" % " ".join(args))
+        sys.stderr.write("collect.py: no fluidbed run summaries (%s) in %s\n" % (SUMMARY, " ".join(args)))
         return 1
     # average repeats
     points = {}

@@ -1,7 +1,7 @@
 #!/bin/bash
-# Scaling table (CSV, Markdown) and chart (PNG) from the logs of fluidbed runs: jobscripts/collect.sh DIR [--out PREFIX]
-# (DIR: a study's directory from jobscripts/submit.sh, one sub-directory per point with its fluidbed.log; or log
-# files). See jobscripts/collect.py and docs/jobscripts.md.
+# Scaling table (CSV, Markdown) and chart (PNG) from fluidbed runs: jobscripts/collect.sh DIR [--out PREFIX]
+# (DIR: a study's directory from jobscripts/submit.sh, one sub-directory per point with the summary.json its run
+# left; or summary files). See jobscripts/collect.py and docs/jobscripts.md.
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 py=python3

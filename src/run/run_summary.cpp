@@ -86,7 +86,8 @@ PetscErrorCode log_stage_times(MPI_Comm comm, std::vector<StageTime> *stages, do
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-json::Value run_summary_json(const RunSummary &s, const std::vector<StageTime> &stages, double stages_total) {
+json::Value run_summary_json(const RunSummary &s, const std::vector<StageTime> &stages, double stages_total,
+                             bool log_view) {
   using json::Value;
   const DemStats &st = s.dem;
   const double n = (double)st.n_global;
@@ -159,6 +160,7 @@ json::Value run_summary_json(const RunSummary &s, const std::vector<StageTime> &
   // the -log_view stages: "Summary of Stages" (avg over ranks) and the slowest rank; the total is "Time (sec)"
   Value stage_obj = Value::object();
   for (const auto &g : stages) stage_obj.set(g.name, Value::object().set("avg_s", g.avg).set("max_s", g.max));
+  doc.set("log_view", log_view);
   doc.set("stages", stage_obj);
   doc.set("stages_total_s", stages.empty() ? Value() : Value(stages_total));
   return doc;
@@ -169,6 +171,8 @@ PetscErrorCode write_run_summary(MPI_Comm comm, const RunSummary &s, std::string
   std::vector<StageTime> stages;
   double total = 0;
   PetscCall(log_stage_times(comm, &stages, &total));
+  PetscBool log_view = PETSC_FALSE; // -log_view prints the same stages at the end (collect.py takes its total then)
+  PetscCall(PetscOptionsHasName(nullptr, nullptr, "-log_view", &log_view));
   PetscMPIInt rank;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
   const std::string file = (s.output_dir.empty() ? std::string(".") : s.output_dir) + "/" + kRunSummaryFile;
@@ -176,7 +180,7 @@ PetscErrorCode write_run_summary(MPI_Comm comm, const RunSummary &s, std::string
   if (rank == 0) {
     // a temporary name in the same directory, then a rename: a reader sees the old file or the whole new one
     const std::string tmp = file + ".part";
-    const std::string text = run_summary_json(s, stages, total).dump(2);
+    const std::string text = run_summary_json(s, stages, total, log_view == PETSC_TRUE).dump(2);
     FILE *f = std::fopen(tmp.c_str(), "w");
     if (!f) err = std::strerror(errno);
     else {

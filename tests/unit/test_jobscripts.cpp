@@ -4,7 +4,7 @@
 // limit, SLURM and PBS, strong and weak scaling points) and refuses bad arguments; the job scripts themselves,
 // run outside a batch system on a small granular scene, forward the pre-limit signal to fluidbed, which
 // writes a checkpoint and stops, and the next link of the chain restarts from it and finishes; collect.sh turns
-// the logs into a scaling table.
+// the runs' summaries (summary.json) into a scaling table.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -171,7 +171,20 @@ TEST(Jobscripts, RestartChainThroughThePreLimitSignal) {
     EXPECT_NE(text.find("-restart " + out), std::string::npos) << sched << ":\n" << text;
     EXPECT_NE(text.find("restart: "), std::string::npos) << sched << ":\n" << text;
     EXPECT_TRUE(fs::exists(out + "/FINISHED")) << sched << ":\n" << text;
-    EXPECT_EQ(text.find("done: 0 steps"), std::string::npos) << "the second link must continue the run:\n" << text;
+    // the second link continued the run (it did steps of its own) and reached the end: its summary says so
+    std::string summary;
+    EXPECT_EQ(sh("/usr/bin/python3 -c 'import json, sys; d = json.load(open(sys.argv[1])); "
+                 "print(d[\"time\"][\"steps\"], d[\"finished\"], d[\"time\"][\"start_s\"] > 0)' " + out +
+                     "/summary.json",
+                 &summary),
+              0)
+        << summary;
+    int steps = 0;
+    char finished[8] = "", restarted[8] = "";
+    ASSERT_EQ(std::sscanf(summary.c_str(), "%d %7s %7s", &steps, finished, restarted), 3) << summary;
+    EXPECT_GT(steps, 0) << "the second link must continue the run:\n" << text;
+    EXPECT_STREQ(finished, "True") << summary;
+    EXPECT_STREQ(restarted, "True") << summary;
     // link 3: nothing left to do
     std::string o;
     EXPECT_EQ(sh("FB_CASE=cases/settle.yaml FB_OUT=" + out + " bash " + script, &o), 0);
@@ -180,26 +193,38 @@ TEST(Jobscripts, RestartChainThroughThePreLimitSignal) {
 }
 
 TEST(Jobscripts, CollectMakesTheScalingTable) {
-  // two finished runs of a scaling study (1 and 2 ranks, the DMDA map): the table has both and the efficiency
+  // two finished runs of a scaling study (1 and 2 ranks, the DMDA map, -log_view): the table has both and the
+  // efficiency from the -log_view totals; a third point without a summary (unfinished) is reported and left out
   const std::string dir = fb::testing::scratch_dir("jobscripts_collect");
   fs::remove_all(dir);
-  fs::create_directories(dir + "/p1");
-  fs::create_directories(dir + "/p2");
+  for (const char *p : {"/p1", "/p2", "/p4"}) fs::create_directories(dir + p);
   auto write = [](const std::string &path, int ranks, double secs) {
     std::ofstream f(path);
-    f << "fluidbed 0.1.0 | case 'scaled_01bar' (cases/scaled_01bar.yaml) | " << ranks << " ranks, process grid "
-      << ranks << " x 1 x 1\n"
-      << "done: 26000 steps, t = 0.70000 s in 0:00:" << (int)secs << " wall (8.29e+06 particle-steps/s, 8.29e+06 per core)\n"
-      << "  particles 7720 (owned per rank " << 7720 / ranks << ".." << 7720 / ranks << ", ghosts 0), list rebuilds 339\n"
-      << "Time (sec):           " << secs << "     1.000   " << secs << "\n"
-      << " 2:             DEM: " << 0.8 * secs << "  80.0%  0.0000e+00   0.0%\n";
+    f << "{\"format\": \"fluidbed-run-summary-1\", \"case\": {\"name\": \"scaled_01bar\", \"file\": null}, "
+      << "\"ranks\": " << ranks << ", \"finished\": true, "
+      << "\"time\": {\"steps\": 26000, \"end_s\": 0.7}, \"wall_s\": " << 0.9 * secs << ", "
+      << "\"throughput\": {\"particle_steps_per_s\": 8.29e6}, "
+      << "\"particles\": {\"count\": 7720, \"owned_min\": " << 7720 / ranks << ", \"owned_max\": " << 7720 / ranks
+      << ", \"ghosts\": 0}, \"partition\": {\"map\": \"dmda\", \"rebalances\": 0}, \"log_view\": true, "
+      << "\"stages\": {\"DEM\": {\"avg_s\": " << 0.8 * secs << ", \"max_s\": " << 0.8 * secs << "}}, "
+      << "\"stages_total_s\": " << secs << "}\n";
   };
-  write(dir + "/p1/fluidbed.log", 1, 24.0);
-  write(dir + "/p2/fluidbed.log", 2, 15.0);
+  write(dir + "/p1/summary.json", 1, 24.0);
+  write(dir + "/p2/summary.json", 2, 15.0);
+  std::ofstream(dir + "/p4/fluidbed.log") << "fluidbed 0.1.0 | case 'scaled_01bar' (cases/scaled_01bar.yaml) | 4 ranks\n";
   std::string out;
   ASSERT_EQ(sh("bash jobscripts/collect.sh " + dir, &out), 0) << out;
   EXPECT_NE(out.find("| scaled_01bar | DMDA | strong | 2 | 7720 |"), std::string::npos) << out;
   EXPECT_NE(out.find("| 1.60 | 0.80 |"), std::string::npos) << out; // speed-up 24/15, efficiency 0.8
+  EXPECT_NE(out.find("| 19.2 |"), std::string::npos) << out;         // the DEM stage of the 1-rank run
+  EXPECT_NE(out.find("p4/summary.json (the run has not finished"), std::string::npos) << out;
+  EXPECT_EQ(out.find("| 4 |"), std::string::npos) << out;
   EXPECT_TRUE(fs::exists(dir + "/scaling.csv"));
   EXPECT_TRUE(fs::exists(dir + "/scaling.md"));
+  // a real run's summary is read the same way: this scene on 1 rank, granular, a few hundred steps
+  const std::string real = dir + "/real";
+  ASSERT_EQ(sh(fluidbed_binary() + " -case cases/settle.yaml -bed_count 200 -run_time 0.001 -run_progress_interval 0 "
+               "-checkpoint_at_end false -case_name collect_real -output_dir " + real, &out), 0) << out;
+  ASSERT_EQ(sh("bash jobscripts/collect.sh " + real, &out), 0) << out;
+  EXPECT_NE(out.find("| collect_real | DMDA | strong | 1 | 200 |"), std::string::npos) << out;
 }

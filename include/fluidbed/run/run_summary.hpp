@@ -29,8 +29,9 @@ struct StageTime {
 // up to the moment of the call (0 when empty). Collective.
 PetscErrorCode log_stage_times(MPI_Comm comm, std::vector<StageTime> *stages, double *total);
 
-// The document (pure: no I/O, no MPI). stages_total: log_stage_times' *total.
-json::Value run_summary_json(const RunSummary &s, const std::vector<StageTime> &stages, double stages_total);
+// The document (pure: no I/O, no MPI). stages_total: log_stage_times' *total; log_view: the run has -log_view.
+json::Value run_summary_json(const RunSummary &s, const std::vector<StageTime> &stages, double stages_total,
+                             bool log_view);
 
 // Writes DIR/summary.json from rank 0 (DIR = s.output_dir) and returns its path. Collective; a failure to write is
 // an error on every rank that names the directory.
