@@ -1,0 +1,46 @@
+// fluidbed-test: ranks=1 timeout=60 labels=architecture
+// The layering of docs/architecture.md, checked on the #include lines by tools/layer-graph --check: no module
+// includes one it may not, except the breaks listed in the script's KNOWN_BREAKS (which may only shrink: a fixed
+// break that is still listed fails too). And the check itself can fail: on a small tree of its own where the gas
+// includes the DEM, it names the edge and the file.
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "run_case.hpp"
+#include "test_util.hpp"
+
+namespace fs = std::filesystem;
+
+TEST(Layers, NoIncludeCrossesAForbiddenEdge) {
+  std::string out;
+  EXPECT_EQ(fb::testing::run_shell("/usr/bin/python3 tools/layer-graph --check", &out, FLUIDBED_SOURCE_DIR), 0)
+      << out;
+}
+
+TEST(Layers, TheCheckFindsANewBreak) {
+  const std::string root = fb::testing::scratch_dir("layers");
+  fs::remove_all(root + "/tree");
+  for (const char *d : {"/tree/tools", "/tree/include/fluidbed/gas", "/tree/include/fluidbed/dem",
+                        "/tree/include/fluidbed/parallel", "/tree/src/dem", "/tree/src/io"})
+    fs::create_directories(root + d);
+  fs::copy_file(std::string(FLUIDBED_SOURCE_DIR) + "/tools/layer-graph", root + "/tree/tools/layer-graph");
+  // the known breaks, so that only the new one is reported
+  std::ofstream(root + "/tree/include/fluidbed/dem/dem_system.hpp") << "#include \"fluidbed/parallel/x.hpp\"\n";
+  std::ofstream(root + "/tree/src/dem/dem_system.cpp") << "#include \"fluidbed/io/redistribute.hpp\"\n";
+  std::ofstream(root + "/tree/include/fluidbed/parallel/rebalance.hpp") << "#include \"fluidbed/coupling/c.hpp\"\n";
+  std::ofstream(root + "/tree/src/io/internal.hpp") << "\n";
+  std::ofstream(root + "/tree/src/io/mixing_analysis.cpp") << "#include \"internal.hpp\"\n";
+  std::string out;
+  ASSERT_EQ(fb::testing::run_shell("/usr/bin/python3 tools/layer-graph --check", &out, root + "/tree"), 0) << out;
+  // the new one: the gas reaching into the DEM
+  std::ofstream(root + "/tree/include/fluidbed/gas/solver.hpp") << "#include \"fluidbed/dem/particles.hpp\"\n";
+  EXPECT_EQ(fb::testing::run_shell("/usr/bin/python3 tools/layer-graph --check", &out, root + "/tree"), 1) << out;
+  EXPECT_NE(out.find("gas -> dem breaks the layering"), std::string::npos) << out;
+  EXPECT_NE(out.find("include/fluidbed/gas/solver.hpp"), std::string::npos) << out;
+  // and a fixed break that is still listed
+  fs::remove(root + "/tree/include/fluidbed/gas/solver.hpp");
+  fs::remove(root + "/tree/src/dem/dem_system.cpp");
+  EXPECT_EQ(fb::testing::run_shell("/usr/bin/python3 tools/layer-graph --check", &out, root + "/tree"), 1) << out;
+  EXPECT_NE(out.find("dem -> io is fixed"), std::string::npos) << out;
+}
