@@ -60,8 +60,10 @@ int64_t snapshot_index(const std::string &name) {
 struct Meta {
   int64_t file = 0, index = 0, step = 0, n_particles = 0;
   double time = 0, lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+  double plo[3] = {0, 0, 0}, phi[3] = {0, 0, 0}; // particles_lo/hi (= lo/hi when the file has none)
   int64_t cells[3] = {0, 0, 0};
   uint8_t gas[3] = {0, 0, 0};
+  uint8_t particle_box = 0;
 };
 
 std::string g_captured;
@@ -81,7 +83,9 @@ PetscErrorCode inspect(const std::string &path, Meta *m, std::string *err) {
     const SnapshotInfo &s = r.info();
     m->time = s.time, m->step = s.step, m->n_particles = s.n_particles;
     for (int d = 0; d < 3; ++d) m->lo[d] = s.domain_lo[d], m->hi[d] = s.domain_hi[d], m->cells[d] = s.grid_cells[d];
+    for (int d = 0; d < 3; ++d) m->plo[d] = s.particles_lo[d], m->phi[d] = s.particles_hi[d];
     m->gas[0] = s.has_porosity, m->gas[1] = s.has_pressure, m->gas[2] = s.has_velocity;
+    m->particle_box = s.has_particle_box;
     ierr = r.close();
   }
   PetscPopErrorHandler();
@@ -164,7 +168,9 @@ PetscErrorCode list_run(MPI_Comm comm, const std::string &dir, std::vector<Snaps
     info.time = m.time, info.step = m.step, info.n_particles = m.n_particles;
     for (int d = 0; d < 3; ++d)
       info.domain_lo[d] = m.lo[d], info.domain_hi[d] = m.hi[d], info.grid_cells[d] = (int)m.cells[d];
+    for (int d = 0; d < 3; ++d) info.particles_lo[d] = m.plo[d], info.particles_hi[d] = m.phi[d];
     info.has_porosity = m.gas[0], info.has_pressure = m.gas[1], info.has_velocity = m.gas[2];
+    info.has_particle_box = m.particle_box;
     list.emplace_back(m.index, std::move(info));
   }
 
@@ -194,6 +200,18 @@ PetscErrorCode list_run(MPI_Comm comm, const std::string &dir, std::vector<Snaps
                "the gas grid changes between '%s' (%d x %d x %d) and '%s' (%d x %d x %d)", pa, a.grid_cells[0],
                a.grid_cells[1], a.grid_cells[2], pb, b.grid_cells[0], b.grid_cells[1], b.grid_cells[2]);
   }
+  // The particles' walls: every snapshot that records them records the same ones.
+  const SnapshotInfo *with_box = nullptr;
+  for (const auto &e : list)
+    if (e.second.has_particle_box) {
+      const SnapshotInfo &b = e.second;
+      if (!with_box) with_box = &b;
+      PetscCheck(b.particles_lo == with_box->particles_lo && b.particles_hi == with_box->particles_hi, comm,
+                 PETSC_ERR_FILE_UNEXPECTED,
+                 "the particles' walls (particles_lo/particles_hi) of '%s' differ from those of '%s': the mixing "
+                 "analysis measures every snapshot from the same floor and walls; are files of two runs mixed?",
+                 b.path.c_str(), with_box->path.c_str());
+    }
   snapshots->clear();
   for (auto &e : list) snapshots->push_back(std::move(e.second));
   // The case parameters (operating pressure, ...) of the first snapshot.
@@ -202,6 +220,43 @@ PetscErrorCode list_run(MPI_Comm comm, const std::string &dir, std::vector<Snaps
   snapshots->front().parameters = r.info().parameters;
   PetscCall(r.close());
   PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+Walls particle_walls(const std::vector<SnapshotInfo> &snapshots) {
+  Walls w;
+  if (snapshots.empty()) return w;
+  const SnapshotInfo *with_box = nullptr;
+  for (const auto &s : snapshots) {
+    if (s.has_particle_box && !with_box) with_box = &s;
+    if (!s.has_particle_box) ++w.snapshots_without;
+  }
+  const SnapshotInfo &src = with_box ? *with_box : snapshots.front();
+  w.recorded = with_box != nullptr;
+  w.lo = w.recorded ? src.particles_lo : src.domain_lo;
+  w.hi = w.recorded ? src.particles_hi : src.domain_hi;
+  if (w.recorded) {
+    w.note = "positions from the particles' walls (particles_lo/hi): floor z = " + fmt(w.lo[2]) + " m (" +
+             fmt(w.lo[2] - src.domain_lo[2]) + " m above the box bottom), x " + fmt(w.lo[0]) + " .. " +
+             fmt(w.hi[0]) + " m, y " + fmt(w.lo[1]) + " .. " + fmt(w.hi[1]) + " m";
+    if (w.snapshots_without)
+      w.note += "; " + std::to_string(w.snapshots_without) + " of " + std::to_string(snapshots.size()) +
+                " snapshots lack particles_lo/hi and are measured from the walls the others record";
+  } else {
+    w.note = "the snapshots carry no particles_lo/hi (written before they existed): positions measured from the box "
+             "(domain_lo/hi); in a coupled run the particles' floor lies above the box bottom, which biases M_z "
+             "towards 1 and shortens t95_z";
+  }
+  return w;
+}
+
+int plenum_planes(const SnapshotInfo &s, double floor_z) {
+  const int nz = s.grid_cells[2];
+  if (nz <= 0) return 0;
+  const double dz = (s.domain_hi[2] - s.domain_lo[2]) / nz;
+  int k = 0;
+  while (k < nz && s.domain_lo[2] + (k + 0.5) * dz < floor_z) ++k;
+  return k;
 }
 
 // ---------------------------------------------------------------------------------------------------------------
@@ -280,6 +335,8 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
              "run '%s' has %zu snapshots: the mixing analysis needs at least %d", dir.c_str(), snaps.size(),
              kMinSamples);
   PetscCall(choose_windows(out->t_first, out->t_last, opt.windows, &out->windows, &out->window_note));
+  out->walls = particle_walls(snaps);
+  const Walls &walls = out->walls;
 
   // Which snapshots each window samples: from the first at or after its nominal start, for `length` seconds.
   const double tol = 1e-9 * std::max(1.0, std::fabs(out->t_last));
@@ -314,15 +371,22 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
   // The porosity PDF averages over the analysed period: first window start .. last window end.
   const int pdf_first = ws.front().first, pdf_last = ws.back().last;
   const int nx = s0.grid_cells[0], ny = s0.grid_cells[1], nz = s0.grid_cells[2];
-  auto [z0, z1] = z_slab(std::max(nz, 0), rank, size);
+  // The plenum (cells whose centre lies below the particles' floor, porosity 1 by construction) is no part of the
+  // bed: gas-field statistics leave it out. Each rank reads a slab of the planes above it.
+  const int kp = plenum_planes(s0, walls.lo[2]);
+  out->pdf_plenum_planes = kp;
+  auto [z0, z1] = z_slab(std::max(nz - kp, 0), rank, size);
+  z0 += kp, z1 += kp;
   std::vector<double> eps_sum, eps_buf;
   std::vector<int64_t> inst_count; // instantaneous PDF: this rank's counts per bin
   int64_t inst_clipped = 0;
   bool pdf_grid_known = false;
 
   if (opt.verbose)
-    PetscCall(PetscPrintf(comm, "fluidbed-mixing: run '%s': %d snapshots, t = %.6g .. %.6g s, %lld particles\n  windows: %s\n",
-                          dir.c_str(), S, out->t_first, out->t_last, (long long)out->n_particles,
+    PetscCall(PetscPrintf(comm,
+                          "fluidbed-mixing: run '%s': %d snapshots, t = %.6g .. %.6g s, %lld particles\n  origin: %s\n"
+                          "  windows: %s\n",
+                          dir.c_str(), S, out->t_first, out->t_last, (long long)out->n_particles, walls.note.c_str(),
                           out->window_note.c_str()));
 
   const int64_t N = out->n_particles;
@@ -365,7 +429,7 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
       local.assign(nd * (1 + cover.size()), 0);
       for (size_t di = 0; di < nd; ++di) {
         const int d = dirs[di];
-        const double lo = info.domain_lo[d], invL = 1.0 / (info.domain_hi[d] - info.domain_lo[d]);
+        const double lo = walls.lo[d], invL = 1.0 / (walls.hi[d] - walls.lo[d]);
         int64_t sa = 0;
         for (int64_t i = 0; i < n; ++i) sa += (q[i] = fp((xyz[3 * i + d] - lo) * invL));
         local[di] = sa;
@@ -456,7 +520,9 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
     PetscCallMPI(MPI_Allreduce(count.data(), total.data(), bins, MPI_INT64_T, MPI_SUM, comm));
     int64_t clipped_all = 0;
     PetscCallMPI(MPI_Allreduce(&clipped, &clipped_all, 1, MPI_INT64_T, MPI_SUM, comm));
-    const double cells = (double)nx * ny * nz * (opt.pdf_cell_mean ? 1 : out->pdf_snapshots), width = 1.0 / bins;
+    out->pdf_cells = (int64_t)nx * ny * (nz - kp);
+    out->pdf_samples = out->pdf_cells * (opt.pdf_cell_mean ? 1 : out->pdf_snapshots);
+    const double cells = (double)out->pdf_samples, width = 1.0 / bins;
     out->pdf_edges.resize(bins + 1);
     out->pdf.resize(bins);
     for (int b = 0; b <= bins; ++b) out->pdf_edges[b] = b * width;
@@ -464,7 +530,11 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
     out->has_pdf = true;
     out->pdf_note = std::string(opt.pdf_cell_mean ? "cell time averages" : "instantaneous cell porosities") +
                     " of " + std::to_string(out->pdf_snapshots) + " porosity fields over " + fmt(out->pdf_t0) +
-                    " .. " + fmt(out->pdf_t1) + " s, " + std::to_string(bins) + " bins";
+                    " .. " + fmt(out->pdf_t1) + " s, " + std::to_string(bins) + " bins, " +
+                    std::to_string(out->pdf_cells) + " cells per field (" +
+                    (kp ? std::to_string(kp) + " plenum plane(s) below the particles' floor left out"
+                        : std::string("no plenum below the particles' floor")) +
+                    "), " + std::to_string(out->pdf_samples) + " samples";
     if (clipped_all)
       out->pdf_note += "; " + std::to_string(clipped_all) + " samples with a porosity outside [0, 1] were put in "
                                                              "the end bins";
@@ -538,7 +608,14 @@ std::string run_csv_text(const RunResult &r, std::map<std::string, std::string> 
   info += "run," + csv(r.dir) + "\nlabel," + csv(r.label) + "\ngas_pressure," + csv(r.gas_pressure) + "\n";
   info += "n_particles," + std::to_string(r.n_particles) + "\nn_snapshots," + std::to_string(r.n_snapshots) + "\n";
   info += "t_first," + num(r.t_first) + "\nt_last," + num(r.t_last) + "\nwindows," + csv(r.window_note) + "\n";
+  info += "origin," + csv(r.walls.note) + "\n";
+  info += "walls_recorded," + std::string(r.walls.recorded ? "1" : "0") + "\n";
+  for (int d = 0; d < 3; ++d)
+    info += std::string("wall_lo_") + kDirName[d] + "," + num(r.walls.lo[d]) + "\nwall_hi_" + kDirName[d] + "," +
+            num(r.walls.hi[d]) + "\n";
   info += "porosity_pdf," + csv(r.pdf_note) + "\n";
+  info += "pdf_plenum_planes," + std::to_string(r.pdf_plenum_planes) + "\npdf_cells_per_field," +
+          std::to_string(r.pdf_cells) + "\npdf_samples," + std::to_string(r.pdf_samples) + "\n";
   (*files)["run_info.csv"] = info;
   return "";
 }

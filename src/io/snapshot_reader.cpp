@@ -56,6 +56,27 @@ PetscErrorCode SnapshotReader::open(MPI_Comm comm, const std::string &path, bool
     PetscCheck(info_.domain_hi[d] > info_.domain_lo[d], comm, PETSC_ERR_FILE_UNEXPECTED,
                "snapshot '%s': domain_hi[%d] = %g is not above domain_lo[%d] = %g", p, d, info_.domain_hi[d], d,
                info_.domain_lo[d]);
+  // The particles' walls: both attributes or neither (older files); inside the box, lo below hi.
+  const bool has_plo = h5::has_attribute(f, "/", "particles_lo"), has_phi = h5::has_attribute(f, "/", "particles_hi");
+  PetscCheck(has_plo == has_phi, comm, PETSC_ERR_FILE_UNEXPECTED,
+             "snapshot '%s' has attribute %s but not %s: the particles' walls are written as a pair", p,
+             has_plo ? "particles_lo" : "particles_hi", has_plo ? "particles_hi" : "particles_lo");
+  info_.has_particle_box = has_plo;
+  info_.particles_lo = info_.domain_lo, info_.particles_hi = info_.domain_hi;
+  if (has_plo) {
+    PetscCall(h5::read_attribute(f, "/", "particles_lo", info_.particles_lo.data(), 3));
+    PetscCall(h5::read_attribute(f, "/", "particles_hi", info_.particles_hi.data(), 3));
+    for (int d = 0; d < 3; ++d) {
+      const double lo = info_.particles_lo[d], hi = info_.particles_hi[d];
+      const double slack = 1e-9 * (info_.domain_hi[d] - info_.domain_lo[d]);
+      PetscCheck(std::isfinite(lo) && std::isfinite(hi) && hi > lo && lo >= info_.domain_lo[d] - slack &&
+                     hi <= info_.domain_hi[d] + slack,
+                 comm, PETSC_ERR_FILE_UNEXPECTED,
+                 "snapshot '%s': particles_lo[%d] = %g, particles_hi[%d] = %g do not form an interval inside the "
+                 "domain [%g, %g]",
+                 p, d, lo, d, hi, info_.domain_lo[d], info_.domain_hi[d]);
+    }
+  }
   PetscCall(h5::read_attribute(f, "/", "grid_cells", info_.grid_cells.data(), 3));
   for (int d = 0; d < 3; ++d)
     PetscCheck(info_.grid_cells[d] >= 0, comm, PETSC_ERR_FILE_UNEXPECTED, "snapshot '%s': grid_cells[%d] = %d", p,

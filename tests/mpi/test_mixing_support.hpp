@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <array>
 #include <cstdlib>
+#include <functional>
 #include <random>
 #include <string>
 #include <vector>
@@ -148,6 +149,89 @@ struct Synthetic {
     o.windows.stride = 1.0;
     o.plot = false;
     o.verbose = false;
+    return o;
+  }
+};
+
+// A series whose mixing numbers, measured from the particles' own walls, follow given curves M(k, d, t) exactly:
+// K windows of length T sampled every dt, window k starting at k (T + gap). The particles' box `walls` may lie
+// inside the gas grid's box `domain` (a floor h0 above the box bottom, as over the plenum of a coupled run; side
+// walls moved in, which a run does not do but which shows that the tool reads them). Along direction d white is
+// bit d of id; a particle sits at u = c +- a(id) of the walls' span L_d (offsets cancel in pairs, as in
+// Synthetic), with the white centre c_w = (M + 1)/4 and the black 1 - c_w: mean(all) = L_d/2 from the wall and
+// mean(white)/mean(all) = (M + 1)/2, so the tool's M is M exactly when it measures from the walls. Measured from
+// the box instead it would read alpha + (1 - alpha) M with alpha = h0 / (h0 + L_d/2) (expected_from_box).
+// Written with the project's snapshot writer; record_walls = false leaves particles_lo/hi out (older files).
+// The gas grid's porosity: 1 in the plenum planes (centre below the floor), 0.41 / 0.65 alternating by plane above.
+struct CurveSeries {
+  int64_t N = 256; // multiple of 8
+  int K = 2;
+  double T = 2.0, dt = 0.04, gap = 0.5;
+  fb::Box domain, walls;
+  std::array<int, 3> cells{4, 2, 20};
+  bool record_walls = true;
+  std::function<double(int k, int d, double t)> M;
+  CurveSeries() {
+    domain.lo = {-0.01, 0.0, 0.0};
+    domain.hi = {0.01, 0.004, 0.04};
+    walls = domain;
+    walls.lo[2] += 0.04 / 20; // one gas cell: the plenum
+  }
+  int samples() const { return (int)std::lround(T / dt) + 1; }
+  double t_start(int k) const { return k * (T + gap); }
+  double h0(int d) const { return walls.lo[d] - domain.lo[d]; }
+  // What an analysis measuring from the box bottom (domain_lo) would read, given the true M.
+  double alpha(int d) const { return h0(d) / (h0(d) + 0.5 * walls.length(d)); }
+  static double offset(int64_t id, int d) { return Synthetic::offset(id, d); }
+  double u(int64_t id, int k, int d, double t) const {
+    const double cw = 0.25 * (M(k, d, t) + 1.0);
+    return (Synthetic::white(id, 0, d) ? cw : 1.0 - cw) + offset(id, d);
+  }
+  static double porosity(int plane, int plenum) { return plane < plenum ? 1.0 : (plane % 2 ? 0.65 : 0.41); }
+  int plenum() const {
+    int k = 0;
+    const double dz = domain.length(2) / cells[2];
+    while (k < cells[2] && domain.lo[2] + (k + 0.5) * dz < walls.lo[2]) ++k;
+    return k;
+  }
+
+  PetscErrorCode write(const std::string &dir) const {
+    PetscFunctionBeginUser;
+    fb::Grid grid;
+    PetscCall(grid.create(PETSC_COMM_WORLD, domain, cells));
+    Vec por;
+    PetscCall(DMCreateGlobalVector(grid.dm(), &por));
+    PetscScalar ***a;
+    PetscCall(DMDAVecGetArray(grid.dm(), por, &a));
+    for (int kk = grid.lo[2]; kk < grid.hi[2]; ++kk)
+      for (int jj = grid.lo[1]; jj < grid.hi[1]; ++jj)
+        for (int ii = grid.lo[0]; ii < grid.hi[0]; ++ii) a[kk][jj][ii] = porosity(kk, plenum());
+    PetscCall(DMDAVecRestoreArray(grid.dm(), por, &a));
+    PetscCall(fb::io::make_directories(dir));
+    Held h;
+    const fb::io::ParamList params{{"gas_pressure", "100000"}, {"case", "synthetic floor"}};
+    int64_t step = 0;
+    for (int k = 0; k < K; ++k) {
+      h.deal(N, 2000 + k);
+      for (int j = 0; j < samples(); ++j, ++step) {
+        const double t = j * dt;
+        for (size_t i = 0; i < h.id.size(); ++i)
+          for (int d = 0; d < 3; ++d) h.x[d][i] = walls.lo[d] + walls.length(d) * u(h.id[i], k, d, t);
+        fb::io::ParticleView pv = h.view(N);
+        pv.box = record_walls ? &walls : nullptr;
+        fb::io::GasView gas{&grid, por, nullptr, nullptr};
+        PetscCall(fb::io::write_snapshot(PETSC_COMM_WORLD, dir + "/" + fb::io::SnapshotSeries::file_name(step),
+                                         t_start(k) + t, step * 100, pv, &gas, params));
+      }
+    }
+    PetscCall(VecDestroy(&por));
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+  fb::io::mixing::Options options(const std::string &out) const {
+    fb::io::mixing::Options o;
+    o.out_dir = out;
+    o.windows.start = 0.0, o.windows.length = T, o.windows.stride = T + gap;
+    o.plot = false, o.verbose = false;
     return o;
   }
 };

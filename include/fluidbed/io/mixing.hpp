@@ -2,7 +2,8 @@
 // Solids mixing analysis of a run's snapshots, after Godlieb, Deen & Kuipers (Fluidization XII, 2007), eqs. 4-7
 // (docs/mixing.md). For each analysis window and direction i:
 //   - at the window start the first floor(N/2) particles in (x_i, id) order are coloured white (tie rule),
-//   - xbar_white,i(t) = mean(x_i of white) / mean(x_i of all), positions measured from the lower wall (0 .. L_i),
+//   - xbar_white,i(t) = mean(x_i of white) / mean(x_i of all), positions measured from the particles' own lower
+//     wall (0 .. L_i; the floor above the plenum, from the snapshot's particles_lo/hi),
 //   - M_i(t) = 2 (xbar_white,i - 0.5), t from the window start,
 //   - M = 1 - A exp(-gamma t) cos(omega t) fitted by least squares (PETSc TAO), t95 = -ln(0.05 / A) / gamma,
 // and mean +- 2 sigma of t95 over the windows. Plus the PDF of the time-averaged porosity (paper Fig. 2).
@@ -99,6 +100,21 @@ struct Stats {
 };
 Stats mean_two_sigma(const std::vector<double> &v);
 
+// ---- the particles' frame ----------------------------------------------------------------------------------
+// Where positions are measured from: the particles' own walls (the snapshots' particles_lo/hi: in a coupled run
+// the floor lies one gas cell above the box bottom) when the snapshots record them, else the box (domain_lo/hi)
+// of files written before those attributes existed. The tool does not re-derive solver rules.
+struct Walls {
+  std::array<double, 3> lo{0, 0, 0}, hi{0, 0, 0};
+  bool recorded = false;     // from particles_lo/hi
+  int snapshots_without = 0; // snapshots lacking particles_lo/hi (when recorded, the others' walls serve them)
+  std::string note;          // one line saying which origin is used
+};
+Walls particle_walls(const std::vector<SnapshotInfo> &snapshots);
+// The z-planes of s's gas grid whose cell centre lies below floor_z: the plenum of a coupled run, where no
+// particle is (porosity 1). Gas-field statistics (porosity PDF, ...) use the planes from this one up.
+int plenum_planes(const SnapshotInfo &s, double floor_z);
+
 // ---- the analysis ------------------------------------------------------------------------------------------
 struct Options {
   std::vector<std::string> runs;            // snapshot directories
@@ -130,6 +146,7 @@ struct RunResult {
   double t_first = 0, t_last = 0;
   std::vector<Window> windows;
   std::string window_note;
+  Walls walls; // the origin of the positions (particles_lo/hi, or domain_lo/hi for older files)
   std::vector<WindowFit> fits;   // window-major, then direction
   std::array<Stats, 3> t95, A, gamma, omega; // over the windows, per direction (n = 0: not analysed)
   // Porosity PDF of the time-averaged porosity over the analysed period
@@ -137,6 +154,9 @@ struct RunResult {
   std::string pdf_note;
   int pdf_snapshots = 0;
   double pdf_t0 = 0, pdf_t1 = 0;
+  int pdf_plenum_planes = 0;     // z-planes below the particles' floor, left out of the PDF
+  int64_t pdf_cells = 0;         // cells per field the PDF used (nx ny (nz - plenum planes))
+  int64_t pdf_samples = 0;       // samples in the histogram (cells x fields, or cells for cell_mean)
   std::vector<double> pdf_edges, pdf;
 };
 

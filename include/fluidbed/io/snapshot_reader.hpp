@@ -21,6 +21,11 @@ struct SnapshotInfo {
   int64_t step = 0, n_particles = 0;
   std::array<double, 3> domain_lo{0, 0, 0}, domain_hi{0, 0, 0};
   std::array<int, 3> grid_cells{0, 0, 0}; // (nx, ny, nz); gas datasets are [nz][ny][nx]
+  // The particles' own walls (root attributes particles_lo / particles_hi): in a coupled run the floor lies one
+  // gas cell above domain_lo z (the plenum). Files written before these attributes existed lack them; then
+  // has_particle_box is false and particles_lo/hi repeat domain_lo/hi.
+  bool has_particle_box = false;
+  std::array<double, 3> particles_lo{0, 0, 0}, particles_hi{0, 0, 0};
   bool has_porosity = false, has_pressure = false, has_velocity = false;
   std::vector<std::pair<std::string, std::string>> parameters; // /parameters, in name order
   // The value of a /parameters key, or "" (and false) when absent.
