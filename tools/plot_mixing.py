@@ -2,7 +2,9 @@
 """Plots of fluidbed-mixing output (docs/mixing.md), after Godlieb, Deen & Kuipers (2007):
 
   OUT/mixing_M_<run>.png  mixing number M(t) of every window with its fit (paper Fig. 3), one panel a direction
-  OUT/t95_vs_run.png      t95 per direction against the operating pressure (or the run), 2-sigma bars (Fig. 4)
+  OUT/t95_vs_run.png      t95 per direction against the operating pressure (or the run), 2-sigma bars (Fig. 4),
+                          over the measured windows only: a run and direction with none is left out (not drawn
+                          at an extrapolated 1e8 s), and each point says how many of its windows were measured
   OUT/porosity_pdf.png    porosity PDFs of all runs over the analysed period (Fig. 2; -mixing_pdf_mode)
 
 Usage: plot_mixing.py OUT [RUN_LABEL ...]   (default: every OUT/<label>/ holding run_info.csv)
@@ -35,6 +37,15 @@ def run_info(out, label):
     return {r["key"]: r["value"] for r in read_csv(os.path.join(out, label, "run_info.csv"))}
 
 
+def number(text):
+    """A CSV cell as a float, or None when empty / not a finite number."""
+    try:
+        v = float(text)
+    except (TypeError, ValueError):
+        return None
+    return v if v == v and abs(v) != float("inf") else None
+
+
 def pressure_bar(text):
     """gas_pressure from the case parameters [Pa] in bar, or None."""
     try:
@@ -62,9 +73,14 @@ def plot_mixing_numbers(out, label):
             mf = [float(r["M_fit"]) for r in rs]
             c = cmap(i / max(n - 1, 1))
             info = windows.get((w, d), {})
-            lab = "window %s: t95 = %.3g s" % (info.get("t_start", w), float(info.get("t95", "nan")))
+            status = info.get("status", "measured")
+            t95 = number(info.get("t95"))
+            if status == "measured" and t95 is not None:
+                lab = "window %s: t95 = %.3g s" % (info.get("t_start", w), t95)
+            else:  # no t95 worth printing: say why instead
+                lab = "window %s: %s" % (info.get("t_start", w), status.replace("_", " "))
             ax.plot(t, m, ".", ms=2.5, color=c, alpha=0.7)
-            ax.plot(t, mf, "-", lw=1.2, color=c, label=lab)
+            ax.plot(t, mf, "-" if status == "measured" else ":", lw=1.2, color=c, label=lab)
         ax.axhline(1.0, color="k", lw=0.6, ls=":")
         ax.set_ylabel("M (%s)" % DIRECTION_NAMES[d])
         ax.legend(fontsize=6, ncol=2, loc="lower right")
@@ -92,10 +108,17 @@ def plot_t95(out, labels):
         if not rs:
             continue
         rs.sort(key=lambda r: xpos[r["label"]])
+        rs = [r for r in rs if number(r.get("t95_mean")) is not None]  # no measured window: no point
+        if not rs:
+            continue
         x = [xpos[r["label"]] * (1 + shift[d]) if by_pressure else xpos[r["label"]] + shift[d] * 5 for r in rs]
-        y = [float(r["t95_mean"]) for r in rs]
-        e = [float(r["t95_2sigma"]) for r in rs]
+        y = [number(r["t95_mean"]) for r in rs]
+        e = [number(r.get("t95_2sigma")) or 0.0 for r in rs]  # one measured window: no spread, no bar
         ax.errorbar(x, y, yerr=e, marker=marker[d], capsize=3, label=DIRECTION_NAMES[d])
+        for xi, yi, r in zip(x, y, rs):
+            if "n_measured" in r:
+                ax.annotate("%s/%s" % (r["n_measured"], r["n_windows"]), (xi, yi), textcoords="offset points",
+                            xytext=(4, 4), fontsize=6)
     if by_pressure:
         ax.set_xlabel("operating pressure [bar]")
         if max(xpos.values()) / max(min(xpos.values()), 1e-12) > 5:
@@ -104,10 +127,15 @@ def plot_t95(out, labels):
         ax.set_xticks(range(len(labels)))
         ax.set_xticklabels(labels, rotation=30, ha="right", fontsize=8)
         ax.set_xlabel("run")
-    ax.set_ylabel("t95 [s] (error bars: 2 sigma over the windows)")
+    ax.set_ylabel("t95 [s] (bars: 2 sigma over the measured windows)")
     ax.set_ylim(bottom=0)
-    ax.legend()
-    ax.set_title("95 % mixing time", fontsize=10)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend()
+    else:
+        ax.text(0.5, 0.5, "no measured mixing time", transform=ax.transAxes, ha="center", va="center")
+    missing = sorted({"%s %s" % (r["label"], r["direction"]) for r in rows if number(r.get("t95_mean")) is None})
+    ax.set_title("95 % mixing time (labels: measured/windows)" +
+                 ("\nno measured window: " + ", ".join(missing) if missing else ""), fontsize=8 if missing else 10)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "t95_vs_run.png"), dpi=150)
     plt.close(fig)

@@ -478,7 +478,7 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
 
   // Fits on rank 0 (TAO on PETSC_COMM_SELF), results broadcast so every rank returns the same report.
   for (auto &f : out->fits) {
-    double v[7] = {0, 0, 0, 0, 0, 0, 0};
+    double v[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
     std::string note;
     PetscErrorCode ierr = rank == 0 ? fit_mixing_curve(f.t, f.M, f.length, &f.fit) : PETSC_SUCCESS;
     PetscCall(h5::collective_check(comm, ierr == PETSC_SUCCESS, "run '" + dir + "': the fit of window " +
@@ -486,24 +486,42 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
                                    PETSC_ERR_LIB));
     if (rank == 0) {
       v[0] = f.fit.A, v[1] = f.fit.gamma, v[2] = f.fit.omega, v[3] = f.fit.t95, v[4] = f.fit.rms;
-      v[5] = f.fit.iterations, v[6] = f.fit.reason;
+      v[5] = f.fit.iterations, v[6] = f.fit.reason, v[7] = (double)f.fit.status, v[8] = f.fit.starts;
       note = f.fit.note;
     }
-    PetscCallMPI(MPI_Bcast(v, 7, MPI_DOUBLE, 0, comm));
+    PetscCallMPI(MPI_Bcast(v, 9, MPI_DOUBLE, 0, comm));
     PetscCall(bcast_string(comm, &note));
     f.fit.A = v[0], f.fit.gamma = v[1], f.fit.omega = v[2], f.fit.t95 = v[3], f.fit.rms = v[4];
     f.fit.iterations = (int)v[5], f.fit.reason = (int)v[6], f.fit.converged = f.fit.reason > 0;
+    f.fit.status = (FitStatus)(int)v[7], f.fit.starts = (int)v[8];
     f.fit.note = note;
   }
+  // Statistics over the measured windows only: a window whose fit did not converge, left the sane range or
+  // extrapolates beyond the window says nothing reliable about t95 (docs/mixing.md "Fit status").
   for (size_t di = 0; di < dirs.size(); ++di) {
+    const int d = dirs[di];
     std::vector<double> t95, A, g, om;
+    auto &count = out->status_count[d];
+    count.fill(0);
     for (int w = 0; w < W; ++w) {
       const Fit &q = fit_at(w, (int)di).fit;
+      ++count[(int)q.status];
+      if (q.status != FitStatus::Measured) continue;
       t95.push_back(q.t95), A.push_back(q.A), g.push_back(q.gamma), om.push_back(q.omega);
     }
-    const int d = dirs[di];
+    out->n_windows[d] = W;
     out->t95[d] = mean_two_sigma(t95), out->A[d] = mean_two_sigma(A);
     out->gamma[d] = mean_two_sigma(g), out->omega[d] = mean_two_sigma(om);
+    std::string others;
+    for (FitStatus st : {FitStatus::Extrapolated, FitStatus::OutOfRange, FitStatus::NotConverged})
+      if (count[(int)st])
+        others += (others.empty() ? "" : ", ") + std::to_string(count[(int)st]) + " " +
+                  (st == FitStatus::Extrapolated   ? "extrapolated"
+                   : st == FitStatus::OutOfRange ? "out of range"
+                                                 : "not converged");
+    out->fit_summary[d] = (t95.empty() ? "none measured: measured 0 of " : "measured " + std::to_string(t95.size()) +
+                                                                              " of ") +
+                          std::to_string(W) + (others.empty() ? "" : " (" + others + ")");
   }
 
   // Porosity PDF over [0, 1], normalised to unit area: a histogram of every cell of every snapshot
@@ -544,15 +562,25 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
 
   if (opt.verbose) {
     std::string p = out->gas_pressure.empty() ? "" : " (gas_pressure = " + out->gas_pressure + ")";
-    PetscCall(PetscPrintf(comm, "  t95 over %d windows, mean +- 2 sigma%s:\n", W, p.c_str()));
-    for (int d : dirs)
-      PetscCall(PetscPrintf(comm, "    %c: %.4g +- %.3g s   (A %.3g, gamma %.3g 1/s, omega %.3g rad/s)\n",
-                            kDirName[d], out->t95[d].mean, out->t95[d].two_sigma, out->A[d].mean,
-                            out->gamma[d].mean, out->omega[d].mean));
+    PetscCall(PetscPrintf(comm, "  t95 over the measured windows of %d, mean +- 2 sigma [standard error]%s:\n", W,
+                          p.c_str()));
+    for (int d : dirs) {
+      const Stats &q = out->t95[d];
+      if (q.n == 0)
+        PetscCall(PetscPrintf(comm, "    %c: no t95, %s\n", kDirName[d], out->fit_summary[d].c_str()));
+      else if (q.n == 1)
+        PetscCall(PetscPrintf(comm, "    %c: %.4g s (one window: no spread), %s   (A %.3g, gamma %.3g 1/s, omega %.3g rad/s)\n",
+                              kDirName[d], q.mean, out->fit_summary[d].c_str(), out->A[d].mean, out->gamma[d].mean,
+                              out->omega[d].mean));
+      else
+        PetscCall(PetscPrintf(comm, "    %c: %.4g +- %.3g s [%.2g s], %s   (A %.3g, gamma %.3g 1/s, omega %.3g rad/s)\n",
+                              kDirName[d], q.mean, q.two_sigma, q.std_error, out->fit_summary[d].c_str(),
+                              out->A[d].mean, out->gamma[d].mean, out->omega[d].mean));
+    }
     for (const auto &f : out->fits)
-      if (!f.fit.note.empty())
-        PetscCall(PetscPrintf(comm, "    note: window %.6g s, %c: %s\n", f.t_start, kDirName[f.direction],
-                              f.fit.note.c_str()));
+      if (f.fit.status != FitStatus::Measured || !f.fit.note.empty())
+        PetscCall(PetscPrintf(comm, "    window %.6g s, %c: %s%s%s\n", f.t_start, kDirName[f.direction],
+                              status_name(f.fit.status), f.fit.note.empty() ? "" : ": ", f.fit.note.c_str()));
     PetscCall(PetscPrintf(comm, "  porosity PDF: %s\n", out->pdf_note.c_str()));
   }
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -568,6 +596,7 @@ std::string csv(const std::string &s) {
   return q + "\"";
 }
 std::string num(double v) { return std::isfinite(v) ? fmt(v, "%.10g") : std::string("nan"); }
+std::string num_or_empty(double v) { return std::isfinite(v) ? fmt(v, "%.10g") : std::string(); }
 
 std::string write_text(const std::string &path, const std::string &text) {
   std::ofstream f(path);
@@ -579,7 +608,7 @@ std::string write_text(const std::string &path, const std::string &text) {
 }
 
 std::string run_csv_text(const RunResult &r, std::map<std::string, std::string> *files) {
-  std::string wcsv = "window,direction,t_start,t_end,n_samples,A,gamma,omega,t95,rms,converged,note\n";
+  std::string wcsv = "window,direction,t_start,t_end,n_samples,A,gamma,omega,t95,rms,converged,status,note\n";
   std::array<std::string, 3> mcsv;
   std::array<bool, 3> used{false, false, false};
   for (const auto &f : r.fits) {
@@ -588,7 +617,7 @@ std::string run_csv_text(const RunResult &r, std::map<std::string, std::string> 
     wcsv += std::to_string(f.window) + "," + kDirName[d] + "," + num(f.t_start) + "," + num(f.t_start + f.length) +
             "," + std::to_string(f.t.size()) + "," + num(f.fit.A) + "," + num(f.fit.gamma) + "," +
             num(f.fit.omega) + "," + num(f.fit.t95) + "," + num(f.fit.rms) + "," + (f.fit.converged ? "1" : "0") +
-            "," + csv(f.fit.note) + "\n";
+            "," + status_name(f.fit.status) + "," + csv(f.fit.note) + "\n";
     if (mcsv[d].empty()) mcsv[d] = "window,t_abs,t,M,M_fit\n";
     for (size_t j = 0; j < f.t.size(); ++j)
       mcsv[d] += std::to_string(f.window) + "," + num(f.t_abs[j]) + "," + num(f.t[j]) + "," + num(f.M[j]) + "," +
@@ -645,15 +674,17 @@ PetscErrorCode write_summary_csv(MPI_Comm comm, const std::vector<RunResult> &ru
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
   std::string err;
   if (rank == 0) {
-    std::string s = "label,run,gas_pressure,direction,n_windows,t95_mean,t95_2sigma,A_mean,gamma_mean,omega_mean,"
-                    "n_particles\n";
+    // Statistics over the measured windows; empty where there is none (t95) or only one (2 sigma, stderr).
+    std::string s = "label,run,gas_pressure,direction,n_windows,n_measured,t95_mean,t95_2sigma,t95_stderr,A_mean,"
+                    "gamma_mean,omega_mean,n_particles,fit_status\n";
     for (const auto &r : runs)
       for (int d = 0; d < 3; ++d) {
-        if (r.t95[d].n == 0) continue;
+        if (r.n_windows[d] == 0) continue;
         s += csv(r.label) + "," + csv(r.dir) + "," + csv(r.gas_pressure) + "," + kDirName[d] + "," +
-             std::to_string(r.t95[d].n) + "," + num(r.t95[d].mean) + "," + num(r.t95[d].two_sigma) + "," +
-             num(r.A[d].mean) + "," + num(r.gamma[d].mean) + "," + num(r.omega[d].mean) + "," +
-             std::to_string(r.n_particles) + "\n";
+             std::to_string(r.n_windows[d]) + "," + std::to_string(r.t95[d].n) + "," + num_or_empty(r.t95[d].mean) +
+             "," + num_or_empty(r.t95[d].two_sigma) + "," + num_or_empty(r.t95[d].std_error) + "," +
+             num_or_empty(r.A[d].mean) + "," + num_or_empty(r.gamma[d].mean) + "," + num_or_empty(r.omega[d].mean) +
+             "," + std::to_string(r.n_particles) + "," + csv(r.fit_summary[d]) + "\n";
       }
     err = detail::make_dirs(out_dir);
     if (err.empty()) err = write_text(out_dir + "/t95_summary.csv", s);

@@ -67,6 +67,40 @@ FitParams initial_guess(const std::vector<double> &t, const std::vector<double> 
   return g;
 }
 
+std::vector<FitParams> initial_guesses(const std::vector<double> &t, const std::vector<double> &M) {
+  const FitParams g0 = initial_guess(t, M);
+  std::vector<FitParams> base{g0};
+  // omega from the first crossing of M = 1: for M = 1 - A e^{-gamma t} cos(omega t) it lies at a quarter period.
+  const size_t n = t.size();
+  for (size_t j = 1; j < n; ++j) {
+    const double y0 = 1.0 - M[j - 1], y1 = 1.0 - M[j];
+    if ((y0 > 0) != (y1 > 0) && y0 != y1) {
+      const double t1 = t[j - 1] + (t[j] - t[j - 1]) * y0 / (y0 - y1) - t[0];
+      if (t1 > 0) base.push_back({g0.A, g0.gamma, M_PI / (2.0 * t1)});
+      break;
+    }
+  }
+  std::vector<FitParams> starts;
+  for (const FitParams &b : base)
+    for (const FitParams &q : {b, FitParams{b.A, b.gamma, 2.0 * b.omega}, FitParams{b.A, b.gamma, 0.5 * b.omega},
+                               FitParams{b.A, 2.0 * b.gamma, b.omega}, FitParams{b.A, 0.5 * b.gamma, b.omega}}) {
+      bool dup = false;
+      for (const FitParams &o : starts) dup = dup || (o.A == q.A && o.gamma == q.gamma && o.omega == q.omega);
+      if (!dup) starts.push_back(q);
+    }
+  return starts;
+}
+
+const char *status_name(FitStatus s) {
+  switch (s) {
+  case FitStatus::Measured: return "measured";
+  case FitStatus::NotConverged: return "not_converged";
+  case FitStatus::OutOfRange: return "out_of_range";
+  case FitStatus::Extrapolated: return "extrapolated";
+  }
+  return "?";
+}
+
 double t95_of(double A, double gamma, std::string *note) {
   if (A <= 0.05) {
     if (note) *note = "A <= 0.05: 95 % mixed at the window start, t95 = 0";
@@ -217,40 +251,63 @@ namespace {
 std::string fmt(double v);
 }
 
+// Each start is solved; the smallest sum of squares wins, except that a solution above the Nyquist frequency of
+// the samples (an alias of a slower one, as good at the samples) only when there is no other. Then the status.
+
 PetscErrorCode fit_mixing_curve(const std::vector<double> &t, const std::vector<double> &M, double window_length,
                                 Fit *fit) {
   PetscFunctionBeginUser;
   PetscCheck(t.size() == M.size() && t.size() >= 4, PETSC_COMM_SELF, PETSC_ERR_ARG_SIZ,
              "mixing fit: needs at least 4 samples of M(t) for 3 parameters, got %zu", t.size());
-  const FitParams g0 = initial_guess(t, M);
-  // The sum of squares is multi-modal in omega (aliasing) and gamma: start from the guess and its neighbours.
-  const FitParams starts[] = {g0,
-                              {g0.A, g0.gamma, 2.0 * g0.omega},
-                              {g0.A, g0.gamma, 0.5 * g0.omega},
-                              {g0.A, 2.0 * g0.gamma, g0.omega},
-                              {g0.A, 0.5 * g0.gamma, g0.omega}};
+  // The sum of squares is multi-modal in omega (aliasing) and gamma: start from several guesses, keep the best.
+  const std::vector<FitParams> starts = initial_guesses(t, M);
+  const double dt = (t.back() - t.front()) / (double)(t.size() - 1); // mean snapshot interval
+  const double nyquist = dt > 0 ? M_PI / dt : std::numeric_limits<double>::infinity();
   double best = std::numeric_limits<double>::infinity();
+  bool best_aliased = true;
+  *fit = Fit();
+  fit->starts = (int)starts.size();
   for (const auto &s : starts) {
     FitParams sol;
     int its, reason;
     PetscCall(solve_from(t, M, s, &sol, &its, &reason));
     const double ss = sum_squares(t, M, sol);
-    if (std::isfinite(ss) && ss < best) {
-      best = ss;
+    const bool aliased = sol.omega > nyquist;
+    if (std::isfinite(ss) && ((best_aliased && !aliased) || (aliased == best_aliased && ss < best))) {
+      best = ss, best_aliased = aliased;
       fit->A = sol.A, fit->gamma = sol.gamma, fit->omega = sol.omega;
       fit->iterations = its, fit->reason = reason;
     }
   }
   fit->converged = fit->reason > 0;
   fit->rms = std::sqrt(best / t.size());
-  fit->note.clear();
   fit->t95 = t95_of(fit->A, fit->gamma, &fit->note);
   auto add = [&](const std::string &s) { fit->note += (fit->note.empty() ? "" : "; ") + s; };
+  // The status: the first that applies of not converged, out of range, extrapolated; else measured. The note
+  // lists every reason.
+  bool range = false, beyond = false;
   if (!fit->converged) add("TAO did not report convergence (reason " + std::to_string(fit->reason) + ")");
-  if (window_length > 0 && fit->t95 > window_length) add("t95 lies beyond the window (extrapolated)");
-  const double dt = t[1] - t[0];
-  if (fit->t95 > 0 && fit->t95 < dt)
-    add("t95 is shorter than the snapshot interval (" + fmt(dt) + " s): not resolved, write snapshots more often");
+  if (!(fit->A >= kAMin && fit->A <= kAMax))
+    add("A = " + fmt(fit->A) + " outside [" + fmt(kAMin) + ", " + fmt(kAMax) + "]"), range = true;
+  if (window_length > 0 && !(fit->gamma >= kGammaMinWindows / window_length))
+    add("gamma = " + fmt(fit->gamma) + " 1/s below " + fmt(kGammaMinWindows) + "/window = " +
+        fmt(kGammaMinWindows / window_length) + " 1/s: no decay seen in the window"),
+        range = true;
+  if (dt > 0 && !(fit->gamma <= 1.0 / dt))
+    add("gamma = " + fmt(fit->gamma) + " 1/s above 1/(snapshot interval) = " + fmt(1.0 / dt) +
+        " 1/s: the decay is faster than the snapshots resolve, write snapshots more often"),
+        range = true;
+  if (best_aliased)
+    add("omega = " + fmt(fit->omega) + " rad/s above the Nyquist frequency pi/(snapshot interval) = " + fmt(nyquist) +
+        " rad/s"),
+        range = true;
+  if (window_length > 0 && fit->t95 > window_length)
+    add("t95 = " + fmt(fit->t95) + " s lies beyond the window (" + fmt(window_length) + " s): extrapolated"),
+        beyond = true;
+  fit->status = !fit->converged ? FitStatus::NotConverged
+                : range         ? FitStatus::OutOfRange
+                : beyond        ? FitStatus::Extrapolated
+                                : FitStatus::Measured;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -321,13 +378,12 @@ Stats mean_two_sigma(const std::vector<double> &v) {
   s.n = (int)v.size();
   if (v.empty()) return s;
   s.mean = std::accumulate(v.begin(), v.end(), 0.0) / v.size();
-  if (v.size() == 1) {
-    s.two_sigma = 0.0;
-    return s;
-  }
+  if (v.size() == 1) return s; // no spread from one value: two_sigma and std_error stay NaN
   double ss = 0;
   for (double x : v) ss += (x - s.mean) * (x - s.mean);
-  s.two_sigma = 2.0 * std::sqrt(ss / (v.size() - 1));
+  const double sigma = std::sqrt(ss / (v.size() - 1));
+  s.two_sigma = 2.0 * sigma;
+  s.std_error = sigma / std::sqrt((double)v.size());
   return s;
 }
 

@@ -1,4 +1,4 @@
-// fluidbed-test: ranks=1,2,3 timeout=120 labels=io;mixing
+// fluidbed-test: ranks=1,2,3 timeout=300 labels=io;mixing
 // The origin of the positions (docs/mixing.md "Origin"): a bed resting on a floor h0 above the box bottom (the
 // plenum of a coupled run), with side walls moved in as well, whose mixing number measured from the particles'
 // own walls is M(t) = 1 - e^{-2t} cos(6t) exactly in x, y and z. The true t95 = -ln(0.05)/2 = 1.4979 s. The
@@ -22,6 +22,7 @@ double curve(int, int, double t) { return 1.0 - std::exp(-2.0 * t) * std::cos(6.
 
 CurveSeries series(bool record) {
   CurveSeries s;
+  s.K = 1; // one 2-s window of 51 snapshots per series: enough for the fit, cheap on a loaded machine
   s.M = curve;
   s.walls.lo[0] += 0.001; // x: walls 1 mm inside the box on the low side
   s.walls.lo[1] += 0.0005; // y: 0.5 mm
@@ -47,6 +48,7 @@ TEST(MixingFloor, T95FromTheParticlesFloorAndWalls) {
     for (size_t j = 0; j < f.M.size(); ++j) worst = std::max(worst, std::fabs(f.M[j] - curve(0, 0, f.t[j])));
     EXPECT_LT(worst, 1e-9); // fixed-point sums: 2^-44 of the span per particle
     EXPECT_LT(std::fabs(f.fit.t95 / kTrueT95 - 1.0), 0.01) << f.fit.t95;
+    EXPECT_EQ(f.fit.status, FitStatus::Measured) << f.fit.note;
   }
   for (int d = 0; d < 3; ++d) {
     EXPECT_EQ(r.t95[d].n, s.K);

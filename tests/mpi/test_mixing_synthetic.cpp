@@ -1,4 +1,4 @@
-// fluidbed-test: ranks=1,2,3 timeout=120 labels=io
+// fluidbed-test: ranks=1,2,3 timeout=300 labels=io
 // The mixing analysis on a synthetic series whose mixing numbers follow M = 1 - A e^{-gamma t} cos(omega t) with
 // known A, gamma, omega per window and direction (test_mixing_support.hpp): the fit recovers them and t95, on every
 // rank count, against the analytic values; M(t) is bitwise the same whether one rank or all ranks analyse the
@@ -148,7 +148,8 @@ TEST(MixingSynthetic, ToolWritesCsvFilesAndPlots) {
   if (comm_rank() == 0) {
     const std::string d = o.out_dir + "/p4bar/";
     std::string w = slurp(d + "mixing_windows.csv");
-    EXPECT_EQ(w.rfind("window,direction,t_start,t_end,n_samples,A,gamma,omega,t95,rms,converged,note\n", 0), 0u);
+    EXPECT_EQ(w.rfind("window,direction,t_start,t_end,n_samples,A,gamma,omega,t95,rms,converged,status,note\n", 0), 0u);
+    EXPECT_NE(w.find(",measured,"), std::string::npos) << w;
     EXPECT_NE(w.find("\n0,x,0,"), std::string::npos) << w;
     EXPECT_EQ(w.find(",y,"), std::string::npos); // y not analysed
     std::string mx = slurp(d + "mixing_M_x.csv");

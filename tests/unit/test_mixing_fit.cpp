@@ -1,6 +1,7 @@
 // fluidbed-test: ranks=1 timeout=60 labels=io
-// The serial pieces of the mixing analysis: the damped-oscillator fit with TAO, its initial guess, t95, the
-// analysis windows and the window statistics.
+// The serial pieces of the mixing analysis: the damped-oscillator fit with TAO, its starts, its status
+// (measured / not converged / out of range / extrapolated, docs/mixing.md), t95, the analysis windows and the
+// window statistics.
 #include "fluidbed/io/mixing.hpp"
 #include "test_util.hpp"
 
@@ -37,6 +38,8 @@ TEST_P(FitExact, RecoversParametersOfNoiseFreeData) {
   EXPECT_LT(rel(f.t95, t95), 1e-6);
   EXPECT_LT(f.rms, 1e-8);
   EXPECT_TRUE(f.converged) << "TAO reason " << f.reason << " after " << f.iterations << " iterations";
+  // Inside the 2-s window the fit is measured; the slow bed (t95 = 3.9 s) extrapolates.
+  EXPECT_EQ(f.status, t95 <= 2.0 ? FitStatus::Measured : FitStatus::Extrapolated) << f.note;
 }
 
 // Paper-like (1 bar: M = 1 at 0.17 s, inverted near 0.31 s, mixed by ~1.8 s), faster and slower beds, an
@@ -58,6 +61,47 @@ TEST(Fit, NoisyDataWithinAFewPercent) {
   EXPECT_LT(rel(f.omega, 9.2), 0.02);
   EXPECT_NEAR(f.rms, 0.02, 0.004);
   EXPECT_TRUE(f.converged) << "TAO reason " << f.reason << " after " << f.iterations << " iterations";
+  EXPECT_EQ(f.status, FitStatus::Measured) << f.note;
+}
+
+// Noise near M = 1 crosses 1 many times once the bed is mixed, so the crossing count overestimates omega; the
+// first crossing (a quarter period) does not. The fit keeps the best of all starts.
+TEST(Fit, FirstCrossingStartAndMultiStart) {
+  std::vector<double> t, M;
+  sample(1.0, 2.5, 8.0, 2.0, 0.02, &t, &M);
+  std::vector<FitParams> starts = initial_guesses(t, M);
+  ASSERT_EQ(starts.size(), 10u); // two bases, each with omega and gamma doubled and halved
+  // exact data: the first crossing is at pi / (2 omega); linear interpolation between samples 0.02 s apart
+  EXPECT_LT(rel(starts[5].omega, 8.0), 0.01) << starts[5].omega;
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.03);
+  for (auto &m : M) m += noise(rng);
+  const FitParams g0 = initial_guess(t, M);
+  EXPECT_GT(rel(g0.omega, 8.0), 0.3) << g0.omega; // the crossing count is fooled by the noise ...
+  starts = initial_guesses(t, M);
+  EXPECT_LT(rel(starts[5].omega, 8.0), 0.1) << starts[5].omega; // ... the first crossing is not
+  Fit f;
+  ASSERT_EQ(fit_mixing_curve(t, M, 2.0, &f), 0);
+  EXPECT_EQ(f.starts, 10);
+  EXPECT_LT(rel(f.omega, 8.0), 0.03) << f.omega;
+  EXPECT_EQ(f.status, FitStatus::Measured) << f.note;
+}
+
+// A bed that does not mix within the window: M rising linearly to 0.3. No measured t95.
+TEST(Fit, NeverMixingIsNotMeasured) {
+  std::vector<double> t, M;
+  for (int j = 0; j <= 100; ++j) t.push_back(0.02 * j), M.push_back(0.3 * j / 100.0);
+  Fit f;
+  ASSERT_EQ(fit_mixing_curve(t, M, 2.0, &f), 0);
+  EXPECT_NE(f.status, FitStatus::Measured) << "t95 " << f.t95 << " A " << f.A << " gamma " << f.gamma;
+  EXPECT_FALSE(f.note.empty());
+}
+
+TEST(Fit, StatusNames) {
+  EXPECT_STREQ(status_name(FitStatus::Measured), "measured");
+  EXPECT_STREQ(status_name(FitStatus::NotConverged), "not_converged");
+  EXPECT_STREQ(status_name(FitStatus::OutOfRange), "out_of_range");
+  EXPECT_STREQ(status_name(FitStatus::Extrapolated), "extrapolated");
 }
 
 TEST(Fit, InitialGuessIsNearTheTruth) {
@@ -82,11 +126,23 @@ TEST(Fit, T95AndTheSmallAmplitudeRule) {
   ASSERT_EQ(fit_mixing_curve(t, M, 2.0, &f), 0);
   EXPECT_EQ(f.t95, 0.0);
   EXPECT_NE(f.note.find("A <= 0.05"), std::string::npos);
+  EXPECT_EQ(f.status, FitStatus::OutOfRange); // A far below 1: the window did not start segregated
   // Slow mixing: t95 beyond the window is flagged as extrapolated.
   sample(1.0, 0.5, 3.0, 2.0, 0.02, &t, &M);
   ASSERT_EQ(fit_mixing_curve(t, M, 2.0, &f), 0);
   EXPECT_GT(f.t95, 2.0);
   EXPECT_NE(f.note.find("beyond the window"), std::string::npos);
+  EXPECT_EQ(f.status, FitStatus::Extrapolated);
+  // gamma below 0.1 / window: no decay seen (t95 = 150 s)
+  sample(1.0, 0.02, 3.0, 2.0, 0.02, &t, &M);
+  ASSERT_EQ(fit_mixing_curve(t, M, 2.0, &f), 0);
+  EXPECT_EQ(f.status, FitStatus::OutOfRange) << f.note;
+  EXPECT_NE(f.note.find("no decay seen"), std::string::npos) << f.note;
+  // A above 1.5: the model's start lies far from M(0) = 0
+  sample(2.0, 2.0, 5.0, 2.0, 0.02, &t, &M);
+  ASSERT_EQ(fit_mixing_curve(t, M, 2.0, &f), 0);
+  EXPECT_EQ(f.status, FitStatus::OutOfRange) << f.note;
+  EXPECT_NE(f.note.find("A = 2 outside [0.5, 1.5]"), std::string::npos) << f.note;
 }
 
 TEST(Fit, TooFewSamplesIsAnError) {
@@ -134,9 +190,13 @@ TEST(Stats, MeanAndTwoSampleSigma) {
   EXPECT_EQ(s.n, 4);
   EXPECT_DOUBLE_EQ(s.mean, 2.5);
   EXPECT_DOUBLE_EQ(s.two_sigma, 2.0 * std::sqrt(5.0 / 3.0));
+  EXPECT_DOUBLE_EQ(s.std_error, std::sqrt(5.0 / 3.0) / 2.0); // sigma / sqrt(n)
   Stats one = mean_two_sigma({0.7});
-  EXPECT_EQ(one.two_sigma, 0.0);
+  EXPECT_EQ(one.mean, 0.7);
+  EXPECT_TRUE(std::isnan(one.two_sigma)); // one window has no spread: not a zero error bar
+  EXPECT_TRUE(std::isnan(one.std_error));
   EXPECT_EQ(mean_two_sigma({}).n, 0);
+  EXPECT_TRUE(std::isnan(mean_two_sigma({}).mean));
 }
 
 TEST(FixedPoint, BitsLeaveHeadroomForTheSums) {
@@ -150,8 +210,11 @@ TEST(FixedPoint, BitsLeaveHeadroomForTheSums) {
 
 TEST(Fit, MixingFasterThanTheSnapshotsIsFlagged) {
   std::vector<double> t, M;
-  sample(1.0, 80.0, 5.0, 1.0, 0.05, &t, &M); // t95 ~ 0.037 s < 0.05 s between snapshots
+  sample(1.0, 80.0, 5.0, 1.0, 0.05, &t, &M); // t95 ~ 0.037 s < 0.05 s between snapshots: gamma > 1/dt = 20 1/s
   Fit f;
   ASSERT_EQ(fit_mixing_curve(t, M, 1.0, &f), 0);
-  EXPECT_NE(f.note.find("shorter than the snapshot interval"), std::string::npos) << f.note;
+  EXPECT_NE(f.note.find("faster than the snapshots resolve"), std::string::npos) << f.note;
+  // out of range, and gamma is ill-determined (every sample after the first is mixed), so TAO may not converge
+  // either: not converged comes first in the status, the note has both
+  EXPECT_TRUE(f.status == FitStatus::OutOfRange || f.status == FitStatus::NotConverged) << status_name(f.status);
 }

@@ -61,19 +61,39 @@ struct FitParams {
 // A starting point from the data: A from 1 - M(0), omega from the zero crossings of 1 - M, gamma from the
 // decay of the half-cycle peaks of |1 - M| (or from where it first falls below A/e).
 FitParams initial_guess(const std::vector<double> &t, const std::vector<double> &M);
+// The starts of the fit: initial_guess(), the same with omega = pi / (2 t1) from the first crossing of M = 1
+// (cos(omega t1) = 0 there), and each with omega and gamma doubled and halved.
+std::vector<FitParams> initial_guesses(const std::vector<double> &t, const std::vector<double> &M);
+
+// What a window's fit is worth (docs/mixing.md "Fit status"). Only measured windows enter the statistics.
+enum class FitStatus {
+  Measured = 0,     // converged, A and gamma in range, t95 inside the window
+  NotConverged = 1, // TAO did not report convergence from the best start
+  OutOfRange = 2,   // A outside [kAMin, kAMax] or gamma outside [kGammaMinWindows / window, 1 / snapshot interval]
+  Extrapolated = 3, // t95 lies beyond the window: the data do not reach 95 % mixing
+};
+const char *status_name(FitStatus s); // "measured", "not_converged", "out_of_range", "extrapolated"
+// Sane ranges. A = 1 - M_fit(0), and M(0) = 0 by construction of the colouring (white is the lower half at the
+// window start, x_white = 0.5 for a bed of even density): A far from 1 means the model does not describe the
+// start of the window. gamma below 0.1 / window: the envelope falls by less than 10 % over the window, the decay
+// is not seen (t95 would be > 23 windows); above 1 / (snapshot interval): it decays between two snapshots.
+inline constexpr double kAMin = 0.5, kAMax = 1.5, kGammaMinWindows = 0.1;
 
 struct Fit {
   double A = 0, gamma = 0, omega = 0, t95 = 0;
   double rms = 0;        // root-mean-square residual of the fit
   int iterations = 0;    // TAO iterations of the best start
   int reason = 0;        // TaoConvergedReason of the best start (> 0: converged)
+  int starts = 0;        // starts tried (initial_guesses)
   bool converged = false;
-  std::string note;      // "", or why t95 needs care (A <= 0.05, beyond the window, not converged)
+  FitStatus status = FitStatus::NotConverged;
+  std::string note;      // "", or why the window is not measured / what needs care, "; "-separated
 };
 // Least-squares fit of M = 1 - A e^{-gamma t} cos(omega t) with PETSc TAO on PETSC_COMM_SELF (default TAOBRGN,
 // Gauss-Newton with bounds A >= 0, gamma > 0, omega >= 0; options prefix -mixing_fit_, e.g.
-// -mixing_fit_tao_type blmvm). A few starts around initial_guess(); the best is kept. window_length (> 0) only
-// serves the note when t95 lies beyond the window.
+// -mixing_fit_tao_type blmvm) from every start of initial_guesses(); the smallest sum of squares is kept (a
+// solution above the Nyquist frequency pi / dt only when no other is found). window_length (> 0): the window,
+// for the status (t95 beyond it: extrapolated; gamma range); <= 0 skips those checks.
 PetscErrorCode fit_mixing_curve(const std::vector<double> &t, const std::vector<double> &M, double window_length,
                                 Fit *fit);
 // t95 = -ln(0.05 / A) / gamma; 0 with a note when A <= 0.05 (already 95 % mixed at the window start).
@@ -96,7 +116,8 @@ PetscErrorCode choose_windows(double t_first, double t_last, const WindowOptions
 
 struct Stats {
   int n = 0;
-  double mean = NAN, two_sigma = NAN; // sigma: sample standard deviation (n - 1); 0 for a single window
+  // sigma: sample standard deviation (n - 1); std_error = sigma / sqrt(n). A single value has no spread: NaN.
+  double mean = NAN, two_sigma = NAN, std_error = NAN;
 };
 Stats mean_two_sigma(const std::vector<double> &v);
 
@@ -148,7 +169,11 @@ struct RunResult {
   std::string window_note;
   Walls walls; // the origin of the positions (particles_lo/hi, or domain_lo/hi for older files)
   std::vector<WindowFit> fits;   // window-major, then direction
-  std::array<Stats, 3> t95, A, gamma, omega; // over the windows, per direction (n = 0: not analysed)
+  // Over the measured windows, per direction (n = 0: none measured, or the direction not analysed).
+  std::array<Stats, 3> t95, A, gamma, omega;
+  std::array<int, 3> n_windows{0, 0, 0};                 // windows fitted per direction (0: not analysed)
+  std::array<std::array<int, 4>, 3> status_count{};      // [direction][FitStatus]
+  std::array<std::string, 3> fit_summary;                // "measured k of n" (+ why the others are not)
   // Porosity PDF of the time-averaged porosity over the analysed period
   bool has_pdf = false;
   std::string pdf_note;
