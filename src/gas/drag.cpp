@@ -11,7 +11,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 bool valid_state(double eps, double slip, double d, double rho, double mu) {
   return eps > 0.0 && eps <= 1.0 && slip >= 0.0 && d > 0.0 && rho > 0.0 && mu > 0.0 && std::isfinite(slip);
 }
-// Gidaspow's switch: Ergun in the dense range, Wen-Yu in the dilute one (Gidaspow 1994, as in MFiX).
+// Gidaspow's switch: Ergun for eps <= 0.8, Wen-Yu above (Gidaspow 1994; MFiX drag_gs.f: IF(EP_g .LE. 0.8)).
 constexpr double kGidaspowSwitch = 0.8;
 } // namespace
 
@@ -88,7 +88,7 @@ double beetstra_F(double phi, double re) {
 //    J. Fluid Mech. 528, eq. 5) and Beetstra et al. (2007) use it and how MFiX evaluates its BVK law
 //    (F_Stokes = 18 mu eps / d^2 per unit solids volume, "differs from Koch-Hill by a factor eps_g").
 //    With the eps^2 form the dense limit would be off by the factor eps against Carman-Kozeny.
-//  * Gidaspow (1994): Ergun  beta = 150 phi^2 mu / (eps d^2) + 1.75 phi rho |u-v| / d      (eps < 0.8)
+//  * Gidaspow (1994): Ergun  beta = 150 phi^2 mu / (eps d^2) + 1.75 phi rho |u-v| / d      (eps <= 0.8)
 //                     Wen-Yu beta = 0.75 Cd eps phi rho |u-v| eps^-2.65 / d = 0.75 CdRe mu phi eps^-2.65 / d^2
 double beta(Law law, double eps, double slip, double d, double rho, double mu) {
   if (!valid_state(eps, slip, d, rho, mu)) return kNaN;
@@ -98,7 +98,7 @@ double beta(Law law, double eps, double slip, double d, double rho, double mu) {
   case Law::KochHill:
     return 18.0 * mu * eps * eps * phi * (detail::koch_hill_F0(phi) + 0.5 * detail::koch_hill_F3(phi) * re) / (d * d);
   case Law::Gidaspow:
-    if (eps < kGidaspowSwitch) return 150.0 * phi * phi * mu / (eps * d * d) + 1.75 * phi * rho * slip / d;
+    if (eps <= kGidaspowSwitch) return 150.0 * phi * phi * mu / (eps * d * d) + 1.75 * phi * rho * slip / d;
     return 0.75 * detail::wen_yu_CdRe(re) * mu * phi * std::pow(eps, -2.65) / (d * d);
   case Law::Beetstra:
     return 18.0 * mu * eps * phi * detail::beetstra_F(phi, re) / (d * d);
@@ -121,7 +121,7 @@ SlipDrag prepare(Law law, double eps, double d, double rho, double mu) {
     break;
   }
   case Law::Gidaspow:
-    if (eps < kGidaspowSwitch) {
+    if (eps <= kGidaspowSwitch) {
       s.branch = 0;
       s.c0 = 150.0 * phi * phi * mu / (eps * d * d);
       s.c1 = 1.75 * phi * rho / d;

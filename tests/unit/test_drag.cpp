@@ -23,10 +23,12 @@
 //     else: F0 = 10*phi/eps**3
 //     F3 = mpf('0.0673') + mpf('0.212')*phi + mpf('0.0232')/eps**5
 //     return 18*mu*eps**2*phi*(F0 + F3*re/2)/d**2
-// # Gidaspow (1994): Ergun eps<0.8, Wen & Yu eps>=0.8
+// # Gidaspow (1994): Ergun eps <= 0.8, Wen & Yu eps > 0.8 (as MFiX: IF(EP_g .LE. 0.8)). The switch is decided
+// # on the double input: the double 0.8 stands for eps = 0.8, though mpf(0.8) = 0.80000000000000004 > mpf('0.8')
+// # (an mpf comparison put the old table's eps = 0.8 rows on the Wen-Yu side, the same edge as the old code).
 // def gid(eps, s):
 //     phi = 1 - eps; re = Re(eps, s)
-//     if eps < mpf('0.8'):
+//     if float(eps) <= 0.8:
 //         return 150*phi**2*mu/(eps*d**2) + mpf('1.75')*phi*rho*s/d
 //     if re == 0: return mpf('0.75')*24*mu*phi*power(eps, mpf('-2.65'))/d**2
 //     Cd = 24/re*(1 + mpf('0.15')*power(re, mpf('0.687'))) if re < 1000 else mpf('0.44')
@@ -46,7 +48,7 @@
 // for eps in [0.4, 0.5, 0.600000001, 0.6, 0.9, 0.99, 1.0]:
 //     for re in [0, 1, 20, 300]:
 //         cases.append(('KochHill', eps, re))
-// for eps in [0.4, 0.7, 0.799999999, 0.8, 0.95]:
+// for eps in [0.4, 0.7, 0.799999999, 0.8, 0.800000001, 0.95]:
 //     for re in [0, 1, 20, 300]:
 //         cases.append(('Gidaspow', eps, re))
 // for re in [999.999, 1000.001, 5000]:
@@ -59,6 +61,12 @@
 //     s = slip_for(eps, re)
 //     b = f[law](mpf(eps), mpf(s))
 //     print('    {Law::%s, %r, %r, %s},' % (law, eps, s, mp.nstr(b, 17, min_fixed=-30, max_fixed=30)))
+//
+// The eps = 0.8 rows by hand from Ergun (phi = 0.2): 150 phi^2 mu / (eps d^2) = 150 * 0.04 * 1.8e-5 / (0.8 * 2.5e-7)
+// = 540, plus 1.75 phi rho s / d = 840 s: 540, 571.5, 1170, 9990 at s = 0, 0.0375, 0.75, 11.25 m/s; the table's
+// values differ from these in the 15th digit only because 1 - 0.8 in double is 0.19999999999999996. Checked with
+//   python3 -c "print([150*(1-.8)**2*1.8e-5/(.8*5e-4**2)+1.75*(1-.8)*1.2*s/5e-4 for s in (0,.0375,.75,11.25)])"
+// -> [539.9999999999998, 571.4999999999998, 1169.9999999999995, 9989.999999999998].
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -119,10 +127,14 @@ const std::vector<Row> kTable = {
     {Law::Gidaspow, 0.799999999, 0.037500000046875, 571.50000627187525},
     {Law::Gidaspow, 0.799999999, 0.7500000009375001, 1170.0000100125004},
     {Law::Gidaspow, 0.799999999, 11.2500000140625, 9990.000065137502},
-    {Law::Gidaspow, 0.8, 0.0, 468.21630319697658},
-    {Law::Gidaspow, 0.8, 0.0375, 538.44874867652307},
-    {Law::Gidaspow, 0.8, 0.75, 1018.1944049869089},
-    {Law::Gidaspow, 0.8, 11.25, 4002.6520644294976},
+    {Law::Gidaspow, 0.8, 0.0, 539.99999999999972}, // Ergun at the switch itself (eps <= 0.8)
+    {Law::Gidaspow, 0.8, 0.0375, 571.49999999999971},
+    {Law::Gidaspow, 0.8, 0.75, 1169.9999999999995},
+    {Law::Gidaspow, 0.8, 11.25, 9989.9999999999971},
+    {Law::Gidaspow, 0.800000001, 0.0, 468.21629930492868}, // Wen-Yu just above
+    {Law::Gidaspow, 0.800000001, 0.037499999953125, 538.44874420066798},
+    {Law::Gidaspow, 0.800000001, 0.7499999990625, 1018.1943965231682},
+    {Law::Gidaspow, 0.800000001, 11.2499999859375, 4002.6520311574532},
     {Law::Gidaspow, 0.95, 0.0, 74.23478445255276},
     {Law::Gidaspow, 0.95, 0.031578947368421054, 85.370002120435673},
     {Law::Gidaspow, 0.95, 0.6315789473684211, 161.43274309096393},
@@ -189,8 +201,9 @@ TEST(Drag, BranchPointsAndContinuity) {
   EXPECT_NEAR(at / below, 1.0104215157603608, 1e-10);
   // ... while each branch on its own is continuous: eps = 0.6 and 0.6 - 1e-9 agree to O(1e-8).
   EXPECT_LE(rel(B(Law::KochHill, 0.6 - 1e-9, 1.0), B(Law::KochHill, 0.6, 1.0)), 1e-7);
-  // Gidaspow at eps = 0.8: Ergun 540.0 below, Wen-Yu 468.2 at the switch (Stokes limit) -- a 13 % jump.
-  EXPECT_NEAR(B(Law::Gidaspow, 0.8 - 1e-12, 0.0) / B(Law::Gidaspow, 0.8, 0.0), 540.0 / 468.21630319697658, 1e-9);
+  // Gidaspow at eps = 0.8: Ergun 540.0 at and below the switch, Wen-Yu 468.2 above it (Stokes limit) -- a 13 % jump.
+  EXPECT_NEAR(B(Law::Gidaspow, 0.8, 0.0) / B(Law::Gidaspow, 0.8 + 1e-12, 0.0), 540.0 / 468.21630319697658, 1e-9);
+  EXPECT_LE(rel(B(Law::Gidaspow, 0.8, 0.0), B(Law::Gidaspow, 0.8 - 1e-12, 0.0)), 1e-10); // Ergun on both sides
   // Wen-Yu at Re = 1000: Schiller-Naumann gives Cd = 0.43836, Newton 0.44: a 0.37 % jump.
   double s_lo = 1000.0 * kMu / (0.9 * kRho * kD) * (1.0 - 1e-12), s_hi = s_lo * (1.0 + 2e-12);
   EXPECT_NEAR(B(Law::Gidaspow, 0.9, s_hi) / B(Law::Gidaspow, 0.9, s_lo), 0.44 / (0.024 * (1.0 + 0.15 * std::pow(1000.0, 0.687))),

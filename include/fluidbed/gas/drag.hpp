@@ -37,7 +37,7 @@ inline double reynolds(double eps, double slip_speed, double d, double rho_g, do
 // multiply-add; Wen-Yu and Beetstra keep their pow() calls but nothing else.
 struct SlipDrag {
   Law law = Law::KochHill;
-  int branch = 0;        // Gidaspow: 0 Ergun (eps < 0.8), 1 Wen-Yu (eps >= 0.8)
+  int branch = 0;        // Gidaspow: 0 Ergun (eps <= 0.8), 1 Wen-Yu (eps > 0.8)
   double c0 = 0, c1 = 0; // affine laws: beta = c0 + c1 |u - v|
   double re_per_slip = 0; // Re / |u - v| = eps rho d / mu
   double k = 0;          // law-specific prefactor (Wen-Yu: 0.75 mu phi eps^-2.65 / d^2; Beetstra: 18 mu eps phi / d^2)
