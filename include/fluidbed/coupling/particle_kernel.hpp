@@ -2,7 +2,8 @@
 // The smooth kernel that couples particles and grid: trilinear volume weighting ("cloud in cell") of a point
 // onto the 8 surrounding nodes of a grid, cell centres for porosity and pressure, face points for each velocity
 // component. The same weights spread a particle's volume and drag onto the grid and interpolate the gas fields
-// back to it, so what the gas gives equals what the particles take (to round-off). Near a wall the weight that
+// back to it, so what the gas gives equals what the particles take (to round-off when B is built; over a flow step
+// to first order in it, docs/coupling.md). Near a wall the weight that
 // would fall on a node outside the box goes to the nearest inside node: the particle's volume stays in the box.
 //
 // Why trilinear, and not the cell the centre is in: with cells 2.5 diameters wide a centroid method makes the
