@@ -302,7 +302,7 @@ PetscErrorCode fit_mixing_curve(const std::vector<double> &t, const std::vector<
         " rad/s"),
         range = true;
   if (window_length > 0 && fit->t95 > window_length)
-    add("t95 = " + fmt(fit->t95) + " s lies beyond the window (" + fmt(window_length) + " s): extrapolated"),
+    add("t95 = " + fmt(fit->t95) + " s lies beyond the window (" + fmt(window_length) + " s)"),
         beyond = true;
   fit->status = !fit->converged ? FitStatus::NotConverged
                 : range         ? FitStatus::OutOfRange

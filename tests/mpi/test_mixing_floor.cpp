@@ -11,8 +11,13 @@
 //   - The porosity PDF leaves the plenum (porosity 1) out and says how many cells it used.
 #include "test_mixing_support.hpp"
 
+#include <hdf5.h>
+
 using namespace fb::io::mixing;
+using fb::testing::all_ranks;
 using fb::testing::comm_rank;
+using fb::testing::expect_petsc_error;
+using fb::testing::last_error_message;
 using fb::testing::mixing::CurveSeries;
 using fb::testing::mixing::TempDir;
 
@@ -88,4 +93,29 @@ TEST(MixingFloor, OlderSnapshotsFallBackToTheBoxAndSaySo) {
   ASSERT_TRUE(r.has_pdf);
   EXPECT_EQ(r.pdf_plenum_planes, 0);
   EXPECT_NEAR(r.pdf[49] * 0.02, 1.0 / 20.0, 1e-12);
+}
+
+// A snapshot with only one of the pair (a damaged or hand-made file) is refused by the reader, naming both.
+TEST(MixingFloor, HalfAPairOfWallsIsAnError) {
+  TempDir tmp;
+  CurveSeries s = series(true);
+  s.K = 1, s.T = 0.2, s.dt = 0.04; // 6 snapshots
+  const std::string run = tmp.path + "/half";
+  ASSERT_EQ(s.write(run), 0);
+  const std::string file = run + "/" + fb::io::SnapshotSeries::file_name(2);
+  MPI_Barrier(PETSC_COMM_WORLD);
+  if (comm_rank() == 0) {
+    hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(f, 0);
+    EXPECT_GE(H5Adelete(f, "particles_hi"), 0);
+    H5Fclose(f);
+  }
+  MPI_Barrier(PETSC_COMM_WORLD);
+  RunResult r;
+  PetscErrorCode ierr =
+      expect_petsc_error([&] { return analyse_run(PETSC_COMM_WORLD, run, s.options(tmp.path + "/out"), &r); });
+  EXPECT_TRUE(all_ranks(ierr != 0));
+  EXPECT_NE(last_error_message().find("has attribute particles_lo but not particles_hi"), std::string::npos)
+      << last_error_message();
+  EXPECT_NE(last_error_message().find("snap_000002.h5"), std::string::npos) << last_error_message();
 }
