@@ -123,6 +123,9 @@ def plot_t95(out, labels):
         ax.set_xlabel("operating pressure [bar]")
         if max(xpos.values()) / max(min(xpos.values()), 1e-12) > 5:
             ax.set_xscale("log")
+        elif len(set(xpos.values())) == 1:  # one run: some room around its pressure
+            p0 = next(iter(xpos.values()))
+            ax.set_xlim(0.8 * p0, 1.2 * p0)
     else:
         ax.set_xticks(range(len(labels)))
         ax.set_xticklabels(labels, rotation=30, ha="right", fontsize=8)
