@@ -67,6 +67,7 @@ def plot_mixing_numbers(out, label):
             by_window.setdefault(r["window"], []).append(r)
         cmap = plt.get_cmap("viridis")
         n = max(len(by_window), 1)
+        data = [float(r["M"]) for r in rows]
         for i, (w, rs) in enumerate(sorted(by_window.items(), key=lambda kv: int(kv[0]))):
             t = [float(r["t"]) for r in rs]
             m = [float(r["M"]) for r in rs]
@@ -79,9 +80,14 @@ def plot_mixing_numbers(out, label):
                 lab = "window %s: t95 = %.3g s" % (info.get("t_start", w), t95)
             else:  # no t95 worth printing: say why instead
                 lab = "window %s: %s" % (info.get("t_start", w), status.replace("_", " "))
+            if status == "measured":
+                data += mf
             ax.plot(t, m, ".", ms=2.5, color=c, alpha=0.7)
             ax.plot(t, mf, "-" if status == "measured" else ":", lw=1.2, color=c, label=lab)
         ax.axhline(1.0, color="k", lw=0.6, ls=":")
+        if data:  # the axis follows the data and the measured fits: a fit that failed may run far off
+            lo, hi = min(min(data), 0.0), max(max(data), 1.0)
+            ax.set_ylim(lo - 0.1 * (hi - lo), hi + 0.1 * (hi - lo))
         ax.set_ylabel("M (%s)" % DIRECTION_NAMES[d])
         ax.legend(fontsize=6, ncol=2, loc="lower right")
     axes[-1, 0].set_xlabel("t from window start [s]")
