@@ -60,8 +60,10 @@ int64_t snapshot_index(const std::string &name) {
 struct Meta {
   int64_t file = 0, index = 0, step = 0, n_particles = 0;
   double time = 0, lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+  double plo[3] = {0, 0, 0}, phi[3] = {0, 0, 0}; // particles_lo/hi (= lo/hi when the file has none)
   int64_t cells[3] = {0, 0, 0};
   uint8_t gas[3] = {0, 0, 0};
+  uint8_t particle_box = 0;
 };
 
 std::string g_captured;
@@ -81,7 +83,9 @@ PetscErrorCode inspect(const std::string &path, Meta *m, std::string *err) {
     const SnapshotInfo &s = r.info();
     m->time = s.time, m->step = s.step, m->n_particles = s.n_particles;
     for (int d = 0; d < 3; ++d) m->lo[d] = s.domain_lo[d], m->hi[d] = s.domain_hi[d], m->cells[d] = s.grid_cells[d];
+    for (int d = 0; d < 3; ++d) m->plo[d] = s.particles_lo[d], m->phi[d] = s.particles_hi[d];
     m->gas[0] = s.has_porosity, m->gas[1] = s.has_pressure, m->gas[2] = s.has_velocity;
+    m->particle_box = s.has_particle_box;
     ierr = r.close();
   }
   PetscPopErrorHandler();
@@ -164,7 +168,9 @@ PetscErrorCode list_run(MPI_Comm comm, const std::string &dir, std::vector<Snaps
     info.time = m.time, info.step = m.step, info.n_particles = m.n_particles;
     for (int d = 0; d < 3; ++d)
       info.domain_lo[d] = m.lo[d], info.domain_hi[d] = m.hi[d], info.grid_cells[d] = (int)m.cells[d];
+    for (int d = 0; d < 3; ++d) info.particles_lo[d] = m.plo[d], info.particles_hi[d] = m.phi[d];
     info.has_porosity = m.gas[0], info.has_pressure = m.gas[1], info.has_velocity = m.gas[2];
+    info.has_particle_box = m.particle_box;
     list.emplace_back(m.index, std::move(info));
   }
 
@@ -194,6 +200,18 @@ PetscErrorCode list_run(MPI_Comm comm, const std::string &dir, std::vector<Snaps
                "the gas grid changes between '%s' (%d x %d x %d) and '%s' (%d x %d x %d)", pa, a.grid_cells[0],
                a.grid_cells[1], a.grid_cells[2], pb, b.grid_cells[0], b.grid_cells[1], b.grid_cells[2]);
   }
+  // The particles' walls: every snapshot that records them records the same ones.
+  const SnapshotInfo *with_box = nullptr;
+  for (const auto &e : list)
+    if (e.second.has_particle_box) {
+      const SnapshotInfo &b = e.second;
+      if (!with_box) with_box = &b;
+      PetscCheck(b.particles_lo == with_box->particles_lo && b.particles_hi == with_box->particles_hi, comm,
+                 PETSC_ERR_FILE_UNEXPECTED,
+                 "the particles' walls (particles_lo/particles_hi) of '%s' differ from those of '%s': the mixing "
+                 "analysis measures every snapshot from the same floor and walls; are files of two runs mixed?",
+                 b.path.c_str(), with_box->path.c_str());
+    }
   snapshots->clear();
   for (auto &e : list) snapshots->push_back(std::move(e.second));
   // The case parameters (operating pressure, ...) of the first snapshot.
@@ -202,6 +220,43 @@ PetscErrorCode list_run(MPI_Comm comm, const std::string &dir, std::vector<Snaps
   snapshots->front().parameters = r.info().parameters;
   PetscCall(r.close());
   PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+Walls particle_walls(const std::vector<SnapshotInfo> &snapshots) {
+  Walls w;
+  if (snapshots.empty()) return w;
+  const SnapshotInfo *with_box = nullptr;
+  for (const auto &s : snapshots) {
+    if (s.has_particle_box && !with_box) with_box = &s;
+    if (!s.has_particle_box) ++w.snapshots_without;
+  }
+  const SnapshotInfo &src = with_box ? *with_box : snapshots.front();
+  w.recorded = with_box != nullptr;
+  w.lo = w.recorded ? src.particles_lo : src.domain_lo;
+  w.hi = w.recorded ? src.particles_hi : src.domain_hi;
+  if (w.recorded) {
+    w.note = "positions from the particles' walls (particles_lo/hi): floor z = " + fmt(w.lo[2]) + " m (" +
+             fmt(w.lo[2] - src.domain_lo[2]) + " m above the box bottom), x " + fmt(w.lo[0]) + " .. " +
+             fmt(w.hi[0]) + " m, y " + fmt(w.lo[1]) + " .. " + fmt(w.hi[1]) + " m";
+    if (w.snapshots_without)
+      w.note += "; " + std::to_string(w.snapshots_without) + " of " + std::to_string(snapshots.size()) +
+                " snapshots lack particles_lo/hi and are measured from the walls the others record";
+  } else {
+    w.note = "the snapshots carry no particles_lo/hi (written before they existed): positions measured from the box "
+             "(domain_lo/hi); in a coupled run the particles' floor lies above the box bottom, which biases M_z "
+             "towards 1 and shortens t95_z";
+  }
+  return w;
+}
+
+int plenum_planes(const SnapshotInfo &s, double floor_z) {
+  const int nz = s.grid_cells[2];
+  if (nz <= 0) return 0;
+  const double dz = (s.domain_hi[2] - s.domain_lo[2]) / nz;
+  int k = 0;
+  while (k < nz && s.domain_lo[2] + (k + 0.5) * dz < floor_z) ++k;
+  return k;
 }
 
 // ---------------------------------------------------------------------------------------------------------------
@@ -280,6 +335,8 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
              "run '%s' has %zu snapshots: the mixing analysis needs at least %d", dir.c_str(), snaps.size(),
              kMinSamples);
   PetscCall(choose_windows(out->t_first, out->t_last, opt.windows, &out->windows, &out->window_note));
+  out->walls = particle_walls(snaps);
+  const Walls &walls = out->walls;
 
   // Which snapshots each window samples: from the first at or after its nominal start, for `length` seconds.
   const double tol = 1e-9 * std::max(1.0, std::fabs(out->t_last));
@@ -314,15 +371,22 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
   // The porosity PDF averages over the analysed period: first window start .. last window end.
   const int pdf_first = ws.front().first, pdf_last = ws.back().last;
   const int nx = s0.grid_cells[0], ny = s0.grid_cells[1], nz = s0.grid_cells[2];
-  auto [z0, z1] = z_slab(std::max(nz, 0), rank, size);
+  // The plenum (cells whose centre lies below the particles' floor, porosity 1 by construction) is no part of the
+  // bed: gas-field statistics leave it out. Each rank reads a slab of the planes above it.
+  const int kp = plenum_planes(s0, walls.lo[2]);
+  out->pdf_plenum_planes = kp;
+  auto [z0, z1] = z_slab(std::max(nz - kp, 0), rank, size);
+  z0 += kp, z1 += kp;
   std::vector<double> eps_sum, eps_buf;
   std::vector<int64_t> inst_count; // instantaneous PDF: this rank's counts per bin
   int64_t inst_clipped = 0;
   bool pdf_grid_known = false;
 
   if (opt.verbose)
-    PetscCall(PetscPrintf(comm, "fluidbed-mixing: run '%s': %d snapshots, t = %.6g .. %.6g s, %lld particles\n  windows: %s\n",
-                          dir.c_str(), S, out->t_first, out->t_last, (long long)out->n_particles,
+    PetscCall(PetscPrintf(comm,
+                          "fluidbed-mixing: run '%s': %d snapshots, t = %.6g .. %.6g s, %lld particles\n  origin: %s\n"
+                          "  windows: %s\n",
+                          dir.c_str(), S, out->t_first, out->t_last, (long long)out->n_particles, walls.note.c_str(),
                           out->window_note.c_str()));
 
   const int64_t N = out->n_particles;
@@ -365,7 +429,7 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
       local.assign(nd * (1 + cover.size()), 0);
       for (size_t di = 0; di < nd; ++di) {
         const int d = dirs[di];
-        const double lo = info.domain_lo[d], invL = 1.0 / (info.domain_hi[d] - info.domain_lo[d]);
+        const double lo = walls.lo[d], invL = 1.0 / (walls.hi[d] - walls.lo[d]);
         int64_t sa = 0;
         for (int64_t i = 0; i < n; ++i) sa += (q[i] = fp((xyz[3 * i + d] - lo) * invL));
         local[di] = sa;
@@ -414,7 +478,7 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
 
   // Fits on rank 0 (TAO on PETSC_COMM_SELF), results broadcast so every rank returns the same report.
   for (auto &f : out->fits) {
-    double v[7] = {0, 0, 0, 0, 0, 0, 0};
+    double v[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
     std::string note;
     PetscErrorCode ierr = rank == 0 ? fit_mixing_curve(f.t, f.M, f.length, &f.fit) : PETSC_SUCCESS;
     PetscCall(h5::collective_check(comm, ierr == PETSC_SUCCESS, "run '" + dir + "': the fit of window " +
@@ -422,24 +486,42 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
                                    PETSC_ERR_LIB));
     if (rank == 0) {
       v[0] = f.fit.A, v[1] = f.fit.gamma, v[2] = f.fit.omega, v[3] = f.fit.t95, v[4] = f.fit.rms;
-      v[5] = f.fit.iterations, v[6] = f.fit.reason;
+      v[5] = f.fit.iterations, v[6] = f.fit.reason, v[7] = (double)f.fit.status, v[8] = f.fit.starts;
       note = f.fit.note;
     }
-    PetscCallMPI(MPI_Bcast(v, 7, MPI_DOUBLE, 0, comm));
+    PetscCallMPI(MPI_Bcast(v, 9, MPI_DOUBLE, 0, comm));
     PetscCall(bcast_string(comm, &note));
     f.fit.A = v[0], f.fit.gamma = v[1], f.fit.omega = v[2], f.fit.t95 = v[3], f.fit.rms = v[4];
     f.fit.iterations = (int)v[5], f.fit.reason = (int)v[6], f.fit.converged = f.fit.reason > 0;
+    f.fit.status = (FitStatus)(int)v[7], f.fit.starts = (int)v[8];
     f.fit.note = note;
   }
+  // Statistics over the measured windows only: a window whose fit did not converge, left the sane range or
+  // extrapolates beyond the window says nothing reliable about t95 (docs/mixing.md "Fit status").
   for (size_t di = 0; di < dirs.size(); ++di) {
+    const int d = dirs[di];
     std::vector<double> t95, A, g, om;
+    auto &count = out->status_count[d];
+    count.fill(0);
     for (int w = 0; w < W; ++w) {
       const Fit &q = fit_at(w, (int)di).fit;
+      ++count[(int)q.status];
+      if (q.status != FitStatus::Measured) continue;
       t95.push_back(q.t95), A.push_back(q.A), g.push_back(q.gamma), om.push_back(q.omega);
     }
-    const int d = dirs[di];
+    out->n_windows[d] = W;
     out->t95[d] = mean_two_sigma(t95), out->A[d] = mean_two_sigma(A);
     out->gamma[d] = mean_two_sigma(g), out->omega[d] = mean_two_sigma(om);
+    std::string others;
+    for (FitStatus st : {FitStatus::Extrapolated, FitStatus::OutOfRange, FitStatus::NotConverged})
+      if (count[(int)st])
+        others += (others.empty() ? "" : ", ") + std::to_string(count[(int)st]) + " " +
+                  (st == FitStatus::Extrapolated   ? "extrapolated"
+                   : st == FitStatus::OutOfRange ? "out of range"
+                                                 : "not converged");
+    out->fit_summary[d] = (t95.empty() ? "none measured: measured 0 of " : "measured " + std::to_string(t95.size()) +
+                                                                              " of ") +
+                          std::to_string(W) + (others.empty() ? "" : " (" + others + ")");
   }
 
   // Porosity PDF over [0, 1], normalised to unit area: a histogram of every cell of every snapshot
@@ -456,7 +538,9 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
     PetscCallMPI(MPI_Allreduce(count.data(), total.data(), bins, MPI_INT64_T, MPI_SUM, comm));
     int64_t clipped_all = 0;
     PetscCallMPI(MPI_Allreduce(&clipped, &clipped_all, 1, MPI_INT64_T, MPI_SUM, comm));
-    const double cells = (double)nx * ny * nz * (opt.pdf_cell_mean ? 1 : out->pdf_snapshots), width = 1.0 / bins;
+    out->pdf_cells = (int64_t)nx * ny * (nz - kp);
+    out->pdf_samples = out->pdf_cells * (opt.pdf_cell_mean ? 1 : out->pdf_snapshots);
+    const double cells = (double)out->pdf_samples, width = 1.0 / bins;
     out->pdf_edges.resize(bins + 1);
     out->pdf.resize(bins);
     for (int b = 0; b <= bins; ++b) out->pdf_edges[b] = b * width;
@@ -464,7 +548,11 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
     out->has_pdf = true;
     out->pdf_note = std::string(opt.pdf_cell_mean ? "cell time averages" : "instantaneous cell porosities") +
                     " of " + std::to_string(out->pdf_snapshots) + " porosity fields over " + fmt(out->pdf_t0) +
-                    " .. " + fmt(out->pdf_t1) + " s, " + std::to_string(bins) + " bins";
+                    " .. " + fmt(out->pdf_t1) + " s, " + std::to_string(bins) + " bins, " +
+                    std::to_string(out->pdf_cells) + " cells per field (" +
+                    (kp ? std::to_string(kp) + " plenum plane(s) below the particles' floor left out"
+                        : std::string("no plenum below the particles' floor")) +
+                    "), " + std::to_string(out->pdf_samples) + " samples";
     if (clipped_all)
       out->pdf_note += "; " + std::to_string(clipped_all) + " samples with a porosity outside [0, 1] were put in "
                                                              "the end bins";
@@ -474,15 +562,25 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
 
   if (opt.verbose) {
     std::string p = out->gas_pressure.empty() ? "" : " (gas_pressure = " + out->gas_pressure + ")";
-    PetscCall(PetscPrintf(comm, "  t95 over %d windows, mean +- 2 sigma%s:\n", W, p.c_str()));
-    for (int d : dirs)
-      PetscCall(PetscPrintf(comm, "    %c: %.4g +- %.3g s   (A %.3g, gamma %.3g 1/s, omega %.3g rad/s)\n",
-                            kDirName[d], out->t95[d].mean, out->t95[d].two_sigma, out->A[d].mean,
-                            out->gamma[d].mean, out->omega[d].mean));
+    PetscCall(PetscPrintf(comm, "  t95 over the measured windows of %d, mean +- 2 sigma [standard error]%s:\n", W,
+                          p.c_str()));
+    for (int d : dirs) {
+      const Stats &q = out->t95[d];
+      if (q.n == 0)
+        PetscCall(PetscPrintf(comm, "    %c: no t95, %s\n", kDirName[d], out->fit_summary[d].c_str()));
+      else if (q.n == 1)
+        PetscCall(PetscPrintf(comm, "    %c: %.4g s (one window: no spread), %s   (A %.3g, gamma %.3g 1/s, omega %.3g rad/s)\n",
+                              kDirName[d], q.mean, out->fit_summary[d].c_str(), out->A[d].mean, out->gamma[d].mean,
+                              out->omega[d].mean));
+      else
+        PetscCall(PetscPrintf(comm, "    %c: %.4g +- %.3g s [%.2g s], %s   (A %.3g, gamma %.3g 1/s, omega %.3g rad/s)\n",
+                              kDirName[d], q.mean, q.two_sigma, q.std_error, out->fit_summary[d].c_str(),
+                              out->A[d].mean, out->gamma[d].mean, out->omega[d].mean));
+    }
     for (const auto &f : out->fits)
-      if (!f.fit.note.empty())
-        PetscCall(PetscPrintf(comm, "    note: window %.6g s, %c: %s\n", f.t_start, kDirName[f.direction],
-                              f.fit.note.c_str()));
+      if (f.fit.status != FitStatus::Measured || !f.fit.note.empty())
+        PetscCall(PetscPrintf(comm, "    window %.6g s, %c: %s%s%s\n", f.t_start, kDirName[f.direction],
+                              status_name(f.fit.status), f.fit.note.empty() ? "" : ": ", f.fit.note.c_str()));
     PetscCall(PetscPrintf(comm, "  porosity PDF: %s\n", out->pdf_note.c_str()));
   }
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -498,6 +596,7 @@ std::string csv(const std::string &s) {
   return q + "\"";
 }
 std::string num(double v) { return std::isfinite(v) ? fmt(v, "%.10g") : std::string("nan"); }
+std::string num_or_empty(double v) { return std::isfinite(v) ? fmt(v, "%.10g") : std::string(); }
 
 std::string write_text(const std::string &path, const std::string &text) {
   std::ofstream f(path);
@@ -509,7 +608,7 @@ std::string write_text(const std::string &path, const std::string &text) {
 }
 
 std::string run_csv_text(const RunResult &r, std::map<std::string, std::string> *files) {
-  std::string wcsv = "window,direction,t_start,t_end,n_samples,A,gamma,omega,t95,rms,converged,note\n";
+  std::string wcsv = "window,direction,t_start,t_end,n_samples,A,gamma,omega,t95,rms,converged,status,note\n";
   std::array<std::string, 3> mcsv;
   std::array<bool, 3> used{false, false, false};
   for (const auto &f : r.fits) {
@@ -518,7 +617,7 @@ std::string run_csv_text(const RunResult &r, std::map<std::string, std::string> 
     wcsv += std::to_string(f.window) + "," + kDirName[d] + "," + num(f.t_start) + "," + num(f.t_start + f.length) +
             "," + std::to_string(f.t.size()) + "," + num(f.fit.A) + "," + num(f.fit.gamma) + "," +
             num(f.fit.omega) + "," + num(f.fit.t95) + "," + num(f.fit.rms) + "," + (f.fit.converged ? "1" : "0") +
-            "," + csv(f.fit.note) + "\n";
+            "," + status_name(f.fit.status) + "," + csv(f.fit.note) + "\n";
     if (mcsv[d].empty()) mcsv[d] = "window,t_abs,t,M,M_fit\n";
     for (size_t j = 0; j < f.t.size(); ++j)
       mcsv[d] += std::to_string(f.window) + "," + num(f.t_abs[j]) + "," + num(f.t[j]) + "," + num(f.M[j]) + "," +
@@ -538,7 +637,14 @@ std::string run_csv_text(const RunResult &r, std::map<std::string, std::string> 
   info += "run," + csv(r.dir) + "\nlabel," + csv(r.label) + "\ngas_pressure," + csv(r.gas_pressure) + "\n";
   info += "n_particles," + std::to_string(r.n_particles) + "\nn_snapshots," + std::to_string(r.n_snapshots) + "\n";
   info += "t_first," + num(r.t_first) + "\nt_last," + num(r.t_last) + "\nwindows," + csv(r.window_note) + "\n";
+  info += "origin," + csv(r.walls.note) + "\n";
+  info += "walls_recorded," + std::string(r.walls.recorded ? "1" : "0") + "\n";
+  for (int d = 0; d < 3; ++d)
+    info += std::string("wall_lo_") + kDirName[d] + "," + num(r.walls.lo[d]) + "\nwall_hi_" + kDirName[d] + "," +
+            num(r.walls.hi[d]) + "\n";
   info += "porosity_pdf," + csv(r.pdf_note) + "\n";
+  info += "pdf_plenum_planes," + std::to_string(r.pdf_plenum_planes) + "\npdf_cells_per_field," +
+          std::to_string(r.pdf_cells) + "\npdf_samples," + std::to_string(r.pdf_samples) + "\n";
   (*files)["run_info.csv"] = info;
   return "";
 }
@@ -568,15 +674,17 @@ PetscErrorCode write_summary_csv(MPI_Comm comm, const std::vector<RunResult> &ru
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
   std::string err;
   if (rank == 0) {
-    std::string s = "label,run,gas_pressure,direction,n_windows,t95_mean,t95_2sigma,A_mean,gamma_mean,omega_mean,"
-                    "n_particles\n";
+    // Statistics over the measured windows; empty where there is none (t95) or only one (2 sigma, stderr).
+    std::string s = "label,run,gas_pressure,direction,n_windows,n_measured,t95_mean,t95_2sigma,t95_stderr,A_mean,"
+                    "gamma_mean,omega_mean,n_particles,fit_status\n";
     for (const auto &r : runs)
       for (int d = 0; d < 3; ++d) {
-        if (r.t95[d].n == 0) continue;
+        if (r.n_windows[d] == 0) continue;
         s += csv(r.label) + "," + csv(r.dir) + "," + csv(r.gas_pressure) + "," + kDirName[d] + "," +
-             std::to_string(r.t95[d].n) + "," + num(r.t95[d].mean) + "," + num(r.t95[d].two_sigma) + "," +
-             num(r.A[d].mean) + "," + num(r.gamma[d].mean) + "," + num(r.omega[d].mean) + "," +
-             std::to_string(r.n_particles) + "\n";
+             std::to_string(r.n_windows[d]) + "," + std::to_string(r.t95[d].n) + "," + num_or_empty(r.t95[d].mean) +
+             "," + num_or_empty(r.t95[d].two_sigma) + "," + num_or_empty(r.t95[d].std_error) + "," +
+             num_or_empty(r.A[d].mean) + "," + num_or_empty(r.gamma[d].mean) + "," + num_or_empty(r.omega[d].mean) +
+             "," + std::to_string(r.n_particles) + "," + csv(r.fit_summary[d]) + "\n";
       }
     err = detail::make_dirs(out_dir);
     if (err.empty()) err = write_text(out_dir + "/t95_summary.csv", s);

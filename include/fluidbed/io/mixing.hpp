@@ -2,7 +2,8 @@
 // Solids mixing analysis of a run's snapshots, after Godlieb, Deen & Kuipers (Fluidization XII, 2007), eqs. 4-7
 // (docs/mixing.md). For each analysis window and direction i:
 //   - at the window start the first floor(N/2) particles in (x_i, id) order are coloured white (tie rule),
-//   - xbar_white,i(t) = mean(x_i of white) / mean(x_i of all), positions measured from the lower wall (0 .. L_i),
+//   - xbar_white,i(t) = mean(x_i of white) / mean(x_i of all), positions measured from the particles' own lower
+//     wall (0 .. L_i; the floor above the plenum, from the snapshot's particles_lo/hi),
 //   - M_i(t) = 2 (xbar_white,i - 0.5), t from the window start,
 //   - M = 1 - A exp(-gamma t) cos(omega t) fitted by least squares (PETSc TAO), t95 = -ln(0.05 / A) / gamma,
 // and mean +- 2 sigma of t95 over the windows. Plus the PDF of the time-averaged porosity (paper Fig. 2).
@@ -60,19 +61,39 @@ struct FitParams {
 // A starting point from the data: A from 1 - M(0), omega from the zero crossings of 1 - M, gamma from the
 // decay of the half-cycle peaks of |1 - M| (or from where it first falls below A/e).
 FitParams initial_guess(const std::vector<double> &t, const std::vector<double> &M);
+// The starts of the fit: initial_guess(), the same with omega = pi / (2 t1) from the first crossing of M = 1
+// (cos(omega t1) = 0 there), and each with omega and gamma doubled and halved.
+std::vector<FitParams> initial_guesses(const std::vector<double> &t, const std::vector<double> &M);
+
+// What a window's fit is worth (docs/mixing.md "Fit status"). Only measured windows enter the statistics.
+enum class FitStatus {
+  Measured = 0,     // converged, A and gamma in range, t95 inside the window
+  NotConverged = 1, // TAO did not report convergence from the best start
+  OutOfRange = 2,   // A outside [kAMin, kAMax] or gamma outside [kGammaMinWindows / window, 1 / snapshot interval]
+  Extrapolated = 3, // t95 lies beyond the window: the data do not reach 95 % mixing
+};
+const char *status_name(FitStatus s); // "measured", "not_converged", "out_of_range", "extrapolated"
+// Sane ranges. A = 1 - M_fit(0), and M(0) = 0 by construction of the colouring (white is the lower half at the
+// window start, x_white = 0.5 for a bed of even density): A far from 1 means the model does not describe the
+// start of the window. gamma below 0.1 / window: the envelope falls by less than 10 % over the window, the decay
+// is not seen (t95 would be > 23 windows); above 1 / (snapshot interval): it decays between two snapshots.
+inline constexpr double kAMin = 0.5, kAMax = 1.5, kGammaMinWindows = 0.1;
 
 struct Fit {
   double A = 0, gamma = 0, omega = 0, t95 = 0;
   double rms = 0;        // root-mean-square residual of the fit
   int iterations = 0;    // TAO iterations of the best start
   int reason = 0;        // TaoConvergedReason of the best start (> 0: converged)
+  int starts = 0;        // starts tried (initial_guesses)
   bool converged = false;
-  std::string note;      // "", or why t95 needs care (A <= 0.05, beyond the window, not converged)
+  FitStatus status = FitStatus::NotConverged;
+  std::string note;      // "", or why the window is not measured / what needs care, "; "-separated
 };
 // Least-squares fit of M = 1 - A e^{-gamma t} cos(omega t) with PETSc TAO on PETSC_COMM_SELF (default TAOBRGN,
 // Gauss-Newton with bounds A >= 0, gamma > 0, omega >= 0; options prefix -mixing_fit_, e.g.
-// -mixing_fit_tao_type blmvm). A few starts around initial_guess(); the best is kept. window_length (> 0) only
-// serves the note when t95 lies beyond the window.
+// -mixing_fit_tao_type blmvm) from every start of initial_guesses(); the smallest sum of squares is kept (a
+// solution above the Nyquist frequency pi / dt only when no other is found). window_length (> 0): the window,
+// for the status (t95 beyond it: extrapolated; gamma range); <= 0 skips those checks.
 PetscErrorCode fit_mixing_curve(const std::vector<double> &t, const std::vector<double> &M, double window_length,
                                 Fit *fit);
 // t95 = -ln(0.05 / A) / gamma; 0 with a note when A <= 0.05 (already 95 % mixed at the window start).
@@ -95,9 +116,25 @@ PetscErrorCode choose_windows(double t_first, double t_last, const WindowOptions
 
 struct Stats {
   int n = 0;
-  double mean = NAN, two_sigma = NAN; // sigma: sample standard deviation (n - 1); 0 for a single window
+  // sigma: sample standard deviation (n - 1); std_error = sigma / sqrt(n). A single value has no spread: NaN.
+  double mean = NAN, two_sigma = NAN, std_error = NAN;
 };
 Stats mean_two_sigma(const std::vector<double> &v);
+
+// ---- the particles' frame ----------------------------------------------------------------------------------
+// Where positions are measured from: the particles' own walls (the snapshots' particles_lo/hi: in a coupled run
+// the floor lies one gas cell above the box bottom) when the snapshots record them, else the box (domain_lo/hi)
+// of files written before those attributes existed. The tool does not re-derive solver rules.
+struct Walls {
+  std::array<double, 3> lo{0, 0, 0}, hi{0, 0, 0};
+  bool recorded = false;     // from particles_lo/hi
+  int snapshots_without = 0; // snapshots lacking particles_lo/hi (when recorded, the others' walls serve them)
+  std::string note;          // one line saying which origin is used
+};
+Walls particle_walls(const std::vector<SnapshotInfo> &snapshots);
+// The z-planes of s's gas grid whose cell centre lies below floor_z: the plenum of a coupled run, where no
+// particle is (porosity 1). Gas-field statistics (porosity PDF, ...) use the planes from this one up.
+int plenum_planes(const SnapshotInfo &s, double floor_z);
 
 // ---- the analysis ------------------------------------------------------------------------------------------
 struct Options {
@@ -130,13 +167,21 @@ struct RunResult {
   double t_first = 0, t_last = 0;
   std::vector<Window> windows;
   std::string window_note;
+  Walls walls; // the origin of the positions (particles_lo/hi, or domain_lo/hi for older files)
   std::vector<WindowFit> fits;   // window-major, then direction
-  std::array<Stats, 3> t95, A, gamma, omega; // over the windows, per direction (n = 0: not analysed)
+  // Over the measured windows, per direction (n = 0: none measured, or the direction not analysed).
+  std::array<Stats, 3> t95, A, gamma, omega;
+  std::array<int, 3> n_windows{0, 0, 0};                 // windows fitted per direction (0: not analysed)
+  std::array<std::array<int, 4>, 3> status_count{};      // [direction][FitStatus]
+  std::array<std::string, 3> fit_summary;                // "measured k of n" (+ why the others are not)
   // Porosity PDF of the time-averaged porosity over the analysed period
   bool has_pdf = false;
   std::string pdf_note;
   int pdf_snapshots = 0;
   double pdf_t0 = 0, pdf_t1 = 0;
+  int pdf_plenum_planes = 0;     // z-planes below the particles' floor, left out of the PDF
+  int64_t pdf_cells = 0;         // cells per field the PDF used (nx ny (nz - plenum planes))
+  int64_t pdf_samples = 0;       // samples in the histogram (cells x fields, or cells for cell_mean)
   std::vector<double> pdf_edges, pdf;
 };
 
