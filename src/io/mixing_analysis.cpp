@@ -2,6 +2,8 @@
 // analysis windows (each rank its id range), the porosity PDF, CSV output and the plotting script.
 #include "fluidbed/io/mixing.hpp"
 
+#include "fluidbed/io/bed_analysis.hpp" // bubbles, pressure fluctuations, pictures (docs/bubbles.md)
+
 #include "fluidbed/io/h5.hpp"
 #include "fluidbed/io/redistribute.hpp"
 #include "internal.hpp"
@@ -636,16 +638,20 @@ PetscErrorCode run_tool(MPI_Comm comm, const Options &opt, std::vector<RunResult
              "no run given: fluidbed-mixing -run DIR [-run DIR2 ...] (or the directories before any option)");
   results->clear();
   std::map<std::string, int> seen;
+  std::vector<ExtraResult> extras; // bed_analysis.hpp
   for (const auto &dir : opt.runs) {
     RunResult r;
     PetscCall(analyse_run(comm, dir, opt, &r));
     if (seen[r.label]++) r.label += "_" + std::to_string(seen[r.label]); // two runs named alike
     PetscCall(write_run_csv(comm, r, opt.out_dir));
+    extras.emplace_back();
+    PetscCall(analyse_extras(comm, opt, r, &extras.back()));
     results->push_back(std::move(r));
   }
   PetscCall(write_summary_csv(comm, *results, opt.out_dir));
   if (opt.verbose) PetscCall(PetscPrintf(comm, "fluidbed-mixing: CSV files written to '%s'\n", opt.out_dir.c_str()));
   if (opt.plot) PetscCall(plot(comm, opt, *results));
+  PetscCall(finish_extras(comm, opt, *results, extras));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -741,6 +747,7 @@ PetscErrorCode options_from_command_line(MPI_Comm comm, int argc, char **argv, O
                                nullptr, opt->python.c_str(), buf, sizeof buf, &set));
   if (set) opt->python = buf;
   PetscOptionsEnd();
+  PetscCall(extra_options_from_command_line(comm, opt)); // -mixing_bubble* (bed_analysis.hpp)
 
   // A misspelt -mixing_ option would otherwise be ignored silently.
   const char *known[] = {"mixing_window_length", "mixing_window_start", "mixing_window_stride", "mixing_windows",
@@ -753,6 +760,7 @@ PetscErrorCode options_from_command_line(MPI_Comm comm, int argc, char **argv, O
   for (PetscInt q = 0; q < nleft; ++q) {
     std::string name = names[q];
     if (name.rfind("mixing_", 0) != 0 || name.rfind("mixing_fit_", 0) == 0) continue;
+    if (is_extra_option(name)) continue;
     if (std::find(std::begin(known), std::end(known), name) == std::end(known)) unknown += " -" + name;
   }
   PetscCall(PetscOptionsLeftRestore(nullptr, &nleft, &names, &vals));

@@ -14,6 +14,8 @@
 
 #include "fluidbed/core/petsc_compat.hpp"
 #include "fluidbed/io/snapshot_reader.hpp"
+// bubbles, pressure fluctuations, pictures: their options live in Options (docs/bubbles.md)
+#include "fluidbed/io/bubbles.hpp"
 
 #include <array>
 #include <cmath>
@@ -114,6 +116,8 @@ struct Options {
   std::string plot_script;                  // default: tools/plot_mixing.py of the source tree
   std::string python = "";                  // default: /usr/bin/python3 when present, else python3
   bool verbose = true;                      // progress lines on rank 0
+  // ---- besides the mixing numbers (bed_analysis.hpp, docs/bubbles.md) ----
+  bubbles::Options bubbles;                 // -mixing_bubble*
 };
 
 struct WindowFit {

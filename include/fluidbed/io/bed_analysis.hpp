@@ -1,0 +1,29 @@
+#pragma once
+// What fluidbed-mixing computes per run besides the mixing numbers (docs/bubbles.md): bubbles in the porosity
+// fields (bubbles.hpp), and the glue that runs it from run_tool, writes the summaries over runs and calls the
+// plotting scripts. Kept apart from mixing_analysis.cpp, which only calls these functions.
+#include "fluidbed/io/mixing.hpp"
+
+#include <string>
+#include <vector>
+
+namespace fb::io::mixing {
+
+struct ExtraResult {
+  bubbles::RunBubbles bubbles;
+};
+
+// The analysed period of a run: first window start .. last window end (the porosity PDF's period), within the
+// run. Everything here excludes the start-up as the mixing windows do.
+void analysed_period(const RunResult &run, double *t0, double *t1);
+// Bubbles of one run (after analyse_run, with its label and windows) and its CSV files.
+PetscErrorCode analyse_extras(MPI_Comm comm, const Options &opt, const RunResult &run, ExtraResult *out);
+// The summaries over all runs (bubbles_summary.csv) and, with opt.plot, the charts (tools/plot_bubbles.py).
+PetscErrorCode finish_extras(MPI_Comm comm, const Options &opt, const std::vector<RunResult> &runs,
+                             const std::vector<ExtraResult> &extras);
+// The -mixing_bubble* options (own options block, so -help lists them).
+PetscErrorCode extra_options_from_command_line(MPI_Comm comm, Options *opt);
+// True for the option names (without '-') read by extra_options_from_command_line.
+bool is_extra_option(const std::string &name);
+
+} // namespace fb::io::mixing

@@ -1,0 +1,154 @@
+// fluidbed-mixing's analyses besides the mixing numbers (docs/bubbles.md): per run, the bubbles of the porosity
+// fields; over runs, their summary and charts.
+#include "fluidbed/io/bed_analysis.hpp"
+
+#include "extras_text.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <cstring>
+
+namespace fb::io::mixing {
+
+using namespace extras_text;
+
+void analysed_period(const RunResult &run, double *t0, double *t1) {
+  *t0 = run.t_first, *t1 = run.t_last;
+  if (run.windows.empty()) return;
+  double a = run.windows.front().start, b = run.windows.front().end();
+  for (const auto &w : run.windows) a = std::min(a, w.start), b = std::max(b, w.end());
+  *t0 = std::max(a, run.t_first), *t1 = std::min(b, run.t_last);
+}
+
+PetscErrorCode analyse_extras(MPI_Comm comm, const Options &opt, const RunResult &run, ExtraResult *out) {
+  PetscFunctionBeginUser;
+  double t0, t1;
+  analysed_period(run, &t0, &t1);
+  if (opt.bubbles.enabled) {
+    out->bubbles.label = run.label;
+    PetscCall(bubbles::analyse_run(comm, run.dir, opt.bubbles, t0, t1, &out->bubbles));
+    PetscCall(bubbles::write_run_csv(comm, out->bubbles, opt.out_dir));
+    if (opt.verbose) {
+      const auto &s = out->bubbles.summary;
+      if (!out->bubbles.note.empty())
+        PetscCall(PetscPrintf(comm, "  bubbles: %s\n", out->bubbles.note.c_str()));
+      else
+        PetscCall(PetscPrintf(comm,
+                              "  bubbles (eps > %g, %g .. %g s, %d fields): %.3g per snapshot, d_eq median %.3g mm "
+                              "(10-90 %%: %.3g-%.3g mm), largest %.3g mm = %.2f of the column width, rise velocity "
+                              "%.3g m/s (%lld tracked), solids inside %.3g\n",
+                              opt.bubbles.threshold, t0, t1, s.n_frames, s.bubbles_per_snapshot, 1e3 * s.d_median,
+                              1e3 * s.d_p10, 1e3 * s.d_p90, 1e3 * s.d_max, s.d_max_over_width, s.rise_velocity_mean,
+                              (long long)s.n_tracked, s.solids_mean));
+    }
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+namespace {
+
+std::string quote(const std::string &s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+// Runs tools/<name> (or the one beside -mixing_plot_script) on rank 0; a missing interpreter, matplotlib or script
+// is reported, never an error: the CSV files are the result, the charts a view of them.
+PetscErrorCode run_script(MPI_Comm comm, const Options &opt, const std::string &name,
+                          const std::vector<std::string> &labels) {
+  PetscFunctionBeginUser;
+  PetscMPIInt rank;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  if (rank != 0) PetscFunctionReturn(PETSC_SUCCESS);
+  std::string python = opt.python;
+  if (python.empty()) python = access("/usr/bin/python3", X_OK) == 0 ? "/usr/bin/python3" : "python3";
+  std::string dir = std::string(FLUIDBED_SOURCE_DIR) + "/tools";
+  if (!opt.plot_script.empty()) {
+    const auto p = opt.plot_script.rfind('/');
+    dir = p == std::string::npos ? "." : opt.plot_script.substr(0, p);
+  }
+  const std::string script = dir + "/" + name;
+  if (access(script.c_str(), R_OK) != 0) {
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "fluidbed-mixing: plotting script '%s' not found; its charts are skipped\n",
+                          script.c_str()));
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+  if (std::system((quote(python) + " -c 'import matplotlib' > /dev/null 2>&1").c_str()) != 0)
+    PetscFunctionReturn(PETSC_SUCCESS); // plot_mixing's call has said so already
+  std::string cmd = quote(python) + " " + quote(script) + " " + quote(opt.out_dir);
+  for (const auto &l : labels) cmd += " " + quote(l);
+  if (std::system(cmd.c_str()) != 0)
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "fluidbed-mixing: the plotting script failed (%s); the CSV files are in '%s'\n",
+                          cmd.c_str(), opt.out_dir.c_str()));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace
+
+PetscErrorCode finish_extras(MPI_Comm comm, const Options &opt, const std::vector<RunResult> &runs,
+                             const std::vector<ExtraResult> &extras) {
+  PetscFunctionBeginUser;
+  std::vector<std::string> labels;
+  for (const auto &r : runs) labels.push_back(r.label);
+  if (opt.bubbles.enabled) {
+    std::vector<bubbles::RunBubbles> b;
+    for (const auto &e : extras) b.push_back(e.bubbles);
+    PetscCall(bubbles::write_summary_csv(comm, b, opt.bubbles, opt.out_dir));
+    if (opt.plot) PetscCall(run_script(comm, opt, "plot_bubbles.py", labels));
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+namespace {
+const char *kExtraOptions[] = {"mixing_bubbles", "mixing_bubble_threshold", "mixing_bubble_min_cells",
+                               "mixing_bubble_search_radius"};
+} // namespace
+
+bool is_extra_option(const std::string &name) {
+  return std::find_if(std::begin(kExtraOptions), std::end(kExtraOptions),
+                      [&](const char *k) { return name == k; }) != std::end(kExtraOptions);
+}
+
+PetscErrorCode extra_options_from_command_line(MPI_Comm comm, Options *opt) {
+  PetscFunctionBeginUser;
+  PetscBool set, b;
+  PetscReal v;
+  PetscInt k;
+  PetscOptionsBegin(comm, nullptr, "fluidbed-mixing: bubbles (docs/bubbles.md)", nullptr);
+  b = opt->bubbles.enabled ? PETSC_TRUE : PETSC_FALSE;
+  PetscCall(PetscOptionsBool("-mixing_bubbles", "Detect and track bubbles in the porosity fields", nullptr, b, &b,
+                             &set));
+  opt->bubbles.enabled = b;
+  v = opt->bubbles.threshold;
+  PetscCall(PetscOptionsReal("-mixing_bubble_threshold", "A cell is in a bubble when its porosity exceeds this",
+                             nullptr, v, &v, &set));
+  if (set) {
+    PetscCheck(v > 0 && v < 1, comm, PETSC_ERR_USER_INPUT,
+               "-mixing_bubble_threshold %g: give a porosity between 0 and 1 (exclusive), e.g. 0.8", (double)v);
+    opt->bubbles.threshold = v;
+  }
+  k = (PetscInt)opt->bubbles.min_cells;
+  PetscCall(PetscOptionsInt("-mixing_bubble_min_cells", "Smallest region counted as a bubble [cells]", nullptr, k, &k,
+                            &set));
+  if (set) {
+    PetscCheck(k >= 1, comm, PETSC_ERR_USER_INPUT, "-mixing_bubble_min_cells %d: it must be at least 1", (int)k);
+    opt->bubbles.min_cells = k;
+  }
+  v = opt->bubbles.search_radius;
+  PetscCall(PetscOptionsReal("-mixing_bubble_search_radius",
+                             "Tracking: largest centroid displacement between snapshots [m] (default: the previous "
+                             "bubble's equivalent diameter)",
+                             nullptr, v, &v, &set));
+  if (set) {
+    PetscCheck(v > 0, comm, PETSC_ERR_USER_INPUT, "-mixing_bubble_search_radius %g: it must be positive [m]",
+               (double)v);
+    opt->bubbles.search_radius = v;
+  }
+  PetscOptionsEnd();
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace fb::io::mixing
