@@ -44,6 +44,26 @@ PetscErrorCode analyse_extras(MPI_Comm comm, const Options &opt, const RunResult
                               (long long)s.n_tracked, s.solids_mean));
     }
   }
+  if (opt.spectrum.enabled) {
+    auto &sp = out->spectrum;
+    sp.label = run.label, sp.gas_pressure = run.gas_pressure;
+    PetscCall(spectrum::analyse_run(comm, run.dir, opt.spectrum, t0, t1, &sp));
+    PetscCall(spectrum::write_run_csv(comm, sp, opt.out_dir));
+    if (opt.verbose) {
+      std::string line = "  pressure fluctuations: " + sp.note;
+      if (std::isfinite(sp.dp_std)) {
+        line = "  bed pressure drop (" + fmt(sp.t_first) + " .. " + fmt(sp.t_last) + " s, " +
+               std::to_string(sp.n_samples) + " flow steps): mean " + fmt(sp.dp_mean, "%.4g") + " Pa, std " +
+               fmt(sp.dp_std, "%.3g") + " Pa (" + fmt(100 * sp.dp_std / std::fabs(sp.dp_mean), "%.2g") + " %)";
+        if (sp.has_spectrum)
+          line += ", dominant frequency " + fmt(sp.f_dominant, "%.3g") + " Hz (Welch, " +
+                  std::to_string(sp.welch.segments) + " segments of " + fmt(sp.segment_length, "%.3g") + " s, bin " +
+                  fmt(sp.welch.df, "%.2g") + " Hz)";
+        if (!sp.note.empty()) line += "; " + sp.note;
+      }
+      PetscCall(PetscPrintf(comm, "%s\n", line.c_str()));
+    }
+  }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -97,14 +117,20 @@ PetscErrorCode finish_extras(MPI_Comm comm, const Options &opt, const std::vecto
     std::vector<bubbles::RunBubbles> b;
     for (const auto &e : extras) b.push_back(e.bubbles);
     PetscCall(bubbles::write_summary_csv(comm, b, opt.bubbles, opt.out_dir));
-    if (opt.plot) PetscCall(run_script(comm, opt, "plot_bubbles.py", labels));
   }
+  if (opt.spectrum.enabled) {
+    std::vector<spectrum::RunSpectrum> sp;
+    for (const auto &e : extras) sp.push_back(e.spectrum);
+    PetscCall(spectrum::write_summary_csv(comm, sp, opt.out_dir));
+  }
+  if (opt.plot && (opt.bubbles.enabled || opt.spectrum.enabled))
+    PetscCall(run_script(comm, opt, "plot_bubbles.py", labels));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 namespace {
 const char *kExtraOptions[] = {"mixing_bubbles", "mixing_bubble_threshold", "mixing_bubble_min_cells",
-                               "mixing_bubble_search_radius"};
+                               "mixing_bubble_search_radius", "mixing_pressure", "mixing_pressure_segment"};
 } // namespace
 
 bool is_extra_option(const std::string &name) {
@@ -117,7 +143,7 @@ PetscErrorCode extra_options_from_command_line(MPI_Comm comm, Options *opt) {
   PetscBool set, b;
   PetscReal v;
   PetscInt k;
-  PetscOptionsBegin(comm, nullptr, "fluidbed-mixing: bubbles (docs/bubbles.md)", nullptr);
+  PetscOptionsBegin(comm, nullptr, "fluidbed-mixing: bubbles and pressure fluctuations (docs/bubbles.md)", nullptr);
   b = opt->bubbles.enabled ? PETSC_TRUE : PETSC_FALSE;
   PetscCall(PetscOptionsBool("-mixing_bubbles", "Detect and track bubbles in the porosity fields", nullptr, b, &b,
                              &set));
@@ -146,6 +172,19 @@ PetscErrorCode extra_options_from_command_line(MPI_Comm comm, Options *opt) {
     PetscCheck(v > 0, comm, PETSC_ERR_USER_INPUT, "-mixing_bubble_search_radius %g: it must be positive [m]",
                (double)v);
     opt->bubbles.search_radius = v;
+  }
+  b = opt->spectrum.enabled ? PETSC_TRUE : PETSC_FALSE;
+  PetscCall(PetscOptionsBool("-mixing_pressure",
+                             "Standard deviation and Welch spectrum of the bed pressure drop (pressure_series.csv)",
+                             nullptr, b, &b, &set));
+  opt->spectrum.enabled = b;
+  v = opt->spectrum.segment;
+  PetscCall(PetscOptionsReal("-mixing_pressure_segment",
+                             "Welch segment length [s] (default: 2 s, or a quarter of a shorter analysed period)",
+                             nullptr, v, &v, &set));
+  if (set) {
+    PetscCheck(v > 0, comm, PETSC_ERR_USER_INPUT, "-mixing_pressure_segment %g: it must be positive [s]", (double)v);
+    opt->spectrum.segment = v;
   }
   PetscOptionsEnd();
   PetscFunctionReturn(PETSC_SUCCESS);

@@ -16,6 +16,7 @@
 #include "fluidbed/io/snapshot_reader.hpp"
 // bubbles, pressure fluctuations, pictures: their options live in Options (docs/bubbles.md)
 #include "fluidbed/io/bubbles.hpp"
+#include "fluidbed/io/pressure_spectrum.hpp"
 
 #include <array>
 #include <cmath>
@@ -118,6 +119,7 @@ struct Options {
   bool verbose = true;                      // progress lines on rank 0
   // ---- besides the mixing numbers (bed_analysis.hpp, docs/bubbles.md) ----
   bubbles::Options bubbles;                 // -mixing_bubble*
+  spectrum::Options spectrum;               // -mixing_pressure*
 };
 
 struct WindowFit {
