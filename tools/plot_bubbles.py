@@ -64,6 +64,11 @@ def style_x(ax, xpos, by_pressure, labels):
         ax.set_xticklabels(labels, rotation=30, ha="right", fontsize=7)
 
 
+def legend(ax, **kw):
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(**kw)
+
+
 def run_colour(i, n):
     return plt.get_cmap("viridis")(i / max(n - 1, 1))
 
@@ -107,7 +112,7 @@ def plot_bubbles(out, labels):
         ax.set_xlabel("bubble equivalent diameter [mm]")
         ax.set_ylabel("fraction of bubbles" if ax is a_num else "fraction of bubble volume")
         ax.set_title("Diameter distribution, %s" % title, fontsize=9)
-        ax.legend(fontsize=7)
+        legend(ax, fontsize=7)
     a_num.set_yscale("log")
 
     xs = [xpos[l] for l in labels]
@@ -136,7 +141,7 @@ def plot_bubbles(out, labels):
         a_d.axhline(1e3 * width[0], color="k", ls=":", lw=0.8, label="column width")
     a_d.set_ylabel("equivalent diameter [mm]")
     a_d.set_ylim(bottom=0)
-    a_d.legend(fontsize=7)
+    legend(a_d, fontsize=7)
     a_d.set_title("Bubble size (largest / width: slugging when near 1)", fontsize=9)
 
     plot_line(a_n, "bubbles_per_snapshot", 1.0, "o-", "bubbles per snapshot")
@@ -152,14 +157,14 @@ def plot_bubbles(out, labels):
     plot_line(a_u, "rise_velocity_median", 1.0, "s--", "median")
     a_u.set_ylabel("bubble rise velocity [m/s]")
     a_u.axhline(0, color="k", lw=0.5)
-    a_u.legend(fontsize=7)
+    legend(a_u, fontsize=7)
     a_u.set_title("Rise velocity (tracked centroids)", fontsize=9)
 
     plot_line(a_s, "solids_mean", 1.0, "o-", "mean over bubbles")
     plot_line(a_s, "solids_volume_weighted", 1.0, "s--", "volume weighted")
     a_s.set_ylabel("solids fraction inside bubbles [-]")
     a_s.set_ylim(bottom=0)
-    a_s.legend(fontsize=7)
+    legend(a_s, fontsize=7)
     a_s.set_title("Particles inside bubbles", fontsize=9)
     for ax in (a_d, a_n, a_u, a_s):
         style_x(ax, xpos, by_pressure, labels)
@@ -198,7 +203,7 @@ def plot_spectra(out, labels):
     a_psd.set_xlabel("frequency [Hz]")
     a_psd.set_ylabel("PSD of the bed pressure drop [Pa^2/Hz]")
     a_psd.set_title("Welch spectra (dotted: dominant frequency)", fontsize=9)
-    a_psd.legend(fontsize=7)
+    legend(a_psd, fontsize=7)
     xs = [xpos[l] for l in labels]
     std = [value(summary[l], "dp_std") for l in labels]
     mean = [value(summary[l], "dp_mean") for l in labels]

@@ -26,9 +26,11 @@ PetscErrorCode analyse_extras(MPI_Comm comm, const Options &opt, const RunResult
   PetscFunctionBeginUser;
   double t0, t1;
   analysed_period(run, &t0, &t1);
+  std::vector<SnapshotInfo> snaps; // listed once for the bubbles and the pictures
+  if (opt.bubbles.enabled || opt.pictures.enabled) PetscCall(list_run(comm, run.dir, &snaps));
   if (opt.bubbles.enabled) {
     out->bubbles.label = run.label;
-    PetscCall(bubbles::analyse_run(comm, run.dir, opt.bubbles, t0, t1, &out->bubbles));
+    PetscCall(bubbles::analyse_run(comm, run.dir, opt.bubbles, t0, t1, &out->bubbles, &snaps));
     PetscCall(bubbles::write_run_csv(comm, out->bubbles, opt.out_dir));
     if (opt.verbose) {
       const auto &s = out->bubbles.summary;
@@ -64,6 +66,24 @@ PetscErrorCode analyse_extras(MPI_Comm comm, const Options &opt, const RunResult
       PetscCall(PetscPrintf(comm, "%s\n", line.c_str()));
     }
   }
+  if (opt.pictures.enabled) {
+    auto &pc = out->pictures;
+    pc.label = run.label, pc.gas_pressure = run.gas_pressure;
+    // Fig. 3's window: the colouring snapshot and length the mixing analysis used for it.
+    double ws = -1, wl = 0;
+    for (const auto &f : run.fits)
+      if (f.window == opt.pictures.window) {
+        ws = f.t_start, wl = f.length;
+        break;
+      }
+    PetscCall(pictures::analyse_run(comm, run.dir, opt.pictures, t0, t1, ws, wl, &pc, &snaps));
+    if (ws < 0)
+      pc.note += std::string(pc.note.empty() ? "" : "; ") + "window " + std::to_string(opt.pictures.window) +
+                 " is not among the run's " + std::to_string(run.windows.size()) +
+                 " windows (-mixing_picture_window): no Fig. 3";
+    PetscCall(pictures::write_run_csv(comm, pc, opt.out_dir));
+    if (opt.verbose && !pc.note.empty()) PetscCall(PetscPrintf(comm, "  pictures: %s\n", pc.note.c_str()));
+  }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -73,6 +93,20 @@ std::string quote(const std::string &s) {
   std::string q = "'";
   for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
   return q + "'";
+}
+
+// A barrier that sleeps while it waits: the other ranks wait here while rank 0 runs a plotting script, and a
+// spinning MPI wait would take a core from the script on a small machine.
+PetscErrorCode sleepy_barrier(MPI_Comm comm) {
+  PetscFunctionBeginUser;
+  MPI_Request req;
+  PetscCallMPI(MPI_Ibarrier(comm, &req));
+  for (int done = 0;;) {
+    PetscCallMPI(MPI_Test(&req, &done, MPI_STATUS_IGNORE));
+    if (done) break;
+    usleep(2000);
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 // Runs tools/<name> (or the one beside -mixing_plot_script) on rank 0; a missing interpreter, matplotlib or script
@@ -96,8 +130,13 @@ PetscErrorCode run_script(MPI_Comm comm, const Options &opt, const std::string &
                           script.c_str()));
     PetscFunctionReturn(PETSC_SUCCESS);
   }
-  if (std::system((quote(python) + " -c 'import matplotlib' > /dev/null 2>&1").c_str()) != 0)
-    PetscFunctionReturn(PETSC_SUCCESS); // plot_mixing's call has said so already
+  static std::string probed;
+  static bool have_matplotlib = false;
+  if (probed != python) { // once per interpreter
+    have_matplotlib = std::system((quote(python) + " -c 'import matplotlib' > /dev/null 2>&1").c_str()) == 0;
+    probed = python;
+  }
+  if (!have_matplotlib) PetscFunctionReturn(PETSC_SUCCESS); // plot_mixing's call has said so already
   std::string cmd = quote(python) + " " + quote(script) + " " + quote(opt.out_dir);
   for (const auto &l : labels) cmd += " " + quote(l);
   if (std::system(cmd.c_str()) != 0)
@@ -111,6 +150,7 @@ PetscErrorCode run_script(MPI_Comm comm, const Options &opt, const std::string &
 PetscErrorCode finish_extras(MPI_Comm comm, const Options &opt, const std::vector<RunResult> &runs,
                              const std::vector<ExtraResult> &extras) {
   PetscFunctionBeginUser;
+  PetscCall(sleepy_barrier(comm)); // while rank 0 runs plot_mixing.py
   std::vector<std::string> labels;
   for (const auto &r : runs) labels.push_back(r.label);
   if (opt.bubbles.enabled) {
@@ -123,14 +163,20 @@ PetscErrorCode finish_extras(MPI_Comm comm, const Options &opt, const std::vecto
     for (const auto &e : extras) sp.push_back(e.spectrum);
     PetscCall(spectrum::write_summary_csv(comm, sp, opt.out_dir));
   }
-  if (opt.plot && (opt.bubbles.enabled || opt.spectrum.enabled))
+  if (opt.plot && (opt.bubbles.enabled || opt.spectrum.enabled)) {
     PetscCall(run_script(comm, opt, "plot_bubbles.py", labels));
+    PetscCall(sleepy_barrier(comm));
+  }
+  if (opt.plot && opt.pictures.enabled) PetscCall(run_script(comm, opt, "plot_pictures.py", labels));
+  PetscCall(sleepy_barrier(comm));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 namespace {
 const char *kExtraOptions[] = {"mixing_bubbles", "mixing_bubble_threshold", "mixing_bubble_min_cells",
-                               "mixing_bubble_search_radius", "mixing_pressure", "mixing_pressure_segment"};
+                               "mixing_bubble_search_radius", "mixing_pressure", "mixing_pressure_segment", "mixing_pictures",
+                               "mixing_picture_times", "mixing_picture_window", "mixing_picture_window_times",
+                               "mixing_picture_diameter"};
 } // namespace
 
 bool is_extra_option(const std::string &name) {
@@ -143,7 +189,7 @@ PetscErrorCode extra_options_from_command_line(MPI_Comm comm, Options *opt) {
   PetscBool set, b;
   PetscReal v;
   PetscInt k;
-  PetscOptionsBegin(comm, nullptr, "fluidbed-mixing: bubbles and pressure fluctuations (docs/bubbles.md)", nullptr);
+  PetscOptionsBegin(comm, nullptr, "fluidbed-mixing: bubbles, pressure fluctuations, pictures (docs/bubbles.md)", nullptr);
   b = opt->bubbles.enabled ? PETSC_TRUE : PETSC_FALSE;
   PetscCall(PetscOptionsBool("-mixing_bubbles", "Detect and track bubbles in the porosity fields", nullptr, b, &b,
                              &set));
@@ -185,6 +231,41 @@ PetscErrorCode extra_options_from_command_line(MPI_Comm comm, Options *opt) {
   if (set) {
     PetscCheck(v > 0, comm, PETSC_ERR_USER_INPUT, "-mixing_pressure_segment %g: it must be positive [s]", (double)v);
     opt->spectrum.segment = v;
+  }
+  b = opt->pictures.enabled ? PETSC_TRUE : PETSC_FALSE;
+  PetscCall(PetscOptionsBool("-mixing_pictures", "Slice pictures of the paper's Figs. 1 and 3", nullptr, b, &b, &set));
+  opt->pictures.enabled = b;
+  for (int which = 0; which < 2; ++which) {
+    PetscReal t[64];
+    PetscInt nt = 64;
+    const char *name = which == 0 ? "-mixing_picture_times" : "-mixing_picture_window_times";
+    PetscCall(PetscOptionsRealArray(name,
+                                    which == 0 ? "Fig. 1: times of the slice pictures [s] (default: the middle of the "
+                                                 "analysed period)"
+                                               : "Fig. 3: times from the window start [s] (default: 0, L/8, L/4, L/2, L)",
+                                    nullptr, t, &nt, &set));
+    if (!set) continue;
+    PetscCheck(nt >= 1, comm, PETSC_ERR_USER_INPUT, "%s needs a comma list of times [s]", name);
+    auto &dst = which == 0 ? opt->pictures.times : opt->pictures.window_times;
+    dst.assign(t, t + nt);
+    for (double x : dst)
+      PetscCheck(x >= 0, comm, PETSC_ERR_USER_INPUT, "%s: time %g is negative", name, x);
+  }
+  k = opt->pictures.window;
+  PetscCall(PetscOptionsInt("-mixing_picture_window", "Fig. 3: the analysis window (0 = the first)", nullptr, k, &k,
+                            &set));
+  if (set) {
+    PetscCheck(k >= 0, comm, PETSC_ERR_USER_INPUT, "-mixing_picture_window %d: give a window index from 0",
+               (int)k);
+    opt->pictures.window = (int)k;
+  }
+  v = opt->pictures.diameter;
+  PetscCall(PetscOptionsReal("-mixing_picture_diameter",
+                             "Disc diameter of the particles in the pictures [m] (default: the case's dem_diameter)",
+                             nullptr, v, &v, &set));
+  if (set) {
+    PetscCheck(v > 0, comm, PETSC_ERR_USER_INPUT, "-mixing_picture_diameter %g: it must be positive [m]", (double)v);
+    opt->pictures.diameter = v;
   }
   PetscOptionsEnd();
   PetscFunctionReturn(PETSC_SUCCESS);

@@ -8,6 +8,7 @@
 #include "internal.hpp"
 
 #include <algorithm>
+#include <cstring>
 #include <limits>
 #include <numeric>
 #include <tuple>
@@ -16,21 +17,28 @@ namespace fb::io::bubbles {
 
 using namespace extras_text;
 
-PetscErrorCode read_particle_box(const SnapshotReader &rd, std::array<double, 3> *lo, std::array<double, 3> *hi,
-                                 bool *recorded) {
+namespace {
+PetscErrorCode particle_box(const h5::File &f, const SnapshotInfo &info, std::array<double, 3> *lo,
+                            std::array<double, 3> *hi, bool *recorded) {
   PetscFunctionBeginUser;
-  *lo = rd.info().domain_lo, *hi = rd.info().domain_hi;
-  const bool has = h5::has_attribute(rd.file(), "/", "particles_lo") && h5::has_attribute(rd.file(), "/", "particles_hi");
+  *lo = info.domain_lo, *hi = info.domain_hi;
+  const bool has = h5::has_attribute(f, "/", "particles_lo") && h5::has_attribute(f, "/", "particles_hi");
   if (has) {
-    PetscCall(h5::read_attribute(rd.file(), "/", "particles_lo", lo->data(), 3));
-    PetscCall(h5::read_attribute(rd.file(), "/", "particles_hi", hi->data(), 3));
+    PetscCall(h5::read_attribute(f, "/", "particles_lo", lo->data(), 3));
+    PetscCall(h5::read_attribute(f, "/", "particles_hi", hi->data(), 3));
     for (int d = 0; d < 3; ++d)
-      PetscCheck((*hi)[d] > (*lo)[d], rd.comm(), PETSC_ERR_FILE_UNEXPECTED,
-                 "snapshot '%s': particles_hi[%d] = %g is not above particles_lo[%d] = %g", rd.info().path.c_str(), d,
+      PetscCheck((*hi)[d] > (*lo)[d], f.comm(), PETSC_ERR_FILE_UNEXPECTED,
+                 "snapshot '%s': particles_hi[%d] = %g is not above particles_lo[%d] = %g", info.path.c_str(), d,
                  (*hi)[d], d, (*lo)[d]);
   }
   if (recorded) *recorded = has;
   PetscFunctionReturn(PETSC_SUCCESS);
+}
+} // namespace
+
+PetscErrorCode read_particle_box(const SnapshotReader &rd, std::array<double, 3> *lo, std::array<double, 3> *hi,
+                                 bool *recorded) {
+  return particle_box(rd.file(), rd.info(), lo, hi, recorded);
 }
 
 Field make_field(std::array<int, 3> cells, std::array<double, 3> domain_lo, std::array<double, 3> domain_hi,
@@ -96,37 +104,20 @@ PetscErrorCode detect(MPI_Comm comm, const Field &f, int z0, int z1, const doubl
       bad = (int64_t)z0 * plane + c;
       break;
     }
-  int64_t bad_all = INT64_MAX;
-  PetscCallMPI(MPI_Allreduce(&bad, &bad_all, 1, MPI_INT64_T, MPI_MIN, comm));
-  PetscCheck(bad_all == INT64_MAX, comm, PETSC_ERR_FILE_UNEXPECTED,
-             "%s: the porosity of cell (i, j, k) = (%lld, %lld, %lld) is not finite", what.c_str(),
-             (long long)(bad_all % nx), (long long)(bad_all / nx % ny), (long long)(bad_all / plane));
-
-  // The bed surface: the highest layer (inside the particles' box) whose mean porosity is below the threshold.
-  // Each layer lies on one rank, so its mean (summed in C order) and the reduction (zeros elsewhere) are exact.
-  std::vector<double> layer(nz, 0.0), layer_all(nz, 0.0);
+  // Mean porosity of this slab's layers (inside the particles' box), for the bed surface.
+  std::vector<double> layer(nz, 0.0);
   const double per_layer = (double)(ch[0] - cl[0]) * (ch[1] - cl[1]);
-  for (int k = std::max(z0, cl[2]); k < std::min(z1, ch[2]); ++k) {
-    double s = 0;
-    for (int j = cl[1]; j < ch[1]; ++j)
-      for (int i = cl[0]; i < ch[0]; ++i) s += eps[(k - z0) * plane + (int64_t)j * nx + i];
-    layer[k] = per_layer > 0 ? s / per_layer : 1.0;
-  }
-  PetscCallMPI(MPI_Allreduce(layer.data(), layer_all.data(), nz, MPI_DOUBLE, MPI_SUM, comm));
-  int surface = -1;
-  for (int k = ch[2] - 1; k >= cl[2]; --k)
-    if (layer_all[k] < thr) {
-      surface = k;
-      break;
+  if (bad == INT64_MAX)
+    for (int k = std::max(z0, cl[2]); k < std::min(z1, ch[2]); ++k) {
+      double s = 0;
+      for (int j = cl[1]; j < ch[1]; ++j)
+        for (int i = cl[0]; i < ch[0]; ++i) s += eps[(k - z0) * plane + (int64_t)j * nx + i];
+      layer[k] = per_layer > 0 ? s / per_layer : 1.0;
     }
-  fr.surface_layer = surface;
-  const double cell_volume = f.h[0] * f.h[1] * f.h[2];
-  fr.bed_surface = surface >= 0 ? f.lo[2] + (surface + 1) * f.h[2] : NAN;
-  fr.bed_volume = surface >= 0 ? (surface + 1 - cl[2]) * per_layer * cell_volume : 0.0;
 
   // Local components of this slab: union-find over its active cells, 6-connected.
   std::vector<int64_t> parent(nloc, -1);
-  for (int k = z0; k < z1; ++k) {
+  for (int k = z0; k < z1 && bad == INT64_MAX; ++k) {
     if (k < cl[2] || k >= ch[2]) continue;
     for (int j = cl[1]; j < ch[1]; ++j)
       for (int i = cl[0]; i < ch[0]; ++i) {
@@ -157,45 +148,72 @@ PetscErrorCode detect(MPI_Comm comm, const Field &f, int z0, int z1, const doubl
     a[kKmax] = std::max<int64_t>(a[kKmax], k); // kKmin is the first cell's layer already
   }
 
-  // Global labels: this rank's components are offset + 0 .. ncomp-1.
-  int64_t offset = 0;
-  PetscCallMPI(MPI_Exscan(&ncomp, &offset, 1, MPI_INT64_T, MPI_SUM, comm));
-  if (rank == 0) offset = 0;
-  // Every rank's bottom and top planes of labels (and its slab), so that each rank can join the components that
-  // touch across slab boundaries; the planes are small (nx * ny) next to the slabs.
-  const int64_t pw = 2 * plane + 2;
-  std::vector<int64_t> planes(pw, -1), planes_all((size_t)pw * size);
-  planes[2 * plane] = z0, planes[2 * plane + 1] = z1;
+  // One exchange of everything small: per rank its slab, component count, first bad cell, the local labels of
+  // its bottom and top planes (so that every rank can join the components that touch across slab boundaries;
+  // the planes are small next to the slabs) and its layers' mean porosities (bit copies of the doubles).
+  enum { mZ0, mZ1, mN, mBad, mHead };
+  const int64_t pw = mHead + 2 * plane + nz;
+  std::vector<int64_t> meta(pw, -1), meta_all((size_t)pw * size);
+  meta[mZ0] = z0, meta[mZ1] = z1, meta[mN] = ncomp, meta[mBad] = bad;
   if (z1 > z0)
     for (int64_t q = 0; q < plane; ++q) {
       const int64_t b = q, t = (int64_t)(z1 - z0 - 1) * plane + q;
-      planes[q] = parent[b] >= 0 ? offset + comp[b] : -1;
-      planes[plane + q] = parent[t] >= 0 ? offset + comp[t] : -1;
+      meta[mHead + q] = parent[b] >= 0 ? comp[b] : -1;
+      meta[mHead + plane + q] = parent[t] >= 0 ? comp[t] : -1;
     }
-  PetscCallMPI(MPI_Allgather(planes.data(), (int)pw, MPI_INT64_T, planes_all.data(), (int)pw, MPI_INT64_T, comm));
+  std::memcpy(meta.data() + mHead + 2 * plane, layer.data(), sizeof(double) * nz);
+  PetscCallMPI(MPI_Allgather(meta.data(), (int)pw, MPI_INT64_T, meta_all.data(), (int)pw, MPI_INT64_T, comm));
+  auto M = [&](int r) { return meta_all.data() + (size_t)pw * r; };
+  int64_t bad_all = INT64_MAX;
+  for (int r = 0; r < size; ++r) bad_all = std::min(bad_all, M(r)[mBad]);
+  PetscCheck(bad_all == INT64_MAX, comm, PETSC_ERR_FILE_UNEXPECTED,
+             "%s: the porosity of cell (i, j, k) = (%lld, %lld, %lld) is not finite", what.c_str(),
+             (long long)(bad_all % nx), (long long)(bad_all / nx % ny), (long long)(bad_all / plane));
+
+  // The bed surface: the highest layer whose mean porosity is below the threshold (each layer's mean comes from
+  // the one rank holding it, summed there in C order: the same on any rank count).
+  std::vector<double> layer_all(nz, 0.0);
+  for (int r = 0; r < size; ++r) {
+    const int64_t *m = M(r);
+    for (int64_t k = m[mZ0]; k < m[mZ1]; ++k) std::memcpy(&layer_all[k], m + mHead + 2 * plane + k, sizeof(double));
+  }
+  int surface = -1;
+  for (int k = ch[2] - 1; k >= cl[2]; --k)
+    if (layer_all[k] < thr) {
+      surface = k;
+      break;
+    }
+  fr.surface_layer = surface;
+  const double cell_volume = f.h[0] * f.h[1] * f.h[2];
+  fr.bed_surface = surface >= 0 ? f.lo[2] + (surface + 1) * f.h[2] : NAN;
+  fr.bed_volume = surface >= 0 ? (surface + 1 - cl[2]) * per_layer * cell_volume : 0.0;
+
+  // Global labels: rank r's components are offset_r + 0 .. n_r - 1; every rank's records.
   std::vector<int> counts(size), displs(size + 1, 0);
-  int nrec = (int)rec.size();
-  PetscCallMPI(MPI_Allgather(&nrec, 1, MPI_INT, counts.data(), 1, MPI_INT, comm));
-  for (int r = 0; r < size; ++r) displs[r + 1] = displs[r] + counts[r];
+  std::vector<int64_t> offset(size + 1, 0);
+  for (int r = 0; r < size; ++r) {
+    counts[r] = (int)(M(r)[mN] * kRec), displs[r + 1] = displs[r] + counts[r];
+    offset[r + 1] = offset[r] + M(r)[mN];
+  }
   std::vector<int64_t> rec_all(displs[size]);
-  PetscCallMPI(MPI_Allgatherv(rec.data(), nrec, MPI_INT64_T, rec_all.data(), counts.data(), displs.data(), MPI_INT64_T,
-                              comm));
-  const int64_t G = displs[size] / kRec;
+  PetscCallMPI(MPI_Allgatherv(rec.data(), (int)rec.size(), MPI_INT64_T, rec_all.data(), counts.data(), displs.data(),
+                              MPI_INT64_T, comm));
+  const int64_t G = offset[size];
   std::vector<int64_t> gp(G);
   std::iota(gp.begin(), gp.end(), 0);
   int prev = -1;
   for (int r = 0; r < size; ++r) {
-    const int64_t *pr = planes_all.data() + (size_t)pw * r;
-    if (pr[2 * plane + 1] <= pr[2 * plane]) continue; // empty slab
+    const int64_t *pr = M(r);
+    if (pr[mZ1] <= pr[mZ0]) continue; // empty slab
     if (prev >= 0) {
-      const int64_t *pp = planes_all.data() + (size_t)pw * prev;
-      PetscCheck(pp[2 * plane + 1] == pr[2 * plane], comm, PETSC_ERR_ARG_WRONG,
+      const int64_t *pp = M(prev);
+      PetscCheck(pp[mZ1] == pr[mZ0], comm, PETSC_ERR_ARG_WRONG,
                  "bubble detection: rank %d holds planes %lld .. %lld but the previous slab ends at %lld; the ranks "
                  "must hold consecutive z-slabs in rank order",
-                 r, (long long)pr[2 * plane], (long long)pr[2 * plane + 1], (long long)pp[2 * plane + 1]);
+                 r, (long long)pr[mZ0], (long long)pr[mZ1], (long long)pp[mZ1]);
       for (int64_t q = 0; q < plane; ++q) {
-        const int64_t a = pp[plane + q], b = pr[q];
-        if (a >= 0 && b >= 0) unite(gp, a, b);
+        const int64_t a = pp[mHead + plane + q], b = pr[mHead + q];
+        if (a >= 0 && b >= 0) unite(gp, offset[prev] + a, offset[r] + b);
       }
     }
     prev = r;
@@ -338,7 +356,7 @@ Summary summarise(const std::vector<Frame> &frames, double t0, double t1, double
 }
 
 PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options &opt, double t0, double t1,
-                           RunBubbles *out) {
+                           RunBubbles *out, const std::vector<SnapshotInfo> *snapshots) {
   PetscFunctionBeginUser;
   PetscMPIInt rank, size;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
@@ -350,8 +368,9 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
     while (b.size() > 1 && b.back() == '/') b.pop_back();
     out->label = b.substr(b.rfind('/') == std::string::npos ? 0 : b.rfind('/') + 1);
   }
-  std::vector<SnapshotInfo> snaps;
-  PetscCall(mixing::list_run(comm, dir, &snaps));
+  std::vector<SnapshotInfo> listed;
+  if (!snapshots) PetscCall(mixing::list_run(comm, dir, &listed));
+  const std::vector<SnapshotInfo> &snaps = snapshots ? *snapshots : listed;
   snaps.front().parameter("gas_pressure", &out->gas_pressure);
   std::vector<double> eps;
   double width = NAN;
@@ -361,16 +380,20 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
     // Only the analysed period: the start-up (a rising plug, the first bubbles) is not the bed's bubbling, and
     // every file read costs a collective open.
     if (!snaps[s].has_porosity || snaps[s].time < t0 - tol || snaps[s].time > t1 + tol) continue;
-    SnapshotReader rd;
-    PetscCall(rd.open(comm, snaps[s].path, false));
-    const SnapshotInfo &info = rd.info();
+    // The listing validated every file (shapes included), so only the porosity and the particles' box are read,
+    // without SnapshotReader's second validation (a file open and a few attributes instead of every one).
+    const SnapshotInfo &info = snaps[s];
+    h5::File file;
+    PetscCall(file.open_read(comm, info.path));
     std::array<double, 3> plo, phi;
-    PetscCall(read_particle_box(rd, &plo, &phi));
+    PetscCall(particle_box(file, info, &plo, &phi, nullptr));
     const Field f = make_field(info.grid_cells, info.domain_lo, info.domain_hi, plo, phi);
     auto [z0, z1] = z_slab(f.n[2], rank, size);
     eps.resize((size_t)(z1 - z0) * f.n[1] * f.n[0]);
-    PetscCall(rd.read_porosity(z0, z1, eps.data()));
-    PetscCall(rd.close());
+    const h5::Box3 global{(hsize_t)f.n[2], (hsize_t)f.n[1], (hsize_t)f.n[0]};
+    PetscCall(h5::read_block(file, "/gas/porosity", global, 1, {(hsize_t)z0, 0, 0},
+                             {(hsize_t)(z1 - z0), (hsize_t)f.n[1], (hsize_t)f.n[0]}, eps.data()));
+    PetscCall(file.close());
     Frame fr;
     fr.time = info.time, fr.snapshot = (int)s;
     PetscCall(detect(comm, f, z0, z1, eps.data(), opt, "snapshot '" + info.path + "'", &fr));

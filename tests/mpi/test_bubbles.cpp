@@ -347,3 +347,19 @@ TEST(Bubbles, CsvFiles) {
   }
   EXPECT_TRUE(all_ranks(ok));
 }
+
+TEST(Bubbles, NonFinitePorosityIsAnError) {
+  // detect() on a 4 x 3 x 6 field held in z-slabs, one NaN at cell (2, 1, 4): every rank stops, naming the cell.
+  const int nx = 4, ny = 3, nz = 6;
+  auto f = bubbles::make_field({nx, ny, nz}, {0, 0, 0}, {1, 1, 1}, {0, 0, 0}, {1, 1, 1});
+  auto [z0, z1] = z_slab(nz, comm_rank(), fb::testing::comm_size());
+  std::vector<double> eps((size_t)(z1 - z0) * nx * ny, 0.5);
+  if (4 >= z0 && 4 < z1) eps[(size_t)(4 - z0) * nx * ny + 1 * nx + 2] = NAN;
+  bubbles::Frame fr;
+  const PetscErrorCode ierr = fb::testing::expect_petsc_error(
+      [&] { return bubbles::detect(PETSC_COMM_WORLD, f, z0, z1, eps.data(), bubbles::Options(), "field X", &fr); });
+  EXPECT_NE(ierr, 0);
+  EXPECT_NE(fb::testing::last_error_message().find("field X: the porosity of cell (i, j, k) = (2, 1, 4) is not finite"),
+            std::string::npos)
+      << fb::testing::last_error_message();
+}

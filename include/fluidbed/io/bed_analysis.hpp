@@ -1,6 +1,7 @@
 #pragma once
 // What fluidbed-mixing computes per run besides the mixing numbers (docs/bubbles.md): bubbles in the porosity
-// fields (bubbles.hpp), the spectrum of the bed pressure drop (pressure_spectrum.hpp), and the glue that runs it from run_tool, writes the summaries over runs and calls the
+// fields (bubbles.hpp), the spectrum of the bed pressure drop (pressure_spectrum.hpp), the paper's slice pictures
+// (slice_pictures.hpp), and the glue that runs it from run_tool, writes the summaries over runs and calls the
 // plotting scripts. Kept apart from mixing_analysis.cpp, which only calls these functions.
 #include "fluidbed/io/mixing.hpp"
 
@@ -12,18 +13,19 @@ namespace fb::io::mixing {
 struct ExtraResult {
   bubbles::RunBubbles bubbles;
   spectrum::RunSpectrum spectrum;
+  pictures::RunPictures pictures;
 };
 
 // The analysed period of a run: first window start .. last window end (the porosity PDF's period), within the
 // run. Everything here excludes the start-up as the mixing windows do.
 void analysed_period(const RunResult &run, double *t0, double *t1);
-// Bubbles and pressure spectrum of one run (after analyse_run, with its label and windows) and their CSV files.
+// Bubbles, pressure spectrum and picture slices of one run (after analyse_run, with its label and windows) and their CSV files.
 PetscErrorCode analyse_extras(MPI_Comm comm, const Options &opt, const RunResult &run, ExtraResult *out);
 // The summaries over all runs (bubbles_summary.csv, pressure_summary.csv) and, with opt.plot, the charts
-// (tools/plot_bubbles.py).
+// (tools/plot_bubbles.py, tools/plot_pictures.py).
 PetscErrorCode finish_extras(MPI_Comm comm, const Options &opt, const std::vector<RunResult> &runs,
                              const std::vector<ExtraResult> &extras);
-// The -mixing_bubble* and -mixing_pressure* options (own options block, so -help lists them).
+// The -mixing_bubble*, -mixing_pressure* and -mixing_picture* options (own options block, so -help lists them).
 PetscErrorCode extra_options_from_command_line(MPI_Comm comm, Options *opt);
 // True for the option names (without '-') read by extra_options_from_command_line.
 bool is_extra_option(const std::string &name);

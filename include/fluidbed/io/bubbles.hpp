@@ -112,8 +112,9 @@ struct RunBubbles {
 };
 // Detects and tracks the bubbles of every snapshot of a run with t0 <= t <= t1 (each rank its z-slab of every
 // field) and summarises them.
+// snapshots: the run's listing (mixing::list_run) when the caller has it, else null (listed here).
 PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options &opt, double t0, double t1,
-                           RunBubbles *out);
+                           RunBubbles *out, const std::vector<SnapshotInfo> *snapshots = nullptr);
 // out_dir/bubbles_<label>.csv (one row per bubble and snapshot) and out_dir/<label>/bubble_frames.csv (one row
 // per snapshot); rank 0 writes.
 PetscErrorCode write_run_csv(MPI_Comm comm, const RunBubbles &r, const std::string &out_dir);

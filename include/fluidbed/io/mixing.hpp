@@ -17,6 +17,7 @@
 // bubbles, pressure fluctuations, pictures: their options live in Options (docs/bubbles.md)
 #include "fluidbed/io/bubbles.hpp"
 #include "fluidbed/io/pressure_spectrum.hpp"
+#include "fluidbed/io/slice_pictures.hpp"
 
 #include <array>
 #include <cmath>
@@ -120,6 +121,7 @@ struct Options {
   // ---- besides the mixing numbers (bed_analysis.hpp, docs/bubbles.md) ----
   bubbles::Options bubbles;                 // -mixing_bubble*
   spectrum::Options spectrum;               // -mixing_pressure*
+  pictures::Options pictures;               // -mixing_picture*
 };
 
 struct WindowFit {
