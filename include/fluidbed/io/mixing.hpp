@@ -15,6 +15,10 @@
 
 #include "fluidbed/core/petsc_compat.hpp"
 #include "fluidbed/io/snapshot_reader.hpp"
+// bubbles, pressure fluctuations, pictures: their options live in Options (docs/bubbles.md)
+#include "fluidbed/io/bubbles.hpp"
+#include "fluidbed/io/pressure_spectrum.hpp"
+#include "fluidbed/io/slice_pictures.hpp"
 
 #include <array>
 #include <cmath>
@@ -151,6 +155,10 @@ struct Options {
   std::string plot_script;                  // default: tools/plot_mixing.py of the source tree
   std::string python = "";                  // default: /usr/bin/python3 when present, else python3
   bool verbose = true;                      // progress lines on rank 0
+  // ---- besides the mixing numbers (bed_analysis.hpp, docs/bubbles.md) ----
+  bubbles::Options bubbles;                 // -mixing_bubble*
+  spectrum::Options spectrum;               // -mixing_pressure*
+  pictures::Options pictures;               // -mixing_picture*
 };
 
 struct WindowFit {
