@@ -40,6 +40,16 @@ add_library(fluidbed_metis INTERFACE)
 target_include_directories(fluidbed_metis INTERFACE ${METIS_INCLUDE_DIR})
 target_link_libraries(fluidbed_metis INTERFACE ${METIS_LIBRARY})
 
+# libyaml: the case-file reader (every key's line in the messages). PETSc's YAML support uses the same library.
+find_path(YAML_INCLUDE_DIR yaml.h HINTS ${YAML_DIR}/include $ENV{YAML_DIR}/include)
+find_library(YAML_LIBRARY yaml HINTS ${YAML_DIR}/lib $ENV{YAML_DIR}/lib)
+if(NOT YAML_INCLUDE_DIR OR NOT YAML_LIBRARY)
+  fluidbed_missing("libyaml (yaml.h, libyaml)" "libyaml-dev")
+endif()
+add_library(fluidbed_yaml INTERFACE)
+target_include_directories(fluidbed_yaml INTERFACE ${YAML_INCLUDE_DIR})
+target_link_libraries(fluidbed_yaml INTERFACE ${YAML_LIBRARY})
+
 if(FLUIDBED_TESTS OR NOT DEFINED FLUIDBED_TESTS)
   find_package(GTest QUIET)
   if(NOT GTest_FOUND)

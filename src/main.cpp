@@ -1,11 +1,14 @@
 // fluidbed: CFD-DEM of dense gas-fluidized beds.   mpiexec -n 2 fluidbed -case cases/demo.yaml [-key value ...]
-// The run itself is fb::run_simulation (src/run/simulation.cpp); this file only starts PETSc and reports errors.
+// The run itself is fb::run_simulation (src/run/simulation.cpp); this file only reads the command line's shape
+// and leaves the error path to fb::run_main (include/fluidbed/core/cli.hpp).
 #include <petscsys.h>
 
-#include <cstdio>
+#include <cctype>
 #include <cstring>
+#include <map>
 #include <string>
 
+#include "fluidbed/core/cli.hpp"
 #include "fluidbed/run/simulation.hpp"
 
 static const char kHelp[] =
@@ -15,39 +18,51 @@ static const char kHelp[] =
 
 namespace {
 
-// User-input errors (a bad key, a value out of range) are collective and final: one clean line on rank 0
-// instead of PETSc's traceback. Everything else keeps PETSc's full report.
-PetscErrorCode input_error_handler(MPI_Comm comm, int line, const char *fun, const char *file, PetscErrorCode n,
-                                   PetscErrorType p, const char *mess, void *ctx) {
-  if (n == PETSC_ERR_USER_INPUT || n == PETSC_ERR_FILE_OPEN || n == PETSC_ERR_FILE_UNEXPECTED) {
-    if (p == PETSC_ERROR_INITIAL) {
-      int rank = 0;
-      MPI_Comm_rank(comm, &rank);
-      if (rank == 0) std::fprintf(stderr, "fluidbed: error: %s\n", mess ? mess : "(no message)");
-    }
-    return n;
-  }
-  return PetscTraceBackErrorHandler(comm, line, fun, file, n, p, mess, ctx);
-}
+// An option's name on the command line: "-x..." where x is a letter ("-0.5" is a value).
+bool is_option(const char *a) { return a[0] == '-' && std::isalpha((unsigned char)a[1]); }
 
-std::string case_file_from_args(int argc, char **argv) {
-  for (int i = 1; i < argc; ++i)
-    if (std::strcmp(argv[i], "-case") == 0 && i + 1 < argc) return argv[i + 1];
-  if (argc > 1 && argv[1][0] != '-') return argv[1]; // positional
-  return "";
+// The case file (-case PATH, or a first positional argument). An option given twice would silently keep its
+// last value: refused, like a second case file.
+PetscErrorCode command_line(MPI_Comm comm, int argc, char **argv, std::string *case_file) {
+  PetscFunctionBeginUser;
+  std::map<std::string, std::string> seen;
+  std::string positional;
+  for (int i = 1; i < argc; ++i) {
+    if (!is_option(argv[i])) {
+      PetscCheck(i == 1, comm, PETSC_ERR_USER_INPUT,
+                 "unexpected argument '%s' (after '%s'): options are -key value pairs; a case file is given once, "
+                 "as the first argument or with -case PATH",
+                 argv[i], argv[i - 1]);
+      positional = argv[i];
+      continue;
+    }
+    const std::string name = argv[i];
+    const std::string value = i + 1 < argc && !is_option(argv[i + 1]) ? argv[i + 1] : "";
+    PetscCheck(!seen.count(name), comm, PETSC_ERR_USER_INPUT,
+               "option %s is given twice on the command line ('%s' and '%s'): give it once%s", name.c_str(),
+               seen[name].c_str(), value.c_str(),
+               name == "-case" ? " (one case file per run; a key of another file can be set as an option)" : "");
+    seen[name] = value;
+    if (!value.empty()) ++i;
+  }
+  if (seen.count("-case")) {
+    PetscCheck(positional.empty(), comm, PETSC_ERR_USER_INPUT,
+               "two case files: '%s' (first argument) and -case '%s': give one", positional.c_str(),
+               seen["-case"].c_str());
+    PetscCheck(!seen["-case"].empty(), comm, PETSC_ERR_USER_INPUT, "-case needs a file: -case PATH.yaml");
+    *case_file = seen["-case"];
+  } else *case_file = positional;
+  PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 } // namespace
 
 int main(int argc, char **argv) {
-  PetscCall(PetscInitialize(&argc, &argv, nullptr, kHelp));
-  PetscCall(PetscPushErrorHandler(input_error_handler, nullptr));
-  PetscErrorCode ierr = fb::run_simulation(PETSC_COMM_WORLD, case_file_from_args(argc, argv));
-  if (ierr == PETSC_ERR_USER_INPUT || ierr == PETSC_ERR_FILE_OPEN || ierr == PETSC_ERR_FILE_UNEXPECTED) {
-    PetscFinalize(); // input errors are found on every rank alike: a clean collective exit
-    return 1;
-  }
-  if (ierr) PETSCABORT(PETSC_COMM_WORLD, ierr); // anything else may have hit some ranks only
-  PetscCall(PetscFinalize());
-  return 0;
+  return fb::run_main(argc, argv, "fluidbed", kHelp, [&](MPI_Comm comm) -> PetscErrorCode {
+    PetscFunctionBeginUser;
+    std::string case_file;
+    PetscCall(command_line(comm, argc, argv, &case_file));
+    PetscCall(fb::run_simulation(comm, case_file));
+    PetscFunctionReturn(PETSC_SUCCESS);
+  });
 }

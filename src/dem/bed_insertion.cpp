@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -20,6 +21,10 @@ void BedInsertion::declare(Params &P) {
   P.integer("bed_count", "-", "Number of particles for random insertion (required with bed_source random)", 0,
             Range::nonnegative());
   P.text("bed_file", "path", "LAMMPS/LIGGGHTS data file (atom_style sphere) with bed_source file", std::string(""));
+  P.real("bed_overlap_tolerance", "-",
+         "Largest overlap of two particles, or of a particle and a wall, accepted in a bed_file, as a fraction of "
+         "the diameter (a settled bed's soft contacts overlap by ~1e-3)",
+         0.02, Range::closed(0.0, 0.5));
   P.real("bed_zmin", "m", "Bottom of the insertion region", 0.0, Range::nonnegative());
   P.real("bed_zmax", "m", "Top of the insertion region (0: the top of the box)", 0.0, Range::nonnegative());
   P.real("bed_gap", "m", "Smallest surface gap between inserted particles", 1.0e-5, Range::nonnegative());
@@ -33,7 +38,7 @@ PetscErrorCode BedInsertion::create(MPI_Comm comm, const Params &P, const Contac
   if (P.get_choice("bed_source") == "file") {
     PetscCheck(!P.get_text("bed_file").empty(), comm, PETSC_ERR_USER_INPUT,
                "bed_source is 'file' but bed_file is empty: give the data file with -bed_file PATH");
-    PetscCall(read_lammps_data(comm, P.get_text("bed_file"), cm, box, out));
+    PetscCall(read_lammps_data(comm, P.get_text("bed_file"), cm, box, out, P.get_real("bed_overlap_tolerance")));
   } else {
     const long n = P.get_int("bed_count");
     PetscCheck(n > 0, comm, PETSC_ERR_USER_INPUT,
@@ -152,8 +157,20 @@ PetscErrorCode BedInsertion::lattice(MPI_Comm comm, long n, double d, double gap
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+namespace {
+// A header line "N keyword..." of a LAMMPS data file: the count when the words after it are exactly `kw`.
+bool header_count(const std::vector<std::string> &tok, const std::vector<std::string> &kw, long *n) {
+  if (tok.size() != kw.size() + 1) return false;
+  for (size_t i = 0; i < kw.size(); ++i)
+    if (tok[i + 1] != kw[i]) return false;
+  char *end = nullptr;
+  *n = std::strtol(tok[0].c_str(), &end, 10);
+  return end && *end == 0;
+}
+} // namespace
+
 PetscErrorCode BedInsertion::read_lammps_data(MPI_Comm comm, const std::string &path, const ContactModel &cm,
-                                              const Box &box, std::vector<ParticleInit> &out) {
+                                              const Box &box, std::vector<ParticleInit> &out, double max_overlap) {
   PetscFunctionBeginUser;
   std::ifstream in(path);
   PetscCheck(in.good(), comm, PETSC_ERR_FILE_OPEN, "bed_file '%s' cannot be opened: give an existing LAMMPS data file",
@@ -161,19 +178,36 @@ PetscErrorCode BedInsertion::read_lammps_data(MPI_Comm comm, const std::string &
   std::string line;
   long natoms = -1;
   std::map<long, ParticleInit> atoms;
+  std::map<long, long> atom_line;
   bool in_atoms = false, in_vel = false;
   std::map<long, std::array<double, 6>> vel;
   long lineno = 0;
+  double flo[3], fhi[3];
+  bool fbox[3] = {false, false, false};
+  const char *axis = "xyz";
   while (std::getline(in, line)) {
     ++lineno;
+    if (lineno == 1) continue; // the title: free text (it may well say "atoms")
     auto hash = line.find('#');
     std::string body = line.substr(0, hash);
     std::istringstream ss(body);
-    std::string first;
-    if (!(ss >> first)) continue;
-    if (body.find("atoms") != std::string::npos && natoms < 0 && !in_atoms) {
-      natoms = std::stol(first);
-      continue;
+    std::vector<std::string> tok;
+    for (std::string t; ss >> t;) tok.push_back(t);
+    if (tok.empty()) continue;
+    const std::string &first = tok[0];
+    if (!in_atoms && !in_vel) { // the header
+      long n;
+      if (header_count(tok, {"atoms"}, &n)) {
+        natoms = n;
+        continue;
+      }
+      bool bounds = false;
+      for (int k = 0; k < 3; ++k)
+        if (tok.size() == 4 && tok[2] == std::string(1, axis[k]) + "lo" && tok[3] == std::string(1, axis[k]) + "hi") {
+          flo[k] = std::strtod(tok[0].c_str(), nullptr), fhi[k] = std::strtod(tok[1].c_str(), nullptr), fbox[k] = true;
+          bounds = true;
+        }
+      if (bounds) continue;
     }
     if (first == "Atoms") { in_atoms = true, in_vel = false; continue; }
     if (first == "Velocities") { in_vel = true, in_atoms = false; continue; }
@@ -185,15 +219,29 @@ PetscErrorCode BedInsertion::read_lammps_data(MPI_Comm comm, const std::string &
       PetscCheck((bool)(ls >> id >> type >> diam >> dens >> x >> y >> z), comm, PETSC_ERR_FILE_UNEXPECTED,
                  "%s line %ld: an Atoms line must read 'id type diameter density x y z' (atom_style sphere)",
                  path.c_str(), lineno);
+      PetscCheck(!atoms.count(id), comm, PETSC_ERR_FILE_UNEXPECTED, "%s line %ld: particle %ld is listed twice (also line %ld)",
+                 path.c_str(), lineno, id, atom_line[id]);
       PetscCheck(std::fabs(diam - cm.d) <= 1e-6 * cm.d, comm, PETSC_ERR_USER_INPUT,
                  "%s line %ld: particle diameter %g m differs from dem_diameter %g m (one species only)", path.c_str(),
                  lineno, diam, cm.d);
-      for (int k = 0; k < 3; ++k) {
-        double p = k == 0 ? x : (k == 1 ? y : z);
-        PetscCheck(p >= box.lo[k] && p <= box.hi[k], comm, PETSC_ERR_USER_INPUT,
-                   "%s line %ld: particle %ld lies outside the box (domain_lx/ly/lz)", path.c_str(), lineno, id);
-      }
+      PetscCheck(std::fabs(dens - cm.rho) <= 1e-6 * cm.rho, comm, PETSC_ERR_USER_INPUT,
+                 "%s line %ld: particle %ld has density %g kg/m^3, dem_density is %g kg/m^3 (one species only): set "
+                 "dem_density to the file's, or use a file of this material",
+                 path.c_str(), lineno, id, dens, cm.rho);
+      const double p[3] = {x, y, z}, R = 0.5 * cm.d, slack = max_overlap * cm.d;
+      PetscCheck(z >= box.lo[2], comm, PETSC_ERR_USER_INPUT,
+                 "%s line %ld: particle %ld at z = %g m lies below the floor at z = %g m (dem_floor_height)",
+                 path.c_str(), lineno, id, z, box.lo[2]);
+      for (int k = 0; k < 3; ++k)
+        PetscCheck(p[k] - R >= box.lo[k] - slack && p[k] + R <= box.hi[k] + slack, comm, PETSC_ERR_USER_INPUT,
+                   "%s line %ld: particle %ld at %c = %g m (radius %g m) %s the box's %s, %c in [%g, %g] m "
+                   "(domain_l%c%s), by more than bed_overlap_tolerance (%g d)",
+                   path.c_str(), lineno, id, axis[k], p[k], R,
+                   p[k] < box.lo[k] || p[k] > box.hi[k] ? "lies outside" : "cuts into",
+                   k == 2 && p[k] - R < box.lo[2] ? "floor" : "walls", axis[k], box.lo[k], box.hi[k], axis[k],
+                   k == 2 ? ", dem_floor_height" : "", max_overlap);
       atoms[id] = {{x, y, z}, {0, 0, 0}, {0, 0, 0}};
+      atom_line[id] = lineno;
     } else if (in_vel) {
       std::istringstream ls(body);
       long id;
@@ -206,6 +254,64 @@ PetscErrorCode BedInsertion::read_lammps_data(MPI_Comm comm, const std::string &
   }
   PetscCheck(natoms > 0 && (long)atoms.size() == natoms, comm, PETSC_ERR_FILE_UNEXPECTED,
              "%s: header says %ld atoms but %zu Atoms lines were read", path.c_str(), natoms, atoms.size());
+  // The file's box must be this run's in x and y (a bed settled in another column does not fit this one); its
+  // bottom is the floor or the domain's bottom (a plenum below the distributor).
+  for (int k = 0; k < 2; ++k)
+    PetscCheck(!fbox[k] || (std::fabs(flo[k] - box.lo[k]) <= 1e-6 * box.length(k) &&
+                            std::fabs(fhi[k] - box.hi[k]) <= 1e-6 * box.length(k)),
+               comm, PETSC_ERR_USER_INPUT,
+               "%s: the file's box is %c in [%g, %g] m, this run's is [%g, %g] m: set domain_l%c to %g m, or use a "
+               "bed written for this box",
+               path.c_str(), axis[k], flo[k], fhi[k], box.lo[k], box.hi[k], axis[k], fhi[k] - flo[k]);
+  // Overlapping particles would fly apart at the first step: pairs closer than (1 - tolerance) d are refused,
+  // found with a cell list of cells >= d.
+  {
+    std::vector<long> ids;
+    std::vector<std::array<double, 3>> xs;
+    for (const auto &[id, p] : atoms) ids.push_back(id), xs.push_back({p.x[0], p.x[1], p.x[2]});
+    const double d = cm.d, dmin = d * (1 - max_overlap);
+    std::array<int, 3> nc;
+    for (int k = 0; k < 3; ++k) nc[k] = std::clamp((int)std::floor(box.length(k) / d), 1, 1 << 10);
+    auto cell = [&](int k, double x) {
+      return std::clamp((int)((x - box.lo[k]) / box.length(k) * nc[k]), 0, nc[k] - 1);
+    };
+    std::map<long, std::vector<int>> cells; // sparse: a bed fills a small part of a tall box
+    auto key = [&](int a, int b, int c) { return (long)a + (long)nc[0] * ((long)b + (long)nc[1] * c); };
+    for (size_t i = 0; i < xs.size(); ++i) cells[key(cell(0, xs[i][0]), cell(1, xs[i][1]), cell(2, xs[i][2]))].push_back((int)i);
+    std::string bad;
+    int n_bad = 0;
+    double worst = 0;
+    for (size_t i = 0; i < xs.size(); ++i) {
+      const int ci = cell(0, xs[i][0]), cj = cell(1, xs[i][1]), ck = cell(2, xs[i][2]);
+      for (int dk = -1; dk <= 1; ++dk)
+        for (int dj = -1; dj <= 1; ++dj)
+          for (int di = -1; di <= 1; ++di) {
+            const int a = ci + di, b = cj + dj, c = ck + dk;
+            if (a < 0 || b < 0 || c < 0 || a >= nc[0] || b >= nc[1] || c >= nc[2]) continue;
+            auto it = cells.find(key(a, b, c));
+            if (it == cells.end()) continue;
+            for (int j : it->second) {
+              if (j <= (int)i) continue;
+              double r2 = 0;
+              for (int k = 0; k < 3; ++k) r2 += (xs[i][k] - xs[j][k]) * (xs[i][k] - xs[j][k]);
+              if (r2 >= dmin * dmin) continue;
+              const double ov = 1 - std::sqrt(r2) / d;
+              worst = std::max(worst, ov);
+              if (++n_bad <= 3) {
+                char b2[256];
+                std::snprintf(b2, sizeof b2, "%s%ld (line %ld) and %ld (line %ld) overlap by %.3g d", bad.empty() ? "" : "; ",
+                              ids[i], atom_line[ids[i]], ids[j], atom_line[ids[j]], ov);
+                bad += b2;
+              }
+            }
+          }
+    }
+    PetscCheck(n_bad == 0, comm, PETSC_ERR_USER_INPUT,
+               "%s: %d pair%s of particles overlap by more than bed_overlap_tolerance (%g d; the largest %.3g d): "
+               "particles %s. Such a bed blows apart at the first step: settle it again, or raise "
+               "bed_overlap_tolerance if the overlaps are a soft contact's",
+               path.c_str(), n_bad, n_bad > 1 ? "s" : "", max_overlap, worst, bad.c_str());
+  }
   out.clear();
   out.reserve(natoms);
   for (auto &[id, p] : atoms) {

@@ -577,6 +577,7 @@ PetscErrorCode GasSolver::assemble_pressure(double dt) {
   const double V = h_[0] * h_[1] * h_[2];
   PetscScalar ***b;
   const PetscScalar ***eo;
+  if (gamg_) asm_rows_.resize(7 * (size_t)(hi_[0] - lo_[0]) * (hi_[1] - lo_[1]) * (hi_[2] - lo_[2]));
   PetscCall(DMDAVecGetArray(cell_, rhs_, &b));
   PetscCall(DMDAVecGetArrayRead(cell_, eps_old_, &eo));
   I3 q;
@@ -608,6 +609,16 @@ PetscErrorCode GasSolver::assemble_pressure(double dt) {
         }
         cols[0] = row, vals[0] = diag;
         PetscCall(MatSetValuesStencil(A_, 1, &row, nc, cols, vals, INSERT_VALUES));
+        if (gamg_) { // kept for the checkpoint: the matrix that builds the aggregates (resume_amg)
+          double *r = &asm_rows_[7 * (((size_t)(q[2] - lo_[2]) * (hi_[1] - lo_[1]) + (q[1] - lo_[1])) * (hi_[0] - lo_[0]) +
+                                      (q[0] - lo_[0]))];
+          int k = 1;
+          r[0] = diag;
+          for (int d = 0; d < 3; ++d) {
+            r[1 + 2 * d] = q[d] > 0 ? vals[k++] : 0.0;
+            r[2 + 2 * d] = q[d] + 1 < n_[d] ? vals[k++] : 0.0;
+          }
+        }
         const double storage = V * (eps_p_(q) - eo[q[2]][q[1]][q[0]]) / dt;
         b[q[2]][q[1]][q[0]] = -flux_scale_ * (flux + storage);
       }
@@ -762,6 +773,7 @@ PetscErrorCode GasSolver::step(double dt) {
     PetscCall(KSPGetPC(ksp_, &pc));
     const bool rebuild = solves_ == 0 || nsteps_ % amg_rebuild_ == 0;
     PetscCall(PCGAMGSetReuseInterpolation(pc, rebuild ? PETSC_FALSE : PETSC_TRUE));
+    if (rebuild) amg_rows_ = asm_rows_, amg_step_ = nsteps_;
   }
   ++solves_;
   PetscCall(VecSet(dp_, 0.0));
@@ -788,6 +800,53 @@ PetscErrorCode GasSolver::step(double dt) {
   PetscCall(PetscLogEventEnd(ev_diag, 0, 0, 0, 0));
   PetscCall(VecCopy(eps_, eps_old_));
   ++nsteps_;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode GasSolver::resume_amg(long rebuild_step, const std::vector<double> &m) {
+  PetscFunctionBeginUser;
+  if (!gamg_) PetscFunctionReturn(PETSC_SUCCESS);
+  PetscCheck(m.size() == 7 * (size_t)(hi_[0] - lo_[0]) * (hi_[1] - lo_[1]) * (hi_[2] - lo_[2]), comm_, PETSC_ERR_ARG_SIZ,
+             "resume_amg: %zu coefficients for this rank's cells", m.size());
+  I3 q;
+  size_t c = 0;
+  for (q[2] = lo_[2]; q[2] < hi_[2]; ++q[2])
+    for (q[1] = lo_[1]; q[1] < hi_[1]; ++q[1])
+      for (q[0] = lo_[0]; q[0] < hi_[0]; ++q[0], c += 7) {
+        MatStencil row, cols[7];
+        PetscScalar vals[7];
+        row.i = q[0], row.j = q[1], row.k = q[2], row.c = 0;
+        cols[0] = row, vals[0] = m[c];
+        int nc = 1; // the assembly's entries, in its order (assemble_pressure)
+        for (int d = 0; d < 3; ++d) {
+          if (q[d] > 0) {
+            const I3 nb = shift(q, d, -1);
+            cols[nc].i = nb[0], cols[nc].j = nb[1], cols[nc].k = nb[2], cols[nc].c = 0, vals[nc++] = m[c + 1 + 2 * d];
+          }
+          if (q[d] + 1 < n_[d]) {
+            const I3 up = shift(q, d, 1);
+            cols[nc].i = up[0], cols[nc].j = up[1], cols[nc].k = up[2], cols[nc].c = 0, vals[nc++] = m[c + 2 + 2 * d];
+          }
+        }
+        PetscCall(MatSetValuesStencil(A_, 1, &row, nc, cols, vals, INSERT_VALUES));
+      }
+  PetscCall(MatAssemblyBegin(A_, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatAssemblyEnd(A_, MAT_FINAL_ASSEMBLY));
+  // build the hierarchy on that matrix and apply it once (the smoothers' lazy set-up), as the rebuild step did
+  PetscCall(KSPSetOperators(ksp_, A_, A_));
+  PC pc;
+  PetscCall(KSPGetPC(ksp_, &pc));
+  PetscCall(PCGAMGSetReuseInterpolation(pc, PETSC_FALSE));
+  PetscCall(KSPSetUp(ksp_));
+  Vec b, x;
+  PetscCall(VecDuplicate(rhs_, &b));
+  PetscCall(VecDuplicate(rhs_, &x));
+  PetscCall(VecSet(b, 1.0));
+  PetscCall(VecSet(x, 0.0));
+  PetscCall(KSPSolve(ksp_, b, x));
+  PetscCall(VecDestroy(&b));
+  PetscCall(VecDestroy(&x));
+  solves_ = 1, amg_rows_ = m, amg_step_ = rebuild_step;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -5,7 +5,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <climits>
+#include <cstdlib>
 #include <fstream>
+#include <map>
+#include <set>
 #include <sstream>
 
 #include "fluidbed/io/h5.hpp"
@@ -101,6 +105,28 @@ PetscErrorCode check_finite(MPI_Comm comm, const DemSystem &dem, gas::GasSolver 
              what);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
+// Keys that change the model a checkpoint continues (physics and the numerical model: diameter, density,
+// springs, time steps, the box, the gas and its grid). Run control (times, output, checkpoints, partition,
+// tolerances of the guards, the solver's schedule) may change on a restart, and so may the two switches of the
+// staged workflows: gas_enabled (settle, then fluidize: the gas starts from uniform inflow) and dem_frozen (settle,
+// then freeze the bed and blow through it).
+bool is_model_key(const std::string &k, bool gas_in_both) {
+  static const char *not_model[] = {"dem_allow_unstable_step", "dem_skin", "dem_frozen", "gas_enabled",
+                                    "gas_allow_unstable",      "gas_allow_small_cells", "gas_min_cell_diameters",
+                                    "gas_dp_warn",             "gas_amg_rebuild_interval"};
+  for (const char *n : not_model)
+    if (k == n) return false;
+  const std::string sec = key_section(k);
+  if (sec == "domain" || sec == "dem") return true;
+  return gas_in_both && (sec == "gas" || sec == "coupling" || sec == "grid");
+}
+
+bool same_value(const std::string &a, const std::string &b) {
+  if (a == b) return true;
+  char *ea = nullptr, *eb = nullptr;
+  const double x = std::strtod(a.c_str(), &ea), y = std::strtod(b.c_str(), &eb);
+  return ea && eb && *ea == 0 && *eb == 0 && ea != a.c_str() && x == y;
+}
 } // namespace
 
 void RunOutput::declare(Params &P) {
@@ -112,6 +138,10 @@ void RunOutput::declare(Params &P) {
   P.integer("checkpoint_keep", "-", "Checkpoints kept on disk (older ones are removed)", 2, Range::at_least(1));
   P.flag("checkpoint_at_end", "Write a checkpoint when the run ends", true);
   P.text("restart", "path", "Continue from a checkpoint file, or from the newest one in a directory", std::string(""));
+  P.text("restart_accept", "keys",
+         "Model keys a restart may change from the checkpoint's values (comma list, or 'all'); any other change of "
+         "the physics is refused",
+         std::string(""));
 }
 
 PetscErrorCode RunOutput::setup(MPI_Comm comm, const Params &P, const Grid &grid, DemSystem &dem,
@@ -140,20 +170,9 @@ PetscErrorCode RunOutput::setup(MPI_Comm comm, const Params &P, const Grid &grid
   PetscCallMPI(MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, comm));
   PetscCheck(all_ok, comm, PETSC_ERR_FILE_OPEN, "cannot create the output directory '%s': choose another with -output_dir",
              dir_.c_str());
-  if (snap_every_ > 0) {
-    PetscCall(series_.open(comm, dir_));
-    const long n_snap = n_macro / snap_every_ + 1;
-    const uint64_t bytes = estimate_snapshot_bytes(dem.n_global(), grid.n, gas_fields_, gas_fields_, gas_fields_,
-                                                   P.values_as_text().size());
-    DiskSpace ds;
-    PetscCall(check_disk_space(comm, dir_, bytes, n_snap, &ds));
-    PetscCall(PetscPrintf(comm, "  output: a snapshot every %.4g s (%ld macro steps) in %s/; %s\n",
-                          snap_every_ * macro_dt, snap_every_, dir_.c_str(), ds.message.c_str()));
-    if (!ds.enough)
-      PetscCall(PetscPrintf(comm, "  WARNING: the planned snapshots do not fit on the disk of %s: raise "
-                                  "output_interval or free space\n",
-                            dir_.c_str()));
-  } else PetscCall(PetscPrintf(comm, "  output: no snapshots (output_interval 0)\n"));
+  n_macro_ = n_macro;
+  if (snap_every_ > 0) PetscCall(series_.open(comm, dir_));
+  // the snapshots' disk estimate waits for the particles (a restart loads them): print_plan()
   PetscCall(PetscPrintf(comm, "  checkpoints in %s/: %s%s; SIGTERM/SIGUSR1/SIGINT write one and stop cleanly\n",
                         dir_.c_str(),
                         ckpt_every_ ? ("every " + std::to_string(ckpt_every_ * macro_dt) + " s").c_str() : "none periodic",
@@ -162,6 +181,29 @@ PetscErrorCode RunOutput::setup(MPI_Comm comm, const Params &P, const Grid &grid
   std::signal(SIGTERM, on_stop_signal);
   std::signal(SIGUSR1, on_stop_signal);
   std::signal(SIGINT, on_stop_signal);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// The snapshots still to come (after the checkpoint's step on a restart), their size with the particles as loaded,
+// and whether they fit on the disk.
+PetscErrorCode RunOutput::print_plan(long macro0) {
+  PetscFunctionBeginUser;
+  if (snap_every_ <= 0) {
+    PetscCall(PetscPrintf(comm_, "  output: no snapshots (output_interval 0)\n"));
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+  // a new run writes one at t = 0 and one every snap_every_ steps; a restart those after its step
+  const long n_snap = n_macro_ / snap_every_ - macro0 / snap_every_ + (macro0 == 0 ? 1 : 0);
+  const uint64_t bytes = estimate_snapshot_bytes(dem_->n_global(), grid_->n, gas_fields_, gas_fields_, gas_fields_,
+                                                 P_->values_as_text().size());
+  DiskSpace ds;
+  PetscCall(check_disk_space(comm_, dir_, bytes, std::max(0L, n_snap), &ds));
+  PetscCall(PetscPrintf(comm_, "  output: a snapshot every %.4g s (%ld macro steps) in %s/; %s\n",
+                        snap_every_ * macro_dt_, snap_every_, dir_.c_str(), ds.message.c_str()));
+  if (!ds.enough)
+    PetscCall(PetscPrintf(comm_, "  WARNING: the planned snapshots do not fit on the disk of %s: raise "
+                                 "output_interval or free space\n",
+                          dir_.c_str()));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -245,6 +287,15 @@ PetscErrorCode RunOutput::write_checkpoint(const RunClock &clock, std::string *o
       PetscCall(write_field(f, "/gas/porosity_old", gas_->cell_dm(), 1, gas_->porosity_old()));
       PetscCall(write_field(f, "/gas/pressure", gas_->cell_dm(), 1, gas_->pressure()));
       PetscCall(write_field(f, "/gas/face_velocity", gas_->face_dm(), 3, gas_->velocity()));
+      // the matrix the current GAMG aggregates were built from: a restart rebuilds them from it (bit for bit)
+      int64_t amg_step = gas_->amg_rebuild_step(), any_step;
+      PetscCallMPI(MPI_Allreduce(&amg_step, &any_step, 1, MPI_INT64_T, MPI_MIN, comm_));
+      if (any_step >= 0) {
+        PetscCall(h5::write_attribute(f, "/gas", "amg_rebuild_step", &amg_step, 1));
+        h5::Box3 g, lo, cnt;
+        PetscCall(dmda_box(gas_->cell_dm(), &g, &lo, &cnt));
+        PetscCall(h5::write_block(f, "/gas/amg_matrix", g, 7, lo, cnt, gas_->amg_matrix().data()));
+      }
     }
     PetscCall(f.close());
   }
@@ -303,7 +354,10 @@ PetscErrorCode RunOutput::finish(const RunClock &clock) {
 PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
   PetscFunctionBeginUser;
   *restarted = false;
-  if (restart_.empty()) PetscFunctionReturn(PETSC_SUCCESS);
+  if (restart_.empty()) {
+    PetscCall(print_plan(0));
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
   std::string path = restart_;
   PetscMPIInt rank, size;
   PetscCallMPI(MPI_Comm_rank(comm_, &rank));
@@ -346,6 +400,43 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
     PetscCall(PetscPrintf(comm_, "restart: %s was written %s the gas phase, this run has gas_enabled %s: %s\n",
                           path.c_str(), file_gas ? "with" : "without", gas_ ? "true" : "false",
                           gas_ ? "the gas starts from uniform inflow" : "the gas state is not used"));
+  // The model must be the checkpoint's: every changed key is named, and refused unless -restart_accept lists it.
+  // (Keys a checkpoint does not hold, from an older fluidbed, are not compared.)
+  {
+    std::vector<std::pair<std::string, std::string>> saved;
+    if (h5::link_exists(f, "/parameters")) PetscCall(h5::read_string_attributes(f, "/parameters", &saved));
+    std::map<std::string, std::string> was(saved.begin(), saved.end());
+    std::set<std::string> accept;
+    {
+      std::stringstream ss(P_->get_text("restart_accept"));
+      for (std::string k; std::getline(ss, k, ',');)
+        if (!k.empty()) accept.insert(k);
+    }
+    std::string changed, keys, unknown;
+    for (const auto &k : accept)
+      if (k != "all" && !P_->is_declared(k)) unknown += (unknown.empty() ? "" : ", ") + k;
+    PetscCheck(unknown.empty(), comm_, PETSC_ERR_USER_INPUT,
+               "restart_accept names %s, which %s no key (%s): give model keys such as dem_diameter, or 'all'",
+               unknown.c_str(), unknown.find(',') == std::string::npos ? "is" : "are",
+               P_->origin("restart_accept").c_str());
+    const bool gas_in_both = file_gas && gas_;
+    for (const auto &[k, now] : P_->values_as_text()) {
+      auto it = was.find(k);
+      if (it == was.end() || !is_model_key(k, gas_in_both) || same_value(it->second, now)) continue;
+      if (accept.count(k) || accept.count("all")) {
+        PetscCall(PetscPrintf(comm_, "restart: %s changes from %s to %s (accepted by restart_accept)\n", k.c_str(),
+                              it->second.c_str(), now.c_str()));
+        continue;
+      }
+      changed += "\n  " + k + ": " + it->second + " in the checkpoint, " + now + " " + P_->origin(k);
+      keys += (keys.empty() ? "" : ",") + k;
+    }
+    PetscCheck(changed.empty(), comm_, PETSC_ERR_USER_INPUT,
+               "restart: this run's model differs from the one %s was written with:%s\n"
+               "A restart continues the checkpoint's physics: remove these keys (or give the checkpoint's values), or "
+               "accept the change with -restart_accept %s",
+               path.c_str(), changed.c_str(), keys.c_str());
+  }
   // a granular checkpoint counts DEM steps, a coupled run flow steps: the macro step follows from the time
   clock->dem_steps = steps;
   clock->macro = (file_gas == (gas_ != nullptr)) ? macro : std::lround(clock->t / macro_dt_);
@@ -358,9 +449,33 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
   std::vector<int64_t> counts;
   PetscCall(h5::read_ragged(f, "/particles/contacts", range.begin, range.size(), DemSystem::kRecordWidth, &counts,
                             &recs_));
+  // every particle inside this run's box (a box changed with restart_accept may not hold the bed)
+  {
+    const Box &b = dem_->box();
+    int64_t out_id = -1;
+    double out_x[3] = {0, 0, 0};
+    for (int64_t k = 0; k < range.size() && out_id < 0; ++k)
+      for (int c = 0; c < 3; ++c) {
+        const double x = rows_[(size_t)k * Wrun + c];
+        if (!(x >= b.lo[c] && x <= b.hi[c])) out_id = range.begin + k, std::copy(&rows_[(size_t)k * Wrun], &rows_[(size_t)k * Wrun] + 3, out_x);
+      }
+    int64_t first = out_id < 0 ? INT64_MAX : out_id, gfirst;
+    PetscCallMPI(MPI_Allreduce(&first, &gfirst, 1, MPI_INT64_T, MPI_MIN, comm_));
+    if (gfirst != INT64_MAX) { // the owner of that particle tells the others where it is
+      double where[3] = {0, 0, 0}, gwhere[3];
+      if (gfirst == out_id) std::copy(out_x, out_x + 3, where);
+      PetscCallMPI(MPI_Allreduce(where, gwhere, 3, MPI_DOUBLE, MPI_SUM, comm_));
+      SETERRQ(comm_, PETSC_ERR_USER_INPUT,
+              "restart: particle %lld of %s lies at (%g, %g, %g) m, outside this run's box [%g, %g] x [%g, %g] x "
+              "[%g, %g] m (domain_lx/ly/lz, dem_floor_height): restart into the checkpoint's box",
+              (long long)gfirst, path.c_str(), gwhere[0], gwhere[1], gwhere[2], b.lo[0], b.hi[0], b.lo[1], b.hi[1],
+              b.lo[2], b.hi[2]);
+    }
+  }
   ids_.resize(range.size());
   for (int64_t k = 0; k < range.size(); ++k) ids_[k] = range.begin + k;
   PetscCall(dem_->load_state(N, range.size(), ids_.data(), rows_.data(), counts.data(), recs_.data()));
+  bool amg_restored = false, on_schedule = true;
   if (gas_ && file_gas) {
     int64_t gsteps;
     PetscCall(h5::read_attribute(f, "/gas", "steps_done", &gsteps, 1));
@@ -369,14 +484,39 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
     PetscCall(read_field(f, "/gas/pressure", gas_->cell_dm(), 1, gas_->pressure()));
     PetscCall(read_field(f, "/gas/face_velocity", gas_->face_dm(), 3, gas_->velocity()));
     gas_->resume(gsteps);
+    // checkpoints from before amg_matrix: the aggregates are rebuilt at the first step (exact on the schedule)
+    if (h5::link_exists(f, "/gas/amg_matrix")) {
+      int64_t amg_step;
+      PetscCall(h5::read_attribute(f, "/gas", "amg_rebuild_step", &amg_step, 1));
+      h5::Box3 g, lo, cnt;
+      PetscCall(dmda_box(gas_->cell_dm(), &g, &lo, &cnt));
+      std::vector<double> m(7 * cnt[0] * cnt[1] * cnt[2]);
+      PetscCall(h5::read_block(f, "/gas/amg_matrix", g, 7, lo, cnt, m.data()));
+      PetscCall(gas_->resume_amg(amg_step, m));
+      amg_restored = gas_->amg_rebuild_step() >= 0;
+    }
+    on_schedule = gsteps % P_->get_int("gas_amg_rebuild_interval") == 0;
   }
   PetscCall(f.close());
   if (snap_every_ > 0) PetscCall(series_.open(comm_, dir_, clock->macro / snap_every_ + 1));
-  PetscCall(PetscPrintf(comm_, "restart: %s at t = %.6f s, step %lld, %lld particles (written on %lld ranks, read on %d%s)\n",
+  // "bit for bit" only where it holds: the same rank count and phases, and with the default GAMG pressure
+  // preconditioner its aggregates restored (or the checkpoint on their rebuild schedule) on at most 2 ranks
+  // (docs/gas.md: on 3 or more a GAMG restart agrees to solver tolerance)
+  const bool gamg = gas_ && gas_->uses_gamg();
+  const bool exact = ranks == size && file_gas == (gas_ != nullptr) &&
+                     (!gas_ || !gamg || ((amg_restored || on_schedule) && size <= 2));
+  std::string why;
+  if (!exact)
+    why = ranks != size ? " (another rank count)"
+          : file_gas != (gas_ != nullptr) ? " (the gas phase switched)"
+          : size > 2 ? " (GAMG on 3 or more ranks, docs/gas.md)"
+                     : " (a checkpoint from before amg_matrix, off the gas_amg_rebuild_interval schedule)";
+  PetscCall(PetscPrintf(comm_, "restart: %s at t = %.6f s, step %lld, %lld particles (written on %lld ranks, read on %d): %s%s\n",
                         path.c_str(), clock->t, (long long)steps, (long long)N, (long long)ranks, (int)size,
-                        ranks == size && file_gas == (gas_ != nullptr) ? ": continues bit for bit"
-                                                                        : ": continues to round-off"));
+                        exact ? "continues bit for bit" : "continues to round-off", why.c_str()));
+  bit_for_bit_ = exact;
   *restarted = true;
+  PetscCall(print_plan(clock->macro));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstring>
 #include <string>
+#include <vector>
 
 #include "fluidbed/core/grid.hpp"
 #include "fluidbed/core/params.hpp"
@@ -30,6 +31,28 @@ void declare_run(Params &P) {
          0.0, Range::nonnegative());
   P.integer("run_id_check_interval", "steps", "DEM steps between global particle count/id checks (Debug: every rebuild)",
             10000, Range::at_least(1));
+}
+
+// Keys that do nothing in this configuration (gas keys with the gas off, bed keys on a restart, ...): a warning at
+// the start, since a person toggling one switch of a complete case file means to go on.
+PetscErrorCode warn_idle_keys(MPI_Comm comm, const Params &P, bool with_gas, bool restarting) {
+  PetscFunctionBeginUser;
+  std::vector<std::pair<std::string, std::string>> idle; // key, why
+  const bool from_file = P.get_choice("bed_source") == "file";
+  for (const auto &[k, spec] : P.specs()) {
+    if (!P.is_set(k)) continue;
+    if (!with_gas && (spec.section == "gas" || spec.section == "coupling") && k != "gas_enabled")
+      idle.emplace_back(k, "gas_enabled is false");
+    else if (restarting && spec.section == "bed") idle.emplace_back(k, "a restart takes its particles from the checkpoint");
+    else if (!restarting && from_file && (k == "bed_count" || k == "bed_insertion" || k == "bed_zmin" || k == "bed_zmax" ||
+                                          k == "bed_gap"))
+      idle.emplace_back(k, "bed_source is file");
+    else if (!restarting && !from_file && k == "bed_file") idle.emplace_back(k, "bed_source is random");
+  }
+  for (const auto &[k, why] : idle)
+    PetscCall(PetscPrintf(comm, "  WARNING: '%s' (%s) does nothing in this run: %s\n", k.c_str(), P.origin(k).c_str(),
+                          why.c_str()));
+  PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 // A -log_view stage, registered once per process (tests run several simulations in one process).
@@ -73,6 +96,7 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   const double flow_dt = with_gas ? P.get_real("gas_flow_step") : 0.0;
   PetscCall(dem.setup(comm, P, grid, flow_dt));
   const bool restarting = !P.get_text("restart").empty();
+  PetscCall(warn_idle_keys(comm, P, with_gas, restarting));
   if (!restarting) { // a new bed; a restart reads its particles from the checkpoint instead
     std::vector<ParticleInit> initial;
     PetscCall(BedInsertion::create(comm, P, dem.model(), dem.box(), initial)); // above the particles' floor
@@ -91,7 +115,22 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   const double macro_dt = n_sub * dem.dt();
   const auto &cm = dem.model();
   const double t_end = P.get_real("run_time");
-  const long n_macro = (long)std::ceil(t_end / macro_dt - 1e-9);
+  // The run ends on a whole macro step, at or just before run_time (never a flow step past it); the step count
+  // stays exactly representable (a double's 2^53) so that times and counters never wrap.
+  const double steps_wanted = t_end / macro_dt;
+  PetscCheck(steps_wanted * n_sub < 1e15, comm, PETSC_ERR_USER_INPUT,
+             "'run_time' = %g s is %.3g DEM steps of %.3g s, more than a run can count (1e15): lower run_time "
+             "(%s)",
+             t_end, steps_wanted * n_sub, dem.dt(), P.origin("run_time").c_str());
+  const long n_macro = (long)std::floor(steps_wanted + 1e-6);
+  PetscCheck(n_macro >= 1, comm, PETSC_ERR_USER_INPUT,
+             "'run_time' = %g s is shorter than one %s (%g s), so the run would do nothing: raise run_time (%s) "
+             "to at least %g s",
+             t_end, with_gas ? "flow step (gas_flow_step)" : "DEM step", macro_dt, P.origin("run_time").c_str(),
+             macro_dt);
+  if (t_end - n_macro * macro_dt > 1e-3 * t_end) // a coarse flow step: say where the run ends
+    PetscCall(PetscPrintf(comm, "  WARNING: run_time %g s is not a whole number of %s (%g s): the run ends at t = %.9g s\n",
+                          t_end, with_gas ? "flow steps" : "DEM steps", macro_dt, n_macro * macro_dt));
   PetscCall(PetscPrintf(comm,
                         "fluidbed %s | case '%s' (%s) | %d ranks, process grid %d x %d x %d\n"
                         "  box %.4g x %.4g x %.4g m, gas grid %d x %d x %d, %d x %d x %d ownership blocks\n"
@@ -119,7 +158,12 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   io::RunClock clock;
   bool restarted = false;
   PetscCall(output.restart(&clock, &restarted));
+  PetscCheck(clock.macro < n_macro, comm, PETSC_ERR_USER_INPUT,
+             "restart: the checkpoint is at t = %.9g s and run_time is %g s (%s), so there is nothing to do: "
+             "run_time is the end time counted from t = 0; raise it above %.9g s",
+             clock.t, t_end, P.origin("run_time").c_str(), clock.t);
   if (!restarted) PetscCall(output.start(clock));
+  PetscCall(P.check_unused(comm, false)); // all but the solvers' options (those are read at the first solve)
   PartitionBalancer balancer; // partition_map, partition_rebalance_*: the particles' block -> rank map
   PetscCall(balancer.setup(P, dem, with_gas ? &coupling : nullptr, clock.macro, output.dir()));
 
@@ -196,6 +240,7 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
         block_sum = 0, block_n = 0, block_t0 = t;
       }
     }
+    if (macro == macro0 + 1) PetscCall(P.check_unused(comm, true)); // now the solvers have read theirs
     if (hooks && hooks->after_macro_step) hooks->after_macro_step(clock, dem);
     if (progress.due(macro)) {
       PetscCall(dem.stats(&st));

@@ -111,7 +111,9 @@ TEST(CaseInput, GasGuards) {
   EXPECT_MENTIONS(m, "grid_n");
   EXPECT_MENTIONS(m, "gas_allow_small_cells");
   // an explicit drag past its stability limit (B dt / (eps rho) > 2) is refused
-  m = error_of(kOk + "-bed_count 2000 -bed_zmax 0.006 -gas_enabled -gas_drag_scheme explicit -gas_flow_step 3e-3");
+  // (run_time: one flow step; a run shorter than one flow step is refused before the guard could see it)
+  m = error_of(kOk + "-bed_count 2000 -bed_zmax 0.006 -gas_enabled -gas_drag_scheme explicit -gas_flow_step 3e-3 "
+                     "-run_time 3e-3");
   EXPECT_MENTIONS(m, "gas_drag_scheme");
   EXPECT_MENTIONS(m, "gas_flow_step");
 }
@@ -122,7 +124,8 @@ TEST(CaseInput, MissingCaseFile) {
 }
 
 // Every case shipped in cases/ is valid input: its keys are known, its values in range, and the run sets up and
-// takes a step (with 100 particles instead of the case's bed, so that the full seed cases stay cheap here).
+// takes a step (with 100 particles instead of the case's bed, so that the full seed cases stay cheap here; run_time
+// 1e-4 s is one flow step of the coupled cases, a run shorter than one step being refused).
 TEST(CaseInput, EveryShippedCaseIsValid) {
   std::vector<std::string> cases;
   for (const auto &e : std::filesystem::directory_iterator(fb::testing::source_path("cases")))
@@ -131,6 +134,6 @@ TEST(CaseInput, EveryShippedCaseIsValid) {
   ASSERT_GE(cases.size(), 12u); // demo, settle, bench_coupled, five seed and five scaled cases
   for (const auto &c : cases) {
     SCOPED_TRACE(c);
-    EXPECT_EQ(error_of("-bed_count 100 -bed_source random -run_time 1e-6 -output_interval 0 -checkpoint_at_end false", c), "");
+    EXPECT_EQ(error_of("-bed_count 100 -bed_source random -run_time 1e-4 -output_interval 0 -checkpoint_at_end false", c), "");
   }
 }

@@ -1,6 +1,7 @@
 // fluidbed-mixing: 95 % mixing times and porosity PDFs from fluidbed snapshot directories.
 //   mpiexec -n 4 fluidbed-mixing -run out/1bar -run out/16bar -mixing_out mixing
 // See docs/mixing.md for the method, the options and the output files.
+#include "fluidbed/core/cli.hpp"
 #include "fluidbed/io/mixing.hpp"
 
 #include <petscsys.h>
@@ -13,15 +14,17 @@ static const char help[] =
     "Fit solver: TAO with prefix -mixing_fit_ (default -mixing_fit_tao_type brgn).\n\n";
 
 int main(int argc, char **argv) {
-  PetscCall(PetscInitialize(&argc, &argv, nullptr, help));
-  fb::io::mixing::Options opt;
-  PetscCall(fb::io::mixing::options_from_command_line(PETSC_COMM_WORLD, argc, argv, &opt));
-  PetscBool help_only = PETSC_FALSE;
-  PetscCall(PetscOptionsHasHelp(nullptr, &help_only));
-  if (!help_only) {
-    std::vector<fb::io::mixing::RunResult> results;
-    PetscCall(fb::io::mixing::run_tool(PETSC_COMM_WORLD, opt, &results));
-  }
-  PetscCall(PetscFinalize());
-  return 0;
+  // fb::run_main: a user error is one message and exit status 1 on every rank count (include/fluidbed/core/cli.hpp)
+  return fb::run_main(argc, argv, "fluidbed-mixing", help, [&](MPI_Comm comm) -> PetscErrorCode {
+    PetscFunctionBeginUser;
+    fb::io::mixing::Options opt;
+    PetscCall(fb::io::mixing::options_from_command_line(comm, argc, argv, &opt));
+    PetscBool help_only = PETSC_FALSE;
+    PetscCall(PetscOptionsHasHelp(nullptr, &help_only));
+    if (!help_only) {
+      std::vector<fb::io::mixing::RunResult> results;
+      PetscCall(fb::io::mixing::run_tool(comm, opt, &results));
+    }
+    PetscFunctionReturn(PETSC_SUCCESS);
+  });
 }

@@ -58,9 +58,20 @@ public:
 
   // ---- input ----
   // Reads a YAML case file into the global options database; options already set (the command line) win.
+  // Malformed YAML (tabs, bytes that are not text, a document that is not a mapping of keys), anchors and a key
+  // given twice are refused with the file and line.
   PetscErrorCode load_case_file(MPI_Comm comm, const std::string &path);
-  // Queries every declared key (this is what -help prints), validates, and stops on unknown keys.
+  // Queries every declared key (this is what -help prints), validates the type (a number, a whole number, true
+  // or false, one value not a list) and the range of every value, and stops on unknown keys.
   PetscErrorCode read(MPI_Comm comm);
+  // After set-up (every object has read its options): refuses every option that nothing read, like PETSc's
+  // -options_left but before the run, with the nearest option that is read. Options PETSc reads only at the end
+  // (-log_view, -malloc_dump, ...) are understood.
+  // With solvers = false the options under a passthrough prefix (read by a solver at its first solve) are left
+  // for a second call after the first step.
+  PetscErrorCode check_unused(MPI_Comm comm, bool solvers) const;
+  // Where a key's value came from: "in case file F line L" or "on the command line".
+  std::string origin(const std::string &name) const;
 
   // ---- values (after read) ----
   double get_real(const std::string &name) const;
@@ -82,12 +93,19 @@ public:
 
 private:
   void add(Spec s);
+  struct FileEntry {
+    std::string value;
+    int line = 0;
+    bool list = false, null = false;
+  };
   std::map<std::string, Spec> specs_;
   std::vector<std::string> order_;
   std::vector<std::pair<std::string, std::string>> passthrough_;
   std::map<std::string, std::string> values_;
   std::set<std::string> user_set_;
   std::set<std::string> from_case_file_;
+  std::map<std::string, FileEntry> file_entries_; // every key of the case file, with its line
+  std::set<std::string> overridden_;              // case-file keys the command line also gives
   std::string case_file_;
   bool read_ = false;
 };

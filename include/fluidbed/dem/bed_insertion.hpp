@@ -27,8 +27,10 @@ struct BedInsertion {
   // n random sites of a cubic lattice of spacing 1.05 (d + gap), each jittered: no overlaps by construction.
   static PetscErrorCode lattice(MPI_Comm comm, long n, double d, double gap, const Box &region, uint64_t seed,
                                 std::vector<ParticleInit> &out);
+  // Checks what the file says against the run: diameter and density, the box (x, y bounds), every particle
+  // inside the walls and above the floor, and no two particles overlapping by more than max_overlap d.
   static PetscErrorCode read_lammps_data(MPI_Comm comm, const std::string &path, const ContactModel &cm,
-                                         const Box &box, std::vector<ParticleInit> &out);
+                                         const Box &box, std::vector<ParticleInit> &out, double max_overlap = 0.02);
   // The packing fraction random sequential addition reaches in reasonable time (it jams at 0.38 in bulk; walls
   // and the surface gap lower that), and what the jittered lattice holds (0.52 at zero spacing, 0.45 with room).
   static constexpr double kMaxInsertionFraction = 0.30;

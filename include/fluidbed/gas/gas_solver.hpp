@@ -84,6 +84,14 @@ public:
   // rebuilt every gas_amg_rebuild_interval steps: resumed on a multiple of it, the run continues bit for bit,
   // elsewhere to solver tolerance.
   void resume(long steps_done) { nsteps_ = steps_done, first_step_ = false; }
+  // The GAMG aggregates of a resumed run: built, as the uninterrupted run built them, from the pressure matrix of
+  // the last rebuild step (amg_matrix(), 7 coefficients per owned cell: diagonal, -x, +x, -y, +y, -z, +z). With
+  // it a restart from any step continues bit for bit (on the rank counts docs/gas.md names). No-op without GAMG.
+  PetscErrorCode resume_amg(long rebuild_step, const std::vector<double> &matrix);
+  // Step whose matrix built the current aggregates (-1: none yet, or GAMG not in use), and that matrix.
+  long amg_rebuild_step() const { return gamg_ ? amg_step_ : -1; }
+  bool uses_gamg() const { return gamg_; }
+  const std::vector<double> &amg_matrix() const { return amg_rows_; }
   // Initial condition consistent with the inflow: w = U / eps_f on every z-face, u = v = 0.
   PetscErrorCode set_uniform_flow();
 
@@ -148,6 +156,8 @@ private:
   fb::drag::Law law_ = fb::drag::Law::KochHill;
   bool implicit_ = true, allow_unstable_ = false, no_slip_ = true, upwind_ = true;
   long amg_rebuild_ = 20, solves_ = 0; // GAMG interpolation rebuild schedule; solves by this object
+  long amg_step_ = -1;                  // the step whose matrix built the aggregates
+  std::vector<double> asm_rows_, amg_rows_; // the matrix as assembled this step, and at the last rebuild
   PetscBool gamg_ = PETSC_FALSE;         // default GAMG in use and its reuse left to us
   double flux_scale_ = 1; // 1/(U_ref A_z): pressure system and residuals in units of one cell's inflow flux
 

@@ -45,11 +45,14 @@ public:
   PetscErrorCode write_checkpoint(const RunClock &clock, std::string *path = nullptr);
   PetscErrorCode write_snapshot(const RunClock &clock);
   const std::string &dir() const { return dir_; }
+  // After restart(): whether the run continues the checkpoint's trajectory bit for bit (as printed).
+  bool bit_for_bit() const { return bit_for_bit_; }
   // The signal that asked the run to stop (0: none), set asynchronously by the handler.
   static volatile std::sig_atomic_t signal_received;
 
 private:
   PetscErrorCode gas_view(GasView *v);
+  PetscErrorCode print_plan(long macro0);
   MPI_Comm comm_ = MPI_COMM_NULL;
   const Params *P_ = nullptr;
   const Grid *grid_ = nullptr;
@@ -59,6 +62,8 @@ private:
   std::string dir_, restart_;
   long snap_every_ = 0, ckpt_every_ = 0; // in macro steps (0: never)
   double macro_dt_ = 0;
+  long n_macro_ = 0;
+  bool bit_for_bit_ = false;
   int keep_ = 2;
   bool gas_fields_ = true, final_checkpoint_ = true;
   long last_snapshot_macro_ = -1;
