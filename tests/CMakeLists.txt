@@ -6,6 +6,9 @@
 add_library(fluidbed_test_main STATIC support/mpi_gtest_main.cpp support/test_util.cpp support/dem_scene.cpp support/checkpoint_read.cpp)
 target_include_directories(fluidbed_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(fluidbed_test_main PUBLIC fluidbed_core GTest::gtest)
+# the executables, for the tests that run them as a user does (exit status, the one-line error, signals)
+target_compile_definitions(fluidbed_test_main PUBLIC FLUIDBED_BIN_DIR="${PROJECT_BINARY_DIR}/bin"
+  FLUIDBED_MPIEXEC="${MPIEXEC_EXECUTABLE}")
 
 set(FLUIDBED_MPI_ENV
   "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1;OMPI_MCA_btl_vader_single_copy_mechanism=none;FLUIDBED_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
@@ -21,6 +24,7 @@ foreach(src ${FLUIDBED_TEST_SOURCES})
   get_filename_component(kind ${kind_dir} NAME)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE fluidbed_test_main)
+  add_dependencies(${name} fluidbed fluidbed-mixing)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
 
   set(ranks 1)

@@ -312,6 +312,7 @@ PetscErrorCode RunOutput::write_checkpoint(const RunClock &clock, std::string *o
   PetscCallMPI(MPI_Bcast(&ok, 1, MPI_INT, 0, comm_));
   PetscCheck(ok, comm_, PETSC_ERR_FILE_WRITE, "cannot rename the checkpoint %s into place (disk full? permissions?)",
              tmp.c_str());
+  last_checkpoint_macro_ = clock.macro;
   if (written_checkpoints_.empty() || written_checkpoints_.back() != path) written_checkpoints_.push_back(path);
   while ((int)written_checkpoints_.size() > keep_) {
     if (rank == 0) std::remove(written_checkpoints_.front().c_str());
@@ -347,7 +348,7 @@ PetscErrorCode RunOutput::after_step(const RunClock &clock, bool *stop) {
 PetscErrorCode RunOutput::finish(const RunClock &clock) {
   PetscFunctionBeginUser;
   if (snap_every_ > 0 && last_snapshot_macro_ != clock.macro) PetscCall(write_snapshot(clock));
-  if (final_checkpoint_ && !(ckpt_every_ > 0 && clock.macro % ckpt_every_ == 0)) PetscCall(write_checkpoint(clock));
+  if (final_checkpoint_ && last_checkpoint_macro_ != clock.macro) PetscCall(write_checkpoint(clock));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -43,7 +43,10 @@ PetscErrorCode warn_idle_keys(MPI_Comm comm, const Params &P, bool with_gas, boo
     if (!P.is_set(k)) continue;
     if (!with_gas && (spec.section == "gas" || spec.section == "coupling") && k != "gas_enabled")
       idle.emplace_back(k, "gas_enabled is false");
-    else if (restarting && spec.section == "bed") idle.emplace_back(k, "a restart takes its particles from the checkpoint");
+    else if (restarting && spec.section == "bed") {
+      // the case file that started the run is the one its restarts read: its bed keys are expected
+      if (P.origin(k) == "on the command line") idle.emplace_back(k, "a restart takes its particles from the checkpoint");
+    }
     else if (!restarting && from_file && (k == "bed_count" || k == "bed_insertion" || k == "bed_zmin" || k == "bed_zmax" ||
                                           k == "bed_gap"))
       idle.emplace_back(k, "bed_source is file");

@@ -66,7 +66,7 @@ private:
   bool bit_for_bit_ = false;
   int keep_ = 2;
   bool gas_fields_ = true, final_checkpoint_ = true;
-  long last_snapshot_macro_ = -1;
+  long last_snapshot_macro_ = -1, last_checkpoint_macro_ = -1;
   Vec ucc_ = nullptr; // cell-centred gas velocity for snapshots
   std::vector<std::string> written_checkpoints_;
   // scratch for the particle views and checkpoint payloads (kept: no reallocation at every output)
