@@ -382,6 +382,9 @@ PetscErrorCode Params::load_case_file(MPI_Comm comm, const std::string &path) {
     PetscBool has;
     std::string opt = "-" + key;
     PetscCall(PetscOptionsHasName(nullptr, nullptr, opt.c_str(), &has));
+    bool section = false; // 'output:' with its keys commented out: an empty section, nothing to set
+    for (const auto &[k, sp] : specs_) section = section || (e.null && sp.section == key);
+    if (section) continue;
     if (has) overridden_.insert(key);
     else PetscCall(PetscOptionsSetValue(nullptr, opt.c_str(), e.null ? nullptr : value.c_str()));
   }

@@ -700,7 +700,11 @@ PetscErrorCode options_from_command_line(MPI_Comm comm, int argc, char **argv, O
   k = opt->windows.max_count;
   PetscCall(PetscOptionsInt("-mixing_windows", "Maximum number of windows (default: 8 with the default windows, "
                             "else all that fit)", nullptr, k, &k, &set));
-  if (set) opt->windows.max_count = (int)k;
+  if (set) {
+    PetscCheck(k >= 1, comm, PETSC_ERR_USER_INPUT,
+               "-mixing_windows %d: it must be at least 1 (leave it out for every window that fits)", (int)k);
+    opt->windows.max_count = (int)k;
+  }
   PetscCall(PetscOptionsString("-mixing_directions", "Directions to analyse, a comma list of x, y, z", nullptr,
                                "x,y,z", buf, sizeof buf, &set));
   if (set) {
