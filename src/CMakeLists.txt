@@ -4,7 +4,7 @@ file(GLOB_RECURSE FLUIDBED_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE
 
 add_library(fluidbed_core STATIC ${FLUIDBED_CORE_SOURCES})
 target_include_directories(fluidbed_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
-target_link_libraries(fluidbed_core PUBLIC PkgConfig::PETSC PkgConfig::HDF5P MPI::MPI_CXX MPI::MPI_C fluidbed_metis fluidbed_yaml)
+target_link_libraries(fluidbed_core PUBLIC fluidbed::petsc fluidbed::hdf5 MPI::MPI_CXX MPI::MPI_C fluidbed_metis fluidbed_yaml)
 target_compile_definitions(fluidbed_core PUBLIC FLUIDBED_VERSION="${PROJECT_VERSION}"
   FLUIDBED_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

@@ -50,3 +50,22 @@ foreach(src ${FLUIDBED_TEST_SOURCES})
       ENVIRONMENT "${FLUIDBED_MPI_ENV}" PROCESSORS ${np})
   endforeach()
 endforeach()
+
+# The cluster build (docs/install.md): a configure + build of the project into the build tree's cluster_build/
+# with pkg-config blind to PETSc and HDF5 (PETSc by PETSC_DIR, here Debian's tree standing in for a site's; HDF5 by
+# CMake's own search), installed and run. It rebuilds the code: ccache makes that cheap after the first time.
+# Label 'cluster' (ctest -L cluster), in the default suite.
+set(_cluster_petsc_dir "${PETSC_DIR}")
+if(NOT _cluster_petsc_dir AND PKG_CONFIG_FOUND)
+  pkg_get_variable(_cluster_petsc_dir petsc prefix)
+endif()
+find_program(FLUIDBED_CCACHE ccache)
+if(_cluster_petsc_dir)
+  add_test(NAME cluster.build_install
+    COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DWORK=${PROJECT_BINARY_DIR}/cluster_build
+      -DPETSC_DIR=${_cluster_petsc_dir} -DBUILD_TYPE=${CMAKE_BUILD_TYPE} -DNATIVE=${FLUIDBED_NATIVE}
+      "-DLAUNCHER=${FLUIDBED_CCACHE}" -DMPIEXEC=${MPIEXEC_EXECUTABLE}
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/cluster/build_install.cmake)
+  set_tests_properties(cluster.build_install PROPERTIES TIMEOUT 1800 LABELS "cluster" ENVIRONMENT "${FLUIDBED_MPI_ENV}"
+    PROCESSORS 2)
+endif()

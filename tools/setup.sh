@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 PKGS=(build-essential cmake pkg-config git
-      openmpi-bin libopenmpi-dev petsc-dev libhdf5-openmpi-dev hdf5-tools libmetis-dev
+      openmpi-bin libopenmpi-dev petsc-dev libhdf5-openmpi-dev hdf5-tools libmetis-dev libyaml-dev
       libgtest-dev googletest python3 python3-matplotlib python3-numpy)
 
 missing=()
