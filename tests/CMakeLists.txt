@@ -6,6 +6,9 @@
 add_library(fluidbed_test_main STATIC support/mpi_gtest_main.cpp support/test_util.cpp support/dem_scene.cpp support/checkpoint_read.cpp)
 target_include_directories(fluidbed_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(fluidbed_test_main PUBLIC fluidbed_core GTest::gtest)
+# the executables, for the tests that run them as a user does (exit status, the one-line error, signals)
+target_compile_definitions(fluidbed_test_main PUBLIC FLUIDBED_BIN_DIR="${PROJECT_BINARY_DIR}/bin"
+  FLUIDBED_MPIEXEC="${MPIEXEC_EXECUTABLE}")
 
 set(FLUIDBED_MPI_ENV
   "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1;OMPI_MCA_btl_vader_single_copy_mechanism=none;FLUIDBED_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
@@ -21,6 +24,7 @@ foreach(src ${FLUIDBED_TEST_SOURCES})
   get_filename_component(kind ${kind_dir} NAME)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE fluidbed_test_main)
+  add_dependencies(${name} fluidbed fluidbed-mixing)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
 
   set(ranks 1)
@@ -46,3 +50,22 @@ foreach(src ${FLUIDBED_TEST_SOURCES})
       ENVIRONMENT "${FLUIDBED_MPI_ENV}" PROCESSORS ${np})
   endforeach()
 endforeach()
+
+# The cluster build (docs/install.md): a configure + build of the project into the build tree's cluster_build/
+# with pkg-config blind to PETSc and HDF5 (PETSc by PETSC_DIR, here Debian's tree standing in for a site's; HDF5 by
+# CMake's own search), installed and run. It rebuilds the code: ccache makes that cheap after the first time.
+# Label 'cluster' (ctest -L cluster), in the default suite.
+set(_cluster_petsc_dir "${PETSC_DIR}")
+if(NOT _cluster_petsc_dir AND PKG_CONFIG_FOUND)
+  pkg_get_variable(_cluster_petsc_dir petsc prefix)
+endif()
+find_program(FLUIDBED_CCACHE ccache)
+if(_cluster_petsc_dir)
+  add_test(NAME cluster.build_install
+    COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DWORK=${PROJECT_BINARY_DIR}/cluster_build
+      -DPETSC_DIR=${_cluster_petsc_dir} -DBUILD_TYPE=${CMAKE_BUILD_TYPE} -DNATIVE=${FLUIDBED_NATIVE}
+      "-DLAUNCHER=${FLUIDBED_CCACHE}" -DMPIEXEC=${MPIEXEC_EXECUTABLE}
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/cluster/build_install.cmake)
+  set_tests_properties(cluster.build_install PROPERTIES TIMEOUT 1800 LABELS "cluster" ENVIRONMENT "${FLUIDBED_MPI_ENV}"
+    PROCESSORS 2)
+endif()
