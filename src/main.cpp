@@ -21,8 +21,7 @@ namespace {
 // An option's name on the command line: "-x..." where x is a letter ("-0.5" is a value).
 bool is_option(const char *a) { return a[0] == '-' && std::isalpha((unsigned char)a[1]); }
 
-// The case file (-case PATH, or a first positional argument). An option given twice would silently keep its
-// last value: refused, like a second case file.
+// The case file (-case PATH, or a first positional argument); a second case file is refused.
 PetscErrorCode command_line(MPI_Comm comm, int argc, char **argv, std::string *case_file) {
   PetscFunctionBeginUser;
   std::map<std::string, std::string> seen;
@@ -38,10 +37,11 @@ PetscErrorCode command_line(MPI_Comm comm, int argc, char **argv, std::string *c
     }
     const std::string name = argv[i];
     const std::string value = i + 1 < argc && !is_option(argv[i + 1]) ? argv[i + 1] : "";
-    PetscCheck(!seen.count(name), comm, PETSC_ERR_USER_INPUT,
-               "option %s is given twice on the command line ('%s' and '%s'): give it once%s", name.c_str(),
-               seen[name].c_str(), value.c_str(),
-               name == "-case" ? " (one case file per run; a key of another file can be set as an option)" : "");
+    // (other options repeated keep PETSc's rule, the last one wins: scripts append overrides to a base scene)
+    PetscCheck(name != "-case" || !seen.count(name), comm, PETSC_ERR_USER_INPUT,
+               "option -case is given twice on the command line ('%s' and '%s'): one case file per run (a key of "
+               "another file can be given as an option)",
+               seen[name].c_str(), value.c_str());
     seen[name] = value;
     if (!value.empty()) ++i;
   }

@@ -126,14 +126,18 @@ TEST(RestartSignal, CheckpointsOfTheFormerFormatStillRestart) {
   {
     Capture c;
     ASSERT_EQ(run_case(scene() + "-run_time 0.006 -output_dir " + on + " -restart " + on), 0);
-    EXPECT_NE(Capture::text().find("continues bit for bit"), std::string::npos) << Capture::text();
+    if (fb::testing::comm_rank() == 0) { // PetscPrintf prints on rank 0
+      EXPECT_NE(Capture::text().find("continues bit for bit"), std::string::npos) << Capture::text();
+    }
   }
   {
     Capture c;
     ASSERT_EQ(run_case(scene() + "-run_time 0.006 -output_dir " + off + " -restart " + off), 0);
     const bool gamg = fb::testing::comm_size() < 3;
-    EXPECT_NE(Capture::text().find(gamg ? "continues to round-off" : "continues bit for bit"), std::string::npos)
-        << Capture::text();
+    if (fb::testing::comm_rank() == 0) {
+      EXPECT_NE(Capture::text().find(gamg ? "continues to round-off" : "continues bit for bit"), std::string::npos)
+          << Capture::text();
+    }
   }
   if (fb::testing::comm_rank() == 0) {
     auto a = final_state(straight), b = final_state(on), c = final_state(off);

@@ -138,8 +138,10 @@ TEST(InputErrors, UnusedOptionsAreRefusedWithSuggestions) {
 TEST(InputErrors, IdleKeysAreWarnedAtTheStart) {
   Capture c;
   EXPECT_EQ(error_of(kOk + "-gas_inflow_velocity 0.3 -bed_file x.data"), "");
-  EXPECT_MENTIONS(Capture::text(), "WARNING: 'gas_inflow_velocity' (on the command line) does nothing in this run: gas_enabled is false");
-  EXPECT_MENTIONS(Capture::text(), "WARNING: 'bed_file' (on the command line) does nothing in this run: bed_source is random");
+  if (fb::testing::comm_rank() == 0) { // PetscPrintf prints on rank 0
+    EXPECT_MENTIONS(Capture::text(), "WARNING: 'gas_inflow_velocity' (on the command line) does nothing in this run: gas_enabled is false");
+    EXPECT_MENTIONS(Capture::text(), "WARNING: 'bed_file' (on the command line) does nothing in this run: bed_source is random");
+  }
 }
 
 TEST(InputErrors, RunTimeLimits) {
@@ -154,7 +156,9 @@ TEST(InputErrors, RunTimeLimits) {
   Capture c;
   ASSERT_EQ(run_case(kOk + "-gas_enabled -run_time 1.5e-4 -output_dir " + dir, &s), 0);
   EXPECT_NEAR(s.clock.t, 1e-4, 1e-12);
-  EXPECT_MENTIONS(Capture::text(), "the run ends at t = 0.0001 s");
+  if (fb::testing::comm_rank() == 0) {
+    EXPECT_MENTIONS(Capture::text(), "the run ends at t = 0.0001 s");
+  }
 }
 
 TEST(InputErrors, BedFiles) {
