@@ -236,7 +236,7 @@ PetscErrorCode extra_options_from_command_line(MPI_Comm comm, Options *opt) {
   PetscCall(PetscOptionsBool("-mixing_pictures", "Slice pictures of the paper's Figs. 1 and 3", nullptr, b, &b, &set));
   opt->pictures.enabled = b;
   for (int which = 0; which < 2; ++which) {
-    PetscReal t[64];
+    PetscReal t[64] = {0};
     PetscInt nt = 64;
     const char *name = which == 0 ? "-mixing_picture_times" : "-mixing_picture_window_times";
     PetscCall(PetscOptionsRealArray(name,
