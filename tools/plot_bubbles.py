@@ -10,38 +10,17 @@
 Usage: plot_bubbles.py OUT [RUN_LABEL ...]   (default: every run in OUT/bubbles_summary.csv)
 Reads only the CSV files the tool wrote, so it can be re-run by hand to restyle the figures.
 """
-import csv
 import os
 import sys
 
-try:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-except ImportError:
-    sys.stderr.write("plot_bubbles.py: matplotlib is not installed (apt-get install python3-matplotlib); no plots\n")
-    sys.exit(3)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from plot_common import number, pressure_bar, pyplot, read_csv  # noqa: E402
 
-
-def read_csv(path):
-    if not os.path.exists(path):
-        return []
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
+plt = pyplot("plot_bubbles.py")
 
 
 def value(row, key):
-    try:
-        return float(row.get(key, ""))
-    except (TypeError, ValueError):
-        return None
-
-
-def pressure_bar(text):
-    try:
-        return float(text) / 1e5
-    except (TypeError, ValueError):
-        return None
+    return number(row.get(key, ""))
 
 
 def x_axis(rows, labels):

@@ -10,48 +10,19 @@
 Usage: plot_mixing.py OUT [RUN_LABEL ...]   (default: every OUT/<label>/ holding run_info.csv)
 Reads only the CSV files the tool wrote, so it can be re-run by hand to restyle the figures.
 """
-import csv
 import os
 import sys
 
-try:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-except ImportError:
-    sys.stderr.write("plot_mixing.py: matplotlib is not installed (apt-get install python3-matplotlib); "
-                     "no plots made, the CSV files are unchanged\n")
-    sys.exit(3)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from plot_common import key_values, number, pressure_bar, pyplot, read_csv  # noqa: E402
+
+plt = pyplot("plot_mixing.py")
 
 DIRECTION_NAMES = {"x": "horizontal x", "y": "horizontal y", "z": "vertical z"}
 
 
-def read_csv(path):
-    if not os.path.exists(path):
-        return []
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
-
-
 def run_info(out, label):
-    return {r["key"]: r["value"] for r in read_csv(os.path.join(out, label, "run_info.csv"))}
-
-
-def number(text):
-    """A CSV cell as a float, or None when empty / not a finite number."""
-    try:
-        v = float(text)
-    except (TypeError, ValueError):
-        return None
-    return v if v == v and abs(v) != float("inf") else None
-
-
-def pressure_bar(text):
-    """gas_pressure from the case parameters [Pa] in bar, or None."""
-    try:
-        return float(text) / 1e5
-    except (TypeError, ValueError):
-        return None
+    return key_values(os.path.join(out, label, "run_info.csv"))
 
 
 def plot_mixing_numbers(out, label):

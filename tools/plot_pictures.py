@@ -11,38 +11,24 @@
 Usage: plot_pictures.py OUT [RUN_LABEL ...]   (default: every OUT/<label>/ holding slice_info.csv)
 Reads OUT/<run>/slice_particles.csv, slice_info.csv and mixing_M_z.csv only.
 """
-import csv
 import os
 import sys
 
-try:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.collections import EllipseCollection
-except ImportError:
-    sys.stderr.write("plot_pictures.py: matplotlib is not installed (apt-get install python3-matplotlib); no plots\n")
-    sys.exit(3)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from plot_common import key_values, number, pyplot, read_csv  # noqa: E402
+
+plt = pyplot("plot_pictures.py")
+from matplotlib.collections import EllipseCollection  # noqa: E402
 
 BACKGROUND = "0.72"  # grey, so that white particles show
 
 
-def read_csv(path):
-    if not os.path.exists(path):
-        return []
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
-
-
 def info_of(out, label):
-    return {r["key"]: r["value"] for r in read_csv(os.path.join(out, label, "slice_info.csv"))}
+    return key_values(os.path.join(out, label, "slice_info.csv"))
 
 
 def num(d, key):
-    try:
-        return float(d.get(key, ""))
-    except (TypeError, ValueError):
-        return None
+    return number(d.get(key, ""))
 
 
 def pictures_of(out, label, figure):
