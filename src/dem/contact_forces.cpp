@@ -15,7 +15,12 @@ void set_body_forces(ParticleStore &P, const ContactModel &cm, const double g[3]
     const double mg = m * g[c];
     for (size_t i = 0; i < n; ++i) f[i] = mg, t[i] = 0.0;
   }
+  add_fluid_forces(P);
+}
+
+void add_fluid_forces(ParticleStore &P) {
   if (!P.has_fluid()) return;
+  const size_t n = P.n_local;
   // Held gas data of this flow step: F = -V grad p + (c0 + c1 |u - v|)(u - v), with the particle's current v.
   const double *ux = P.fluid[0].data(), *uy = P.fluid[1].data(), *uz = P.fluid[2].data();
   const double *gx = P.fluid[3].data(), *gy = P.fluid[4].data(), *gz = P.fluid[5].data();

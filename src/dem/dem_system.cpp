@@ -83,39 +83,67 @@ PetscErrorCode DemSystem::initialize() {
   PetscFunctionBeginUser;
   PetscCall(rebuild(true));
   vmax_ = 1e300; // no bound yet: the first evaluation looks at every listed pair up to its window
+  reset_forces(); // (in the time loop kick_drift() does this)
   compute_forces();
   PetscCall(check_ids("after set-up"));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-void DemSystem::kick_drift() {
-  // Velocity Verlet, with the velocity the forces see predicted to the end of the step: x(n+1) = x + dt v +
-  // dt^2/2 a(n) and v* = v + dt a(n). For position-only forces this is exactly velocity Verlet (kick() turns v*
-  // into v + dt/2 (a(n) + a(n+1))); for the dashpots and the gas drag it removes the half-step lag of the
-  // classic scheme, whose restitution error is first order in dt (docs/dem.md has the convergence study).
-  // The same pass bounds the local speeds for the contact filter (ghosts are bounded again when refreshed).
-  const size_t n = P_.n_local;
-  const double im = 1.0 / cm_.mass, ii = 1.0 / cm_.inertia, dt = dt_, h = 0.5 * dt_;
-  double *X = P_.x[0].data(), *Y = P_.x[1].data(), *Z = P_.x[2].data();
-  double *VX = P_.v[0].data(), *VY = P_.v[1].data(), *VZ = P_.v[2].data();
-  const double *FX = P_.f[0].data(), *FY = P_.f[1].data(), *FZ = P_.f[2].data();
-  double v2max = 0;
+namespace {
+// The fused first half of a step (see DemSystem::kick_drift): one pass over the local particles.
+template <bool Rotation>
+void kick_drift_pass(ParticleStore &P, double im, double ii, double dt, const double mg[3], double *v2max_out,
+                     double *d2max_out, int *bad_out) {
+  const size_t n = P.n_local;
+  const double h = 0.5 * dt, dti = dt * ii;
+  double *__restrict X = P.x[0].data(), *__restrict Y = P.x[1].data(), *__restrict Z = P.x[2].data();
+  double *__restrict VX = P.v[0].data(), *__restrict VY = P.v[1].data(), *__restrict VZ = P.v[2].data();
+  double *__restrict WX = P.w[0].data(), *__restrict WY = P.w[1].data(), *__restrict WZ = P.w[2].data();
+  const double *__restrict FX = P.f[0].data(), *__restrict FY = P.f[1].data(), *__restrict FZ = P.f[2].data();
+  const double *__restrict TX = P.t[0].data(), *__restrict TY = P.t[1].data(), *__restrict TZ = P.t[2].data();
+  const double *__restrict XR = P.x_ref[0].data(), *__restrict YR = P.x_ref[1].data(),
+                           *__restrict ZR = P.x_ref[2].data();
+  // the arrays of the coming evaluation (f_prev and t_prev until the swap below)
+  double *__restrict GX = P.f_prev[0].data(), *__restrict GY = P.f_prev[1].data(), *__restrict GZ = P.f_prev[2].data();
+  double *__restrict QX = P.t_prev[0].data(), *__restrict QY = P.t_prev[1].data(), *__restrict QZ = P.t_prev[2].data();
+  const double mgx = mg[0], mgy = mg[1], mgz = mg[2];
+  double v2max = 0, d2max = 0;
+  int bad = 0;
   for (size_t i = 0; i < n; ++i) {
     const double ax = FX[i] * im, ay = FY[i] * im, az = FZ[i] * im;
     X[i] += dt * (VX[i] + h * ax), Y[i] += dt * (VY[i] + h * ay), Z[i] += dt * (VZ[i] + h * az);
     VX[i] += dt * ax, VY[i] += dt * ay, VZ[i] += dt * az;
     const double v2 = VX[i] * VX[i] + VY[i] * VY[i] + VZ[i] * VZ[i];
     v2max = v2 > v2max ? v2 : v2max;
+    const double ex = X[i] - XR[i], ey = Y[i] - YR[i], ez = Z[i] - ZR[i];
+    const double d2 = ex * ex + ey * ey + ez * ez;
+    d2max = d2 > d2max ? d2 : d2max;
+    bad |= !(d2 < 1e30);
+    if (Rotation) WX[i] += dti * TX[i], WY[i] += dti * TY[i], WZ[i] += dti * TZ[i];
+    GX[i] = mgx, GY[i] = mgy, GZ[i] = mgz;
+    QX[i] = 0.0, QY[i] = 0.0, QZ[i] = 0.0;
   }
+  *v2max_out = v2max, *d2max_out = d2max, *bad_out = bad;
+}
+} // namespace
+
+void DemSystem::kick_drift() {
+  // Velocity Verlet, with the velocity the forces see predicted to the end of the step: x(n+1) = x + dt v +
+  // dt^2/2 a(n) and v* = v + dt a(n). For position-only forces this is exactly velocity Verlet (kick() turns v*
+  // into v + dt/2 (a(n) + a(n+1))); for the dashpots and the gas drag it removes the half-step lag of the
+  // classic scheme, whose restitution error is first order in dt (docs/dem.md has the convergence study).
+  // One pass over the particles also bounds the local speeds for the contact filter (ghosts are bounded again
+  // when refreshed), finds the largest displacement since the last rebuild for update_neighbours() (a ghost's
+  // is its owner's: the max is the same on every rank layout), and starts the coming force evaluation: f = m g,
+  // t = 0, written into the arrays of the evaluation before last, which then become f and t.
+  const double im = 1.0 / cm_.mass, ii = 1.0 / cm_.inertia;
+  const double mg[3] = {cm_.mass * gravity_[0], cm_.mass * gravity_[1], cm_.mass * gravity_[2]};
+  double v2max = 0;
+  if (cm_.rotation) kick_drift_pass<true>(P_, im, ii, dt_, mg, &v2max, &disp2_max_, &disp_bad_);
+  else kick_drift_pass<false>(P_, im, ii, dt_, mg, &v2max, &disp2_max_, &disp_bad_);
   vmax_ = std::sqrt(v2max);
-  if (cm_.rotation)
-    for (int c = 0; c < 3; ++c) {
-      double *w = P_.w[c].data();
-      const double *t = P_.t[c].data();
-      for (size_t i = 0; i < n; ++i) w[i] += dt * ii * t[i];
-    }
   for (int c = 0; c < 3; ++c) {
-    std::swap(P_.f[c], P_.f_prev[c]); // a(n) is kept for kick(); compute_forces() overwrites f
+    std::swap(P_.f[c], P_.f_prev[c]); // a(n) is kept for kick(); the new f holds m g
     std::swap(P_.t[c], P_.t_prev[c]);
   }
 }
@@ -123,34 +151,30 @@ void DemSystem::kick_drift() {
 void DemSystem::kick() {
   const size_t n = P_.n_local;
   const double hm = 0.5 * dt_ / cm_.mass, hi = 0.5 * dt_ / cm_.inertia;
-  for (int c = 0; c < 3; ++c) {
-    double *v = P_.v[c].data();
-    const double *f = P_.f[c].data(), *fp = P_.f_prev[c].data();
-    for (size_t i = 0; i < n; ++i) v[i] += hm * (f[i] - fp[i]);
-    if (cm_.rotation) {
-      double *w = P_.w[c].data();
-      const double *t = P_.t[c].data(), *tp = P_.t_prev[c].data();
-      for (size_t i = 0; i < n; ++i) w[i] += hi * (t[i] - tp[i]);
-    }
+  double *__restrict VX = P_.v[0].data(), *__restrict VY = P_.v[1].data(), *__restrict VZ = P_.v[2].data();
+  const double *__restrict FX = P_.f[0].data(), *__restrict FY = P_.f[1].data(), *__restrict FZ = P_.f[2].data();
+  const double *__restrict PX = P_.f_prev[0].data(), *__restrict PY = P_.f_prev[1].data(),
+                           *__restrict PZ = P_.f_prev[2].data();
+  if (!cm_.rotation) {
+    for (size_t i = 0; i < n; ++i)
+      VX[i] += hm * (FX[i] - PX[i]), VY[i] += hm * (FY[i] - PY[i]), VZ[i] += hm * (FZ[i] - PZ[i]);
+    return;
+  }
+  double *__restrict WX = P_.w[0].data(), *__restrict WY = P_.w[1].data(), *__restrict WZ = P_.w[2].data();
+  const double *__restrict TX = P_.t[0].data(), *__restrict TY = P_.t[1].data(), *__restrict TZ = P_.t[2].data();
+  const double *__restrict QX = P_.t_prev[0].data(), *__restrict QY = P_.t_prev[1].data(),
+                           *__restrict QZ = P_.t_prev[2].data();
+  for (size_t i = 0; i < n; ++i) {
+    VX[i] += hm * (FX[i] - PX[i]), VY[i] += hm * (FY[i] - PY[i]), VZ[i] += hm * (FZ[i] - PZ[i]);
+    WX[i] += hi * (TX[i] - QX[i]), WY[i] += hi * (TY[i] - QY[i]), WZ[i] += hi * (TZ[i] - QZ[i]);
   }
 }
 
 PetscErrorCode DemSystem::update_neighbours() {
   PetscFunctionBeginUser;
-  // Largest displacement since the last rebuild over all local particles (a ghost's is its owner's: the max is
-  // the same), in one vectorisable pass; a non-finite position fails the "< 1e30" test and stops the run.
-  const size_t n = P_.n_local;
-  const double *x = P_.x[0].data(), *y = P_.x[1].data(), *z = P_.x[2].data();
-  const double *xr = P_.x_ref[0].data(), *yr = P_.x_ref[1].data(), *zr = P_.x_ref[2].data();
-  double m = 0.0;
-  int bad = 0;
-  for (size_t i = 0; i < n; ++i) {
-    const double ex = x[i] - xr[i], ey = y[i] - yr[i], ez = z[i] - zr[i];
-    const double d2 = ex * ex + ey * ey + ez * ez;
-    m = d2 > m ? d2 : m;
-    bad |= !(d2 < 1e30);
-  }
-  double local[2] = {m, (double)bad}, global[2];
+  // The largest displacement since the last rebuild came from kick_drift()'s pass; a non-finite position fails
+  // its "< 1e30" test and stops the run.
+  double local[2] = {disp2_max_, (double)disp_bad_}, global[2];
   PetscCallMPI(MPI_Allreduce(local, global, 2, MPI_DOUBLE, MPI_MAX, comm_));
   PetscCheck(global[1] == 0.0, comm_, PETSC_ERR_NOT_CONVERGED,
              "a particle position is not finite: the DEM is unstable. Lower the DEM step (raise "
@@ -162,11 +186,26 @@ PetscErrorCode DemSystem::update_neighbours() {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-void DemSystem::compute_forces() {
+void DemSystem::reset_forces() {
+  const size_t n = P_.n_local;
+  for (int c = 0; c < 3; ++c) {
+    const double mg = cm_.mass * gravity_[c];
+    std::fill(P_.f[c].begin(), P_.f[c].begin() + n, mg);
+    std::fill(P_.t[c].begin(), P_.t[c].begin() + n, 0.0);
+  }
+}
+
+void DemSystem::add_fluid_forces() { fb::add_fluid_forces(P_); }
+
+void DemSystem::add_contact_forces() {
   tally_.clear();
-  set_body_forces(P_, cm_, gravity_);
   if (walls_) add_wall_forces(P_, near_wall_, box_, cm_, dt_, vmax_, tally_);
   add_pair_forces(P_, nl_, cm_, dt_, vmax_, tally_);
+}
+
+void DemSystem::compute_forces() {
+  add_fluid_forces();
+  add_contact_forces();
 }
 
 PetscErrorCode DemSystem::step() {

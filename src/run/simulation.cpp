@@ -214,7 +214,11 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
     for (int sub = 0; sub < n_sub && !dem.frozen(); ++sub) {
       dem.kick_drift();
       PetscCall(dem.update_neighbours());
-      dem.compute_forces();
+      // the held gas force (the drag at the sub-step's velocities) is coupling work: logged as such
+      if (with_gas) PetscCall(PetscLogStagePush(stage_coupling));
+      dem.add_fluid_forces();
+      if (with_gas) PetscCall(PetscLogStagePop());
+      dem.add_contact_forces();
       dem.kick();
     }
     PetscCall(PetscLogStagePop());

@@ -19,6 +19,8 @@ struct ForceTally {
 
 // f = m g + fluid force (if held), t = 0, for every local particle.
 void set_body_forces(ParticleStore &P, const ContactModel &cm, const double gravity[3]);
+// f += the held fluid force (-V grad p and the drag at the particle's current velocity), if any.
+void add_fluid_forces(ParticleStore &P);
 // Adds the contact forces of the walls of box on the listed particles (those near a wall) and advances their
 // wall springs by dt.
 // vmax bounds the speed of every particle the rank holds: it limits which gaps can close within the step.

@@ -1,10 +1,13 @@
 #pragma once
 // The parallel DEM of one run: particle store, contact model, neighbour lists, ownership map and ghost exchange.
-// A DEM step is four calls, made in this order by the time loop (src/main.cpp) or by step():
-//   kick_drift()         x += dt v + dt^2/2 a, v += dt a (the velocity the forces see), same for w
+// A DEM step is four calls, made in this order by the time loop (src/run/simulation.cpp) or by step():
+//   kick_drift()         x += dt v + dt^2/2 a, v += dt a (the velocity the forces see), same for w; in the same
+//                        pass the largest displacement since the last rebuild, and f = m g, t = 0 for the
+//                        coming evaluation
 //   update_neighbours()  rebuild (migrate, ghosts, sort, lists) if any particle moved half the skin, else
 //                        refresh the ghosts
-//   compute_forces()     body forces, walls, pair contacts
+//   compute_forces()     adds the held fluid force (add_fluid_forces) and the walls and pair contacts
+//                        (add_contact_forces): the time loop calls the two itself, to log the first as coupling
 //   kick()               v += dt/2 (a_new - a_old): velocity Verlet's v(n+1), same for w
 #include <vector>
 
@@ -46,7 +49,9 @@ public:
 
   void kick_drift();
   PetscErrorCode update_neighbours();
-  void compute_forces();
+  void compute_forces(); // add_fluid_forces() then add_contact_forces(), onto what kick_drift() set
+  void add_fluid_forces();   // the gas's held force, if any (the coupling's share of a DEM step)
+  void add_contact_forces(); // walls and pairs
   void kick();
   PetscErrorCode step(); // the four above
 
@@ -103,6 +108,9 @@ private:
   std::vector<int32_t> near_wall_; // owned particles that can touch a wall before the next rebuild
   double dt_ = 0, skin_ = 0, cutoff_ = 0;
   double vmax_ = 1e300; // bound on the speed of every local particle this step (contact filter)
+  double disp2_max_ = 0; // largest squared displacement from x_ref after kick_drift() (local particles)
+  int disp_bad_ = 0;     // a non-finite position seen by kick_drift()
+  void reset_forces();   // f = m g, t = 0 (kick_drift() does it in its pass)
   int n_sub_ = 1;
   double gravity_[3] = {0, 0, 0};
   bool walls_ = true, frozen_ = false;
