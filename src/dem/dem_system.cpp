@@ -90,40 +90,49 @@ PetscErrorCode DemSystem::initialize() {
 }
 
 namespace {
-// The fused first half of a step (see DemSystem::kick_drift): one pass over the local particles.
+// The fused first half of a step (see DemSystem::kick_drift): one pass over the local particles. The arrays
+// are parameters so that GCC honours __restrict and vectorises the loop (it does not with local pointers here).
 template <bool Rotation>
-void kick_drift_pass(ParticleStore &P, double im, double ii, double dt, const double mg[3], double *v2max_out,
-                     double *d2max_out, int *bad_out) {
-  const size_t n = P.n_local;
-  const double h = 0.5 * dt, dti = dt * ii;
-  double *__restrict X = P.x[0].data(), *__restrict Y = P.x[1].data(), *__restrict Z = P.x[2].data();
-  double *__restrict VX = P.v[0].data(), *__restrict VY = P.v[1].data(), *__restrict VZ = P.v[2].data();
-  double *__restrict WX = P.w[0].data(), *__restrict WY = P.w[1].data(), *__restrict WZ = P.w[2].data();
-  const double *__restrict FX = P.f[0].data(), *__restrict FY = P.f[1].data(), *__restrict FZ = P.f[2].data();
-  const double *__restrict TX = P.t[0].data(), *__restrict TY = P.t[1].data(), *__restrict TZ = P.t[2].data();
-  const double *__restrict XR = P.x_ref[0].data(), *__restrict YR = P.x_ref[1].data(),
-                           *__restrict ZR = P.x_ref[2].data();
-  // the arrays of the coming evaluation (f_prev and t_prev until the swap below)
-  double *__restrict GX = P.f_prev[0].data(), *__restrict GY = P.f_prev[1].data(), *__restrict GZ = P.f_prev[2].data();
-  double *__restrict QX = P.t_prev[0].data(), *__restrict QY = P.t_prev[1].data(), *__restrict QZ = P.t_prev[2].data();
-  const double mgx = mg[0], mgy = mg[1], mgz = mg[2];
-  double v2max = 0, d2max = 0;
-  int bad = 0;
+void kick_drift_pass(size_t n, double im, double dt, double dti, double mgx, double mgy, double mgz,
+                     double *__restrict X, double *__restrict Y, double *__restrict Z, double *__restrict VX,
+                     double *__restrict VY, double *__restrict VZ, double *__restrict WX, double *__restrict WY,
+                     double *__restrict WZ, const double *__restrict FX, const double *__restrict FY,
+                     const double *__restrict FZ, const double *__restrict TX, const double *__restrict TY,
+                     const double *__restrict TZ, const double *__restrict XR, const double *__restrict YR,
+                     const double *__restrict ZR, double *__restrict GX, double *__restrict GY,
+                     double *__restrict GZ, double *__restrict QX, double *__restrict QY, double *__restrict QZ,
+                     double out[3]) {
+  const double h = 0.5 * dt;
+  // The maxima of non-negative doubles as the max of their bit patterns (the same order; an integer max
+  // vectorises, a floating-point one does not without -ffinite-math-only); d2sum is not finite when a
+  // position is not (a check, not a result).
+  uint64_t v2max = 0, d2max = 0;
+  double d2sum = 0;
   for (size_t i = 0; i < n; ++i) {
     const double ax = FX[i] * im, ay = FY[i] * im, az = FZ[i] * im;
-    X[i] += dt * (VX[i] + h * ax), Y[i] += dt * (VY[i] + h * ay), Z[i] += dt * (VZ[i] + h * az);
-    VX[i] += dt * ax, VY[i] += dt * ay, VZ[i] += dt * az;
-    const double v2 = VX[i] * VX[i] + VY[i] * VY[i] + VZ[i] * VZ[i];
-    v2max = v2 > v2max ? v2 : v2max;
-    const double ex = X[i] - XR[i], ey = Y[i] - YR[i], ez = Z[i] - ZR[i];
+    const double vx = VX[i], vy = VY[i], vz = VZ[i];
+    const double x = X[i] + dt * (vx + h * ax), y = Y[i] + dt * (vy + h * ay), z = Z[i] + dt * (vz + h * az);
+    X[i] = x, Y[i] = y, Z[i] = z;
+    const double ux = vx + dt * ax, uy = vy + dt * ay, uz = vz + dt * az;
+    VX[i] = ux, VY[i] = uy, VZ[i] = uz;
+    const double v2 = ux * ux + uy * uy + uz * uz;
+    const uint64_t v2b = std::bit_cast<uint64_t>(v2);
+    v2max = v2b > v2max ? v2b : v2max;
+    const double ex = x - XR[i], ey = y - YR[i], ez = z - ZR[i];
     const double d2 = ex * ex + ey * ey + ez * ez;
-    d2max = d2 > d2max ? d2 : d2max;
-    bad |= !(d2 < 1e30);
+    const uint64_t d2b = std::bit_cast<uint64_t>(d2);
+    d2max = d2b > d2max ? d2b : d2max;
+    d2sum += d2;
     if (Rotation) WX[i] += dti * TX[i], WY[i] += dti * TY[i], WZ[i] += dti * TZ[i];
     GX[i] = mgx, GY[i] = mgy, GZ[i] = mgz;
     QX[i] = 0.0, QY[i] = 0.0, QZ[i] = 0.0;
   }
-  *v2max_out = v2max, *d2max_out = d2max, *bad_out = bad;
+  out[0] = std::bit_cast<double>(v2max), out[1] = std::bit_cast<double>(d2max), out[2] = d2sum;
+}
+// v += h (f - f_prev), one component
+void kick_pass(size_t n, double h, double *__restrict v, const double *__restrict f,
+               const double *__restrict fp) {
+  for (size_t i = 0; i < n; ++i) v[i] += h * (f[i] - fp[i]);
 }
 } // namespace
 
@@ -136,11 +145,19 @@ void DemSystem::kick_drift() {
   // when refreshed), finds the largest displacement since the last rebuild for update_neighbours() (a ghost's
   // is its owner's: the max is the same on every rank layout), and starts the coming force evaluation: f = m g,
   // t = 0, written into the arrays of the evaluation before last, which then become f and t.
-  const double im = 1.0 / cm_.mass, ii = 1.0 / cm_.inertia;
-  const double mg[3] = {cm_.mass * gravity_[0], cm_.mass * gravity_[1], cm_.mass * gravity_[2]};
-  double v2max = 0;
-  if (cm_.rotation) kick_drift_pass<true>(P_, im, ii, dt_, mg, &v2max, &disp2_max_, &disp_bad_);
-  else kick_drift_pass<false>(P_, im, ii, dt_, mg, &v2max, &disp2_max_, &disp_bad_);
+  const double im = 1.0 / cm_.mass, ii = 1.0 / cm_.inertia, dti = dt_ * ii;
+  const double mgx = cm_.mass * gravity_[0], mgy = cm_.mass * gravity_[1], mgz = cm_.mass * gravity_[2];
+  auto &P = P_;
+  double out[3];
+  (cm_.rotation ? kick_drift_pass<true> : kick_drift_pass<false>)(
+      P.n_local, im, dt_, dti, mgx, mgy, mgz, P.x[0].data(), P.x[1].data(), P.x[2].data(), P.v[0].data(),
+      P.v[1].data(), P.v[2].data(), P.w[0].data(), P.w[1].data(), P.w[2].data(), P.f[0].data(), P.f[1].data(),
+      P.f[2].data(), P.t[0].data(), P.t[1].data(), P.t[2].data(), P.x_ref[0].data(), P.x_ref[1].data(),
+      P.x_ref[2].data(), P.f_prev[0].data(), P.f_prev[1].data(), P.f_prev[2].data(), P.t_prev[0].data(),
+      P.t_prev[1].data(), P.t_prev[2].data(), out);
+  const double v2max = out[0];
+  disp2_max_ = out[1];
+  disp_bad_ = !(out[2] < 1e30);
   vmax_ = std::sqrt(v2max);
   for (int c = 0; c < 3; ++c) {
     std::swap(P_.f[c], P_.f_prev[c]); // a(n) is kept for kick(); the new f holds m g
@@ -151,22 +168,9 @@ void DemSystem::kick_drift() {
 void DemSystem::kick() {
   const size_t n = P_.n_local;
   const double hm = 0.5 * dt_ / cm_.mass, hi = 0.5 * dt_ / cm_.inertia;
-  double *__restrict VX = P_.v[0].data(), *__restrict VY = P_.v[1].data(), *__restrict VZ = P_.v[2].data();
-  const double *__restrict FX = P_.f[0].data(), *__restrict FY = P_.f[1].data(), *__restrict FZ = P_.f[2].data();
-  const double *__restrict PX = P_.f_prev[0].data(), *__restrict PY = P_.f_prev[1].data(),
-                           *__restrict PZ = P_.f_prev[2].data();
-  if (!cm_.rotation) {
-    for (size_t i = 0; i < n; ++i)
-      VX[i] += hm * (FX[i] - PX[i]), VY[i] += hm * (FY[i] - PY[i]), VZ[i] += hm * (FZ[i] - PZ[i]);
-    return;
-  }
-  double *__restrict WX = P_.w[0].data(), *__restrict WY = P_.w[1].data(), *__restrict WZ = P_.w[2].data();
-  const double *__restrict TX = P_.t[0].data(), *__restrict TY = P_.t[1].data(), *__restrict TZ = P_.t[2].data();
-  const double *__restrict QX = P_.t_prev[0].data(), *__restrict QY = P_.t_prev[1].data(),
-                           *__restrict QZ = P_.t_prev[2].data();
-  for (size_t i = 0; i < n; ++i) {
-    VX[i] += hm * (FX[i] - PX[i]), VY[i] += hm * (FY[i] - PY[i]), VZ[i] += hm * (FZ[i] - PZ[i]);
-    WX[i] += hi * (TX[i] - QX[i]), WY[i] += hi * (TY[i] - QY[i]), WZ[i] += hi * (TZ[i] - QZ[i]);
+  for (int c = 0; c < 3; ++c) {
+    kick_pass(n, hm, P_.v[c].data(), P_.f[c].data(), P_.f_prev[c].data());
+    if (cm_.rotation) kick_pass(n, hi, P_.w[c].data(), P_.t[c].data(), P_.t_prev[c].data());
   }
 }
 
