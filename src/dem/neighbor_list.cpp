@@ -6,26 +6,6 @@
 namespace fb {
 
 namespace {
-// Copies particle s of src into slot d of dst (all per-particle fields).
-void copy_particle(ParticleStore &dst, size_t d, const ParticleStore &src, size_t s) {
-  dst.id[d] = src.id[s];
-  dst.owned[d] = src.owned[s];
-  dst.rec_begin[d] = src.rec_begin[s];
-  dst.rec_count[d] = src.rec_count[s];
-  for (int k = 0; k < 9; ++k) dst.wall_xi[9 * d + k] = src.wall_xi[9 * s + k];
-  for (int c = 0; c < 3; ++c) {
-    dst.x[c][d] = src.x[c][s];
-    dst.v[c][d] = src.v[c][s];
-    dst.w[c][d] = src.w[c][s];
-    dst.f[c][d] = src.f[c][s];
-    dst.t[c][d] = src.t[c][s];
-    dst.f_prev[c][d] = src.f_prev[c][s];
-    dst.t_prev[c][d] = src.t_prev[c][s];
-    dst.x_ref[c][d] = src.x_ref[c][s];
-  }
-  for (size_t k = 0; k < src.fluid.size(); ++k) dst.fluid[k][d] = src.fluid[k][s];
-}
-
 // The 13 bins after (0,0,0) in (dz, dy, dx) lexicographic order: with the same bin they form the half stencil,
 // visited in increasing bin index so that each half list comes out sorted.
 constexpr int kForward[13][3] = {{0, 0, 1},  {0, 1, -1}, {0, 1, 0},  {0, 1, 1}, {1, -1, -1}, {1, -1, 0}, {1, -1, 1},
@@ -82,12 +62,8 @@ void NeighborList::sort(ParticleStore &P, std::vector<int32_t> &new_of_old) {
     new_of_old[order_[k]] = (int32_t)k;
     bin_of_[k] = local_bin(order_[k]);
   }
-  // apply the permutation through the scratch store (kept between rebuilds: no allocation once warm)
-  if (P.has_fluid() && !scratch_.has_fluid()) scratch_.enable_fluid();
-  scratch_.resize(n);
-  for (size_t k = 0; k < n; ++k) copy_particle(scratch_, k, P, order_[k]);
-  scratch_.n_owned = P.n_owned;
-  std::swap(P, scratch_);
+  // apply the permutation in place, array by array (no second store: one byte per particle of scratch)
+  P.permute(order_, done_);
 }
 
 void NeighborList::build(const ParticleStore &P) {

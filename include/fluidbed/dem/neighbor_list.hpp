@@ -65,7 +65,7 @@ private:
   // scratch, grow-only
   std::vector<std::array<int, 3>> gbin_;
   std::vector<int32_t> order_, count_, fill_;
-  ParticleStore scratch_;
+  std::vector<uint8_t> done_; // the in-place permutation's marks
 };
 
 } // namespace fb
