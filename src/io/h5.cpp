@@ -1,9 +1,15 @@
 #include "fluidbed/io/h5.hpp"
 
+#include <fcntl.h>
 #include <sys/stat.h>
+#include <sys/statvfs.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <climits>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 
 namespace fb::io::h5 {
@@ -55,17 +61,117 @@ std::string shape_text(const std::vector<hsize_t> &dims) {
 }
 
 // ---------------------------------------------------------------------------------------------------------------
+uint64_t file_bytes_bound(uint64_t raw_bytes, size_t n_objects, size_t n_attributes) {
+  // measured: a checkpoint of 82 attributes in 13 objects holds 12.5 KB of metadata; this allows 4 times that
+  return raw_bytes + 16384 + 1024 * (uint64_t)n_objects + 256 * (uint64_t)n_attributes;
+}
+
+namespace {
+
+std::string human_bytes(double b) {
+  const char *u[] = {"B", "KB", "MB", "GB", "TB", "PB"};
+  int i = 0;
+  while (b >= 1000 && i < 5) b /= 1000, ++i;
+  char s[32];
+  std::snprintf(s, sizeof s, "%.3g %s", b, u[i]);
+  return s;
+}
+
+std::string directory_of(const std::string &path) {
+  const size_t p = path.rfind('/');
+  return p == std::string::npos ? "." : p == 0 ? "/" : path.substr(0, p);
+}
+
+// Free bytes (for an unprivileged writer) of the file system holding path's directory; -1 when unknown.
+double free_bytes(const std::string &path) {
+  struct statvfs sv;
+  if (::statvfs(directory_of(path).c_str(), &sv) != 0) return -1;
+  return (double)sv.f_bavail * (double)sv.f_frsize;
+}
+
+bool reservation_wanted() {
+  const char *e = std::getenv("FLUIDBED_IO_RESERVE");
+  return !(e && std::strcmp(e, "0") == 0);
+}
+
+// Rank 0: creates path empty and claims bytes for it, its size staying 0 (HDF5's truncating create then keeps the
+// claim). Returns "" or why the file cannot be written.
+std::string reserve_space(const std::string &path, uint64_t bytes) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (fd < 0) return std::strerror(errno);
+  const int rc = ::fallocate(fd, FALLOC_FL_KEEP_SIZE, 0, (off_t)bytes);
+  const int e = errno;
+  ::close(fd);
+  const double avail = free_bytes(path);
+  const std::string need = "it needs about " + human_bytes((double)bytes) + ", the file system of '" +
+                           directory_of(path) + "' has " + (avail >= 0 ? human_bytes(avail) : "an unknown amount") +
+                           " free";
+  if (rc == 0) return "";
+  if (e != EOPNOTSUPP && e != ENOSYS) return std::string(std::strerror(e)) + " (" + need + ")";
+  // no reservation on this file system: the free space at least
+  if (avail >= 0 && avail < (double)bytes) return std::string(std::strerror(ENOSPC)) + " (" + need + ")";
+  return "";
+}
+
+// Rank 0, after a complete close: gives back the claimed bytes the file did not use.
+void release_unused(const std::string &path, uint64_t reserved) {
+  const int fd = ::open(path.c_str(), O_WRONLY);
+  if (fd < 0) return;
+  struct stat st;
+  if (::fstat(fd, &st) == 0 && (uint64_t)st.st_size < reserved &&
+      ::fallocate(fd, FALLOC_FL_PUNCH_HOLE | FALLOC_FL_KEEP_SIZE, st.st_size, (off_t)(reserved - st.st_size)) != 0)
+    if (::ftruncate(fd, st.st_size) != 0) { /* the claim stays: only space, the file is complete */
+    }
+  ::close(fd);
+}
+
+} // namespace
+
 File::~File() {
+  if (writing_ && file_.valid()) abandon();
   xfer_.reset();
   file_.reset(); // errors at destruction cannot be reported; close() reports them
 }
 
-PetscErrorCode File::create(MPI_Comm comm, const std::string &path) {
+void File::abandon() {
+  int rank = 0;
+  MPI_Comm_rank(comm_, &rank);
+  // what was written goes: the close's metadata writes (a few pages) then find room on a full disk
+  if (rank == 0 && ::truncate(path_.c_str(), 0) != 0) { /* a file that is gone needs no room */
+  }
+  MPI_Barrier(comm_);
+  xfer_.reset();
+  file_.reset();
+  H5Eclear2(H5E_DEFAULT);
+  writing_ = false;
+}
+
+std::string File::write_error_tail() const {
+  const double avail = free_bytes(path_);
+  const std::string where = "the file system of '" + directory_of(path_) + "' has " +
+                            (avail >= 0 ? human_bytes(avail) : "an unknown amount") + " free";
+  const std::string s = avail >= 0 && avail < 1e6 ? "; no space left on the device: " + where
+                                                   : "; disk full or quota? (" + where + ")";
+  return note_.empty() ? s : s + ". " + note_;
+}
+
+PetscErrorCode File::create(MPI_Comm comm, const std::string &path, uint64_t reserve, const std::string &note) {
   PetscFunctionBeginUser;
   PetscCall(close());
   silence_error_printing();
   comm_ = comm;
   path_ = path;
+  note_ = note;
+  reserved_ = 0;
+  PetscMPIInt rank;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  if (reserve > 0 && reservation_wanted()) {
+    const std::string why = rank == 0 ? reserve_space(path, reserve) : "";
+    PetscCall(collective_check(comm, why.empty(),
+                               "cannot write '" + path + "': " + why + (note.empty() ? "" : ". " + note),
+                               PETSC_ERR_FILE_WRITE));
+    reserved_ = reserve;
+  }
   Id fapl(H5Pcreate(H5P_FILE_ACCESS));
   PetscCheck(fapl.valid() && H5Pset_fapl_mpio(fapl.get(), comm, MPI_INFO_NULL) >= 0, comm, PETSC_ERR_LIB,
              "HDF5 file '%s': cannot set up MPI-IO access (%s). Is the HDF5 library the parallel (openmpi) build?",
@@ -75,8 +181,10 @@ PetscErrorCode File::create(MPI_Comm comm, const std::string &path) {
   std::string why = file_.valid() ? "" : error_stack();
   PetscCall(collective_check(comm, file_.valid(),
                              "HDF5 file '" + path + "' cannot be created (" + why +
-                                 "): check that the directory exists, is writable and has space",
+                                 "): check that the directory exists, is writable and has space" +
+                                 (note.empty() ? "" : ". " + note),
                              PETSC_ERR_FILE_OPEN));
+  writing_ = true;
   xfer_.reset(H5Pcreate(H5P_DATASET_XFER));
   PetscCheck(xfer_.valid() && H5Pset_dxpl_mpio(xfer_.get(), H5FD_MPIO_COLLECTIVE) >= 0, comm, PETSC_ERR_LIB,
              "HDF5 file '%s': cannot set collective transfers (%s)", path.c_str(), error_stack().c_str());
@@ -89,6 +197,8 @@ PetscErrorCode File::open_read(MPI_Comm comm, const std::string &path) {
   silence_error_printing();
   comm_ = comm;
   path_ = path;
+  note_.clear();
+  reserved_ = 0;
   struct stat st;
   bool exists = ::stat(path.c_str(), &st) == 0;
   PetscCall(collective_check(comm, exists, "HDF5 file '" + path + "' does not exist (" + std::strerror(errno) + ")",
@@ -114,12 +224,30 @@ PetscErrorCode File::open_read(MPI_Comm comm, const std::string &path) {
 PetscErrorCode File::close() {
   PetscFunctionBeginUser;
   if (!file_.valid()) PetscFunctionReturn(PETSC_SUCCESS);
+  if (writing_) {
+    // Flush first: a failed H5Fclose cannot be undone (its id dangles), a failed flush can (abandon, then close).
+    const herr_t fl = H5Fflush(file_.get(), H5F_SCOPE_LOCAL);
+    const std::string why = fl < 0 ? error_stack() : "";
+    int mine = fl >= 0, all = 0;
+    PetscCallMPI(MPI_Allreduce(&mine, &all, 1, MPI_INT, MPI_MIN, comm_));
+    if (!all) {
+      const std::string msg = "HDF5 file '" + path_ + "': writing its metadata failed (" + why + ")" + write_error_tail();
+      abandon();
+      PetscCall(collective_check(comm_, fl >= 0, msg, PETSC_ERR_FILE_WRITE));
+    }
+  }
   xfer_.reset();
   herr_t st = file_.reset();
   std::string why = st < 0 ? error_stack() : "";
+  const bool wrote = writing_;
+  writing_ = false;
   PetscCall(collective_check(comm_, st >= 0, "HDF5 file '" + path_ + "': closing failed (" + why +
-                                                  "); the file may be incomplete (disk full or quota?)",
+                                                  "); the file may be incomplete" + write_error_tail(),
                              PETSC_ERR_FILE_WRITE));
+  PetscMPIInt rank;
+  PetscCallMPI(MPI_Comm_rank(comm_, &rank));
+  if (wrote && reserved_ > 0 && rank == 0) release_unused(path_, reserved_);
+  reserved_ = 0;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -144,8 +272,11 @@ PetscErrorCode create_group(const File &f, const std::string &path) {
   Id lcpl(H5Pcreate(H5P_LINK_CREATE));
   H5Pset_create_intermediate_group(lcpl.get(), 1);
   Id g(H5Gcreate2(f.id(), path.c_str(), lcpl.get(), H5P_DEFAULT, H5P_DEFAULT));
-  PetscCheck(g.valid(), f.comm(), PETSC_ERR_FILE_WRITE, "HDF5 file '%s': cannot create group %s (%s)",
-             f.path().c_str(), path.c_str(), error_stack().c_str());
+  // every write agrees: HDF5's parallel metadata must stay the same on every rank
+  PetscCall(collective_check(f.comm(), g.valid(),
+                             g.valid() ? "" : "HDF5 file '" + f.path() + "': cannot create group " + path + " (" +
+                                                  error_stack() + ")" + f.write_error_tail(),
+                             PETSC_ERR_FILE_WRITE));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -194,9 +325,11 @@ PetscErrorCode write_attr_raw(const File &f, const std::string &obj, const std::
   hsize_t dim = n;
   Id space(n == 1 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, &dim, nullptr));
   Id a(H5Acreate2(o.get(), name.c_str(), ftype, space.get(), H5P_DEFAULT, H5P_DEFAULT));
-  PetscCheck(a.valid() && H5Awrite(a.get(), mtype, v) >= 0, f.comm(), PETSC_ERR_FILE_WRITE,
-             "HDF5 file '%s': cannot write attribute %s on %s (%s)", f.path().c_str(), name.c_str(), obj.c_str(),
-             error_stack().c_str());
+  const bool ok = a.valid() && H5Awrite(a.get(), mtype, v) >= 0;
+  PetscCall(collective_check(f.comm(), ok,
+                             ok ? "" : "HDF5 file '" + f.path() + "': cannot write attribute " + name + " on " + obj +
+                                           " (" + error_stack() + ")" + f.write_error_tail(),
+                             PETSC_ERR_FILE_WRITE));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -356,8 +489,10 @@ PetscErrorCode write_slab(const File &f, const std::string &path, hid_t ftype, h
   H5Pset_fill_time(dcpl.get(), H5D_FILL_TIME_NEVER); // every element is written: skip the fill pass
   if (link_exists(f, path)) H5Ldelete(f.id(), path.c_str(), H5P_DEFAULT);
   Id d(H5Dcreate2(f.id(), path.c_str(), ftype, space.get(), lcpl.get(), dcpl.get(), H5P_DEFAULT));
-  PetscCheck(d.valid(), f.comm(), PETSC_ERR_FILE_WRITE, "HDF5 file '%s': cannot create dataset %s %s (%s)",
-             f.path().c_str(), path.c_str(), shape_text(dims).c_str(), error_stack().c_str());
+  PetscCall(collective_check(f.comm(), d.valid(),
+                             d.valid() ? "" : "HDF5 file '" + f.path() + "': cannot create dataset " + path + " " +
+                                                  shape_text(dims) + " (" + error_stack() + ")" + f.write_error_tail(),
+                             PETSC_ERR_FILE_WRITE));
   // An empty dataset has no storage to write to (HDF5 rejects even an empty collective write into it); every
   // rank knows the global dims, so all skip together.
   hsize_t total = 1;
@@ -379,8 +514,8 @@ PetscErrorCode write_slab(const File &f, const std::string &path, hid_t ftype, h
   herr_t st = H5Dwrite(d.get(), mtype, mspace.get(), fspace.get(), f.xfer(), data ? data : &dummy);
   std::string why = st < 0 ? error_stack() : "";
   PetscCall(collective_check(f.comm(), st >= 0,
-                             "HDF5 file '" + f.path() + "': writing dataset " + path + " failed (" + why +
-                                 "); disk full or quota?",
+                             st >= 0 ? "" : "HDF5 file '" + f.path() + "': writing dataset " + path + " failed (" + why +
+                                                ")" + f.write_error_tail(),
                              PETSC_ERR_FILE_WRITE));
   PetscFunctionReturn(PETSC_SUCCESS);
 }

@@ -1,8 +1,12 @@
 #include "fluidbed/io/pressure_log.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 
@@ -64,6 +68,7 @@ PetscErrorCode PressureLog::open(MPI_Comm comm, const Params &P, const Grid &gri
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
   int ok = 1;
   const std::string path = dir + "/" + kPressureSeriesFile;
+  path_ = path;
   if (rank == 0) {
     bool fresh = t_start <= 0;
     if (!fresh) {
@@ -81,7 +86,11 @@ PetscErrorCode PressureLog::open(MPI_Comm comm, const Params &P, const Grid &gri
       std::fprintf(file_, "t [s],dp_bed [Pa]");
       for (double z : probe_z_) std::fprintf(file_, ",p(z=%.6g m) [Pa]", z);
       std::fprintf(file_, "\n");
-      std::fflush(file_);
+      ok = std::fflush(file_) == 0;
+    }
+    if (ok) {
+      std::fseek(file_, 0, SEEK_END);
+      complete_bytes_ = std::ftell(file_);
     }
   }
   PetscCallMPI(MPI_Bcast(&ok, 1, MPI_INT, 0, comm));
@@ -115,12 +124,18 @@ PetscErrorCode PressureLog::record(double t, double bed_pressure_drop, Vec press
       std::fprintf(file_, ",%.7e", global_[2 * m + 1] > 0 ? global_[2 * m] / global_[2 * m + 1] : 0.0);
     std::fprintf(file_, "\n");
     // a killed run keeps every row up to its stop (a restart drops those after its checkpoint)
-    if (std::fflush(file_) != 0 || std::ferror(file_)) { // disk full: the run goes on, the series stops, said once
+    if (std::fflush(file_) != 0 || std::ferror(file_)) {
+      // disk full: the run goes on (its snapshots and checkpoints stop it if the disk stays full), the series
+      // stops at its last complete row (a partial one would make the file unreadable), said once
+      const int e = errno;
       std::fclose(file_);
       file_ = nullptr;
-      std::fprintf(stderr, "WARNING: writing %s failed at t = %.6g s (disk full?): the pressure series stops here; "
-                           "the run goes on\n", kPressureSeriesFile, t);
-    }
+      const bool cut = ::truncate(path_.c_str(), complete_bytes_) == 0;
+      std::fprintf(stderr,
+                   "WARNING: cannot write %s at t = %.6g s (%s): the pressure series stops %s and the run goes on "
+                   "without it (free space, or choose another -output_dir)\n",
+                   path_.c_str(), t, std::strerror(e), cut ? "at its last complete row" : "here");
+    } else complete_bytes_ = std::ftell(file_);
   }
   PetscFunctionReturn(PETSC_SUCCESS);
 }

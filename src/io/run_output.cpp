@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <climits>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <map>
 #include <set>
@@ -14,6 +15,7 @@
 
 #include "fluidbed/io/h5.hpp"
 #include "fluidbed/io/redistribute.hpp"
+#include "internal.hpp"
 
 namespace fb::io {
 
@@ -61,8 +63,9 @@ PetscErrorCode write_field(const h5::File &f, const std::string &name, DM dm, in
   PetscCall(dmda_box(dm, &g, &lo, &cnt));
   const PetscScalar *a;
   PetscCall(VecGetArrayRead(v, &a));
-  PetscCall(h5::write_block(f, name, g, dof, lo, cnt, a));
-  PetscCall(VecRestoreArrayRead(v, &a));
+  const PetscErrorCode ierr = h5::write_block(f, name, g, dof, lo, cnt, a);
+  PetscCall(VecRestoreArrayRead(v, &a)); // also after a failed write: the Vec stays usable
+  PetscCall(ierr);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -237,6 +240,7 @@ PetscErrorCode RunOutput::write_snapshot(const RunClock &clock) {
   GasView gv;
   if (gas_fields_) PetscCall(gas_view(&gv));
   const Box box = grid_->box();
+  series_.set_error_note(recovery_note());
   PetscCall(series_.write(clock.t, clock.dem_steps, pv, gas_fields_ ? &gv : nullptr, P_->values_as_text(), nullptr,
                           &box));
   last_snapshot_macro_ = clock.macro;
@@ -263,57 +267,34 @@ PetscErrorCode RunOutput::write_checkpoint(const RunClock &clock, std::string *o
   PetscMPIInt size, rank;
   PetscCallMPI(MPI_Comm_size(comm_, &size));
   PetscCallMPI(MPI_Comm_rank(comm_, &rank));
-  {
-    h5::File f;
-    PetscCall(f.create(comm_, tmp));
-    PetscCall(h5::write_attribute(f, "/", "format", std::string(kCheckpointFormat)));
-    PetscCall(h5::write_attribute(f, "/", "time", &clock.t, 1));
-    const int64_t ints[5] = {clock.dem_steps, clock.macro, N, (int64_t)size, (int64_t)W};
-    PetscCall(h5::write_attribute(f, "/", "dem_steps", &ints[0], 1));
-    PetscCall(h5::write_attribute(f, "/", "macro_steps", &ints[1], 1));
-    PetscCall(h5::write_attribute(f, "/", "n_particles", &ints[2], 1));
-    PetscCall(h5::write_attribute(f, "/", "n_ranks", &ints[3], 1));
-    PetscCall(h5::write_attribute(f, "/", "state_width", &ints[4], 1));
-    PetscCall(h5::create_group(f, "/parameters"));
-    for (const auto &kv : P_->values_as_text()) PetscCall(h5::write_attribute(f, "/parameters", kv.first, kv.second));
-    PetscCall(h5::create_group(f, "/particles"));
-    PetscCall(h5::write_rows(f, "/particles/state", N, W, out.range.begin, out.range.size(), out.rows.data()));
-    PetscCall(h5::write_ragged(f, "/particles/contacts", N, out.range.begin, out.range.size(), out.record_count.data(),
-                               DemSystem::kRecordWidth, out.records.data()));
-    if (gas_) {
-      PetscCall(h5::create_group(f, "/gas"));
-      const int64_t gsteps = gas_->steps_done();
-      PetscCall(h5::write_attribute(f, "/gas", "steps_done", &gsteps, 1));
-      PetscCall(write_field(f, "/gas/porosity", gas_->cell_dm(), 1, gas_->porosity()));
-      PetscCall(write_field(f, "/gas/porosity_old", gas_->cell_dm(), 1, gas_->porosity_old()));
-      PetscCall(write_field(f, "/gas/pressure", gas_->cell_dm(), 1, gas_->pressure()));
-      PetscCall(write_field(f, "/gas/face_velocity", gas_->face_dm(), 3, gas_->velocity()));
-      // the matrix the current GAMG aggregates were built from: a restart rebuilds them from it (bit for bit)
-      int64_t amg_step = gas_->amg_rebuild_step(), any_step;
-      PetscCallMPI(MPI_Allreduce(&amg_step, &any_step, 1, MPI_INT64_T, MPI_MIN, comm_));
-      if (any_step >= 0) {
-        PetscCall(h5::write_attribute(f, "/gas", "amg_rebuild_step", &amg_step, 1));
-        h5::Box3 g, lo, cnt;
-        PetscCall(dmda_box(gas_->cell_dm(), &g, &lo, &cnt));
-        PetscCall(h5::write_block(f, "/gas/amg_matrix", g, 7, lo, cnt, gas_->amg_matrix().data()));
-      }
-    }
-    PetscCall(f.close());
+  // the space it takes, claimed before anything is written: the state rows, the contacts (count, offset and the
+  // records), the gas fields and the GAMG matrix; 4 groups and 9 datasets, 8 attributes and the parameters
+  int64_t local_recs = (int64_t)out.records.size(), all_recs = 0;
+  PetscCallMPI(MPI_Allreduce(&local_recs, &all_recs, 1, MPI_INT64_T, MPI_SUM, comm_));
+  uint64_t raw = 8 * ((uint64_t)N * W + 2 * (uint64_t)N + (uint64_t)all_recs);
+  if (gas_) {
+    PetscInt nc, nf;
+    PetscCall(VecGetSize(gas_->porosity(), &nc));
+    PetscCall(VecGetSize(gas_->velocity(), &nf));
+    raw += 8 * ((uint64_t)nc * (3 + 7) + (uint64_t)nf);
+  }
+  PetscErrorCode ierr = write_checkpoint_file(clock, tmp, h5::file_bytes_bound(raw, 13, 8 + P_->values_as_text().size()),
+                                              out, size);
+  if (ierr) { // leave no partial file behind; the error is already every rank's
+    if (rank == 0) std::remove(tmp.c_str());
+    PetscCall(ierr);
   }
   // publish: rename the complete file, then point checkpoint.latest at it (also by rename), then prune
-  int ok = 1;
+  std::string err;
   if (rank == 0) {
-    ok = std::rename(tmp.c_str(), path.c_str()) == 0;
-    if (ok) {
-      const std::string latest = dir_ + "/checkpoint.latest";
-      std::ofstream(latest + ".tmp") << name << "\n";
-      ok = std::rename((latest + ".tmp").c_str(), latest.c_str()) == 0;
-    }
+    if (std::rename(tmp.c_str(), path.c_str()) != 0)
+      err = "cannot rename the checkpoint '" + tmp + "' to '" + path + "': " + std::strerror(errno);
+    else err = detail::write_atomically(dir_ + "/checkpoint.latest", name + "\n");
   }
-  PetscCallMPI(MPI_Bcast(&ok, 1, MPI_INT, 0, comm_));
-  PetscCheck(ok, comm_, PETSC_ERR_FILE_WRITE, "cannot rename the checkpoint %s into place (disk full? permissions?)",
-             tmp.c_str());
+  PetscCall(collective_check(comm_, err.empty(), "checkpoint output: " + err + ". " + recovery_note(),
+                             PETSC_ERR_FILE_WRITE));
   last_checkpoint_macro_ = clock.macro;
+  last_good_checkpoint_ = path;
   if (written_checkpoints_.empty() || written_checkpoints_.back() != path) written_checkpoints_.push_back(path);
   while ((int)written_checkpoints_.size() > keep_) {
     if (rank == 0) std::remove(written_checkpoints_.front().c_str());
@@ -322,6 +303,59 @@ PetscErrorCode RunOutput::write_checkpoint(const RunClock &clock, std::string *o
   PetscCall(PetscPrintf(comm_, "checkpoint: %s (t = %.6f s, step %ld)\n", path.c_str(), clock.t, clock.dem_steps));
   if (out_path) *out_path = path;
   PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// The checkpoint file itself, under its temporary name: claims `reserve` bytes, then writes everything.
+PetscErrorCode RunOutput::write_checkpoint_file(const RunClock &clock, const std::string &tmp, uint64_t reserve,
+                                                const PayloadOut &out, int size) {
+  PetscFunctionBeginUser;
+  const int W = dem_->state_width();
+  const int64_t N = dem_->n_global();
+  h5::File f;
+  PetscCall(f.create(comm_, tmp, reserve, recovery_note()));
+  PetscCall(h5::write_attribute(f, "/", "format", std::string(kCheckpointFormat)));
+  PetscCall(h5::write_attribute(f, "/", "time", &clock.t, 1));
+  const int64_t ints[5] = {clock.dem_steps, clock.macro, N, (int64_t)size, (int64_t)W};
+  PetscCall(h5::write_attribute(f, "/", "dem_steps", &ints[0], 1));
+  PetscCall(h5::write_attribute(f, "/", "macro_steps", &ints[1], 1));
+  PetscCall(h5::write_attribute(f, "/", "n_particles", &ints[2], 1));
+  PetscCall(h5::write_attribute(f, "/", "n_ranks", &ints[3], 1));
+  PetscCall(h5::write_attribute(f, "/", "state_width", &ints[4], 1));
+  PetscCall(h5::create_group(f, "/parameters"));
+  for (const auto &kv : P_->values_as_text()) PetscCall(h5::write_attribute(f, "/parameters", kv.first, kv.second));
+  PetscCall(h5::create_group(f, "/particles"));
+  PetscCall(h5::write_rows(f, "/particles/state", N, W, out.range.begin, out.range.size(), out.rows.data()));
+  PetscCall(h5::write_ragged(f, "/particles/contacts", N, out.range.begin, out.range.size(), out.record_count.data(),
+                             DemSystem::kRecordWidth, out.records.data()));
+  if (gas_) {
+    PetscCall(h5::create_group(f, "/gas"));
+    const int64_t gsteps = gas_->steps_done();
+    PetscCall(h5::write_attribute(f, "/gas", "steps_done", &gsteps, 1));
+    PetscCall(write_field(f, "/gas/porosity", gas_->cell_dm(), 1, gas_->porosity()));
+    PetscCall(write_field(f, "/gas/porosity_old", gas_->cell_dm(), 1, gas_->porosity_old()));
+    PetscCall(write_field(f, "/gas/pressure", gas_->cell_dm(), 1, gas_->pressure()));
+    PetscCall(write_field(f, "/gas/face_velocity", gas_->face_dm(), 3, gas_->velocity()));
+    // the matrix the current GAMG aggregates were built from: a restart rebuilds them from it (bit for bit)
+    int64_t amg_step = gas_->amg_rebuild_step(), any_step;
+    PetscCallMPI(MPI_Allreduce(&amg_step, &any_step, 1, MPI_INT64_T, MPI_MIN, comm_));
+    if (any_step >= 0) {
+      PetscCall(h5::write_attribute(f, "/gas", "amg_rebuild_step", &amg_step, 1));
+      h5::Box3 g, lo, cnt;
+      PetscCall(dmda_box(gas_->cell_dm(), &g, &lo, &cnt));
+      PetscCall(h5::write_block(f, "/gas/amg_matrix", g, 7, lo, cnt, gas_->amg_matrix().data()));
+    }
+  }
+  PetscCall(f.close());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+std::string RunOutput::recovery_note() const {
+  const std::string where = "free space in '" + dir_ + "' or choose another -output_dir";
+  if (last_good_checkpoint_.empty())
+    return "No checkpoint of this run is complete yet: " + where + ", and run again";
+  return "The last complete checkpoint, '" + last_good_checkpoint_ + "', is kept" +
+         (last_good_checkpoint_.rfind(dir_ + "/", 0) == 0 ? " (checkpoint.latest names it)" : "") + ": " + where +
+         ", then continue with -restart " + last_good_checkpoint_;
 }
 
 PetscErrorCode RunOutput::after_step(const RunClock &clock, bool *stop) {
@@ -517,6 +551,7 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
                         path.c_str(), clock->t, (long long)steps, (long long)N, (long long)ranks, (int)size,
                         exact ? "continues bit for bit" : "continues to round-off", why.c_str()));
   bit_for_bit_ = exact;
+  last_good_checkpoint_ = path;
   *restarted = true;
   PetscCall(print_plan(clock->macro));
   PetscFunctionReturn(PETSC_SUCCESS);

@@ -69,12 +69,19 @@ PetscErrorCode write_file(MPI_Comm comm, const std::string &tmp, double time, in
                           const Box &b, std::array<int, 3> cells, const ParamList &params, IdRange range,
                           const std::vector<int64_t> &ids, const std::vector<double> &pos,
                           const std::vector<double> &vel, const std::vector<double> &ang, const GasView *gas,
-                          const Box *particle_box) {
+                          const Box *particle_box, const std::string &note) {
   PetscFunctionBeginUser;
   const int64_t n_own = range.size();
   const Grid *grid = gas ? gas->grid : nullptr;
+  // the space first: ids and three vectors a particle, the gas fields; 3 groups and 7 datasets, 9 attributes and
+  // the parameters
+  const uint64_t n_cells = grid ? (uint64_t)grid->n[0] * grid->n[1] * grid->n[2] : 0;
+  const uint64_t raw = (uint64_t)n_global * (8 + 9 * 8) +
+                       (grid ? n_cells * 8 * ((gas->porosity ? 1 : 0) + (gas->pressure ? 1 : 0) +
+                                            (gas->velocity_cc ? 3 : 0))
+                             : 0);
   h5::File f;
-  PetscCall(f.create(comm, tmp));
+  PetscCall(f.create(comm, tmp, h5::file_bytes_bound(raw, 10, 9 + params.size()), note));
   PetscCall(h5::write_attribute(f, "/", "format", std::string(kSnapshotFormat)));
   PetscCall(h5::write_attribute(f, "/", "time", &time, 1));
   PetscCall(h5::write_attribute(f, "/", "step", &step, 1));
@@ -109,7 +116,7 @@ PetscErrorCode write_file(MPI_Comm comm, const std::string &tmp, double time, in
 
 PetscErrorCode write_snapshot(MPI_Comm comm, const std::string &path, double time, int64_t step,
                               const ParticleView &p, const GasView *gas, const ParamList &params,
-                              const fb::Box *box) {
+                              const fb::Box *box, const std::string &note) {
   PetscFunctionBeginUser;
   const Grid *grid = gas ? gas->grid : nullptr;
   PetscCheck(grid || box, comm, PETSC_ERR_ARG_NULL,
@@ -150,7 +157,7 @@ PetscErrorCode write_snapshot(MPI_Comm comm, const std::string &path, double tim
 
   const std::string tmp = path + ".part";
   PetscErrorCode ierr = write_file(comm, tmp, time, step, p.n_global, b, cells, params, out.range, ids, pos, vel, ang,
-                                   grid ? gas : nullptr, p.box);
+                                   grid ? gas : nullptr, p.box, note);
   PetscMPIInt rank;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
   if (ierr) { // leave no half-written file behind; the error itself is already collective
@@ -235,7 +242,7 @@ PetscErrorCode SnapshotSeries::write(double time, int64_t step, const ParticleVi
   PetscCheck(comm_ != MPI_COMM_NULL, PETSC_COMM_SELF, PETSC_ERR_ORDER,
              "SnapshotSeries::write() before open(): call open(comm, dir) first");
   const std::string name = file_name(next_), path = dir_ + "/" + name;
-  PetscCall(write_snapshot(comm_, path, time, step, particles, gas, params, box));
+  PetscCall(write_snapshot(comm_, path, time, step, particles, gas, params, box, note_));
   XdmfEntry e;
   e.file = name, e.time = time, e.n_particles = particles.n_global;
   const Grid *g = gas ? gas->grid : nullptr;
@@ -250,7 +257,8 @@ PetscErrorCode SnapshotSeries::write(double time, int64_t step, const ParticleVi
   PetscMPIInt rank;
   PetscCallMPI(MPI_Comm_rank(comm_, &rank));
   std::string err = rank == 0 ? detail::write_xdmf(dir_, entries_) : "";
-  PetscCall(h5::collective_check(comm_, err.empty(), "XDMF output: " + err, PETSC_ERR_FILE_WRITE));
+  PetscCall(h5::collective_check(comm_, err.empty(), "XDMF output: " + err + (note_.empty() ? "" : ". " + note_),
+                                 PETSC_ERR_FILE_WRITE));
   ++next_;
   if (path_out) *path_out = path;
   PetscFunctionReturn(PETSC_SUCCESS);

@@ -41,22 +41,24 @@ std::string stem(const std::string &file) {
   return p == std::string::npos ? file : file.substr(0, p);
 }
 
-// Writes text to path through a temporary file and rename(), so the file is always complete.
+} // namespace
+
 std::string write_atomically(const std::string &path, const std::string &text) {
   std::string tmp = path + ".tmp";
   FILE *fp = std::fopen(tmp.c_str(), "w");
   if (!fp) return "cannot create '" + tmp + "': " + std::strerror(errno);
   size_t put = std::fwrite(text.data(), 1, text.size(), fp);
+  int e = errno;
   int closed = std::fclose(fp);
+  if (closed != 0 && put == text.size()) e = errno;
   if (put != text.size() || closed != 0) {
     std::remove(tmp.c_str());
-    return "cannot write '" + tmp + "' (disk full?)";
+    return "cannot write '" + tmp + "': " + std::strerror(e);
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0) return "cannot rename '" + tmp + "' to '" + path + "': " +
                                                            std::strerror(errno);
   return "";
 }
-} // namespace
 
 std::string particles_xdmf(const std::vector<XdmfEntry> &entries) {
   std::string s;

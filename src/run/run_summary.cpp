@@ -193,7 +193,8 @@ PetscErrorCode write_run_summary(MPI_Comm comm, const RunSummary &s, std::string
   }
   PetscCall(collective_check(comm, err.empty(),
                              "cannot write the run summary '" + file + "' (" + err +
-                                 "): check the output directory, or choose another with -output_dir",
+                                 "): free space there (a full disk) or check the output directory, or choose another "
+                                 "with -output_dir",
                              PETSC_ERR_FILE_WRITE));
   if (path) *path = file;
   PetscFunctionReturn(PETSC_SUCCESS);

@@ -56,28 +56,52 @@ inline PetscErrorCode collective_check(MPI_Comm comm, bool ok, const std::string
   return fb::collective_check(comm, ok, message, code);
 }
 
+// A generous upper bound of the size of a file holding raw_bytes of datasets in n_objects groups and datasets with
+// n_attributes attributes (HDF5's metadata: superblock, object headers, attribute heaps), for File::create.
+uint64_t file_bytes_bound(uint64_t raw_bytes, size_t n_objects, size_t n_attributes);
+
+// A full disk. HDF5 cannot take a write error back: a failed metadata flush leaves the ranks in different
+// collectives inside H5Fclose (a hang on 2 or more ranks), and a failed H5Fclose leaves a dangling file id that
+// crashes H5close at MPI_Finalize. So the space is claimed before HDF5 writes anything: create(..., reserve)
+// allocates `reserve` bytes for the file (fallocate, keeping its size 0) and refuses on every rank, naming the
+// file, the need and the free space, when they are not there; close() gives back what the file did not use.
+// Where the file system cannot reserve (fallocate unsupported, e.g. NFS) the free space is checked instead, and
+// a write that still fails is agreed on by every rank and the file abandoned (below).
 class File {
 public:
   File() = default;
+  // A file created for writing and destroyed without close() (an error unwinding) is abandoned: rank 0 truncates
+  // it to nothing, so that the close's last metadata writes fit even on a full disk, and the ranks close it
+  // together (the caller removes it: it is a temporary name).
   ~File();
   File(const File &) = delete;
   File &operator=(const File &) = delete;
 
-  PetscErrorCode create(MPI_Comm comm, const std::string &path); // truncates an existing file
+  // Truncates an existing file. reserve: the bytes to claim first (0: none; file_bytes_bound() gives them); note:
+  // appended to every write error of this file (what is kept, what to do).
+  PetscErrorCode create(MPI_Comm comm, const std::string &path, uint64_t reserve = 0, const std::string &note = "");
   PetscErrorCode open_read(MPI_Comm comm, const std::string &path);
-  PetscErrorCode close(); // reports a failing close (e.g. a full disk at the final flush)
+  PetscErrorCode close(); // collective; reports a failing flush (and abandons the file)
 
   bool is_open() const { return file_.valid(); }
   hid_t id() const { return file_.get(); }
   hid_t xfer() const { return xfer_.get(); } // collective data transfer property list
   MPI_Comm comm() const { return comm_; }
   const std::string &path() const { return path_; }
+  // What a failed write of this file says after the HDF5 detail: the free space left where it lives, and the note.
+  std::string write_error_tail() const;
 
 private:
+  void abandon();
   Id file_, xfer_;
   MPI_Comm comm_ = MPI_COMM_NULL;
-  std::string path_;
+  std::string path_, note_;
+  bool writing_ = false;
+  uint64_t reserved_ = 0;
 };
+
+// FLUIDBED_IO_RESERVE=0 in the environment skips the reservation and the free-space check: a disk that another
+// program fills while the file is written, for the tests of the unreserved path.
 
 // ---- structure ----
 bool link_exists(const File &f, const std::string &path); // true when every component of path exists

@@ -44,6 +44,8 @@ private:
   std::vector<double> probe_z_; // their centre heights [m]
   std::vector<double> local_, global_; // per probe: sum, count (no allocation per step)
   std::FILE *file_ = nullptr;   // rank 0 only
+  std::string path_;
+  long complete_bytes_ = 0;     // the file's length up to its last complete row (a failed write is cut back to it)
 };
 
 } // namespace fb::io

@@ -14,6 +14,7 @@
 #include "fluidbed/coupling/coupling.hpp"
 #include "fluidbed/dem/dem_system.hpp"
 #include "fluidbed/gas/gas_solver.hpp"
+#include "fluidbed/io/redistribute.hpp"
 #include "fluidbed/io/snapshot.hpp"
 
 namespace fb::io {
@@ -52,6 +53,10 @@ public:
 
 private:
   PetscErrorCode gas_view(GasView *v);
+  PetscErrorCode write_checkpoint_file(const RunClock &clock, const std::string &tmp, uint64_t reserve,
+                                       const PayloadOut &out, int size);
+  // The end of a failed output's message: the last complete checkpoint (kept) and how to go on.
+  std::string recovery_note() const;
   PetscErrorCode print_plan(long macro0);
   MPI_Comm comm_ = MPI_COMM_NULL;
   const Params *P_ = nullptr;
@@ -69,6 +74,7 @@ private:
   long last_snapshot_macro_ = -1, last_checkpoint_macro_ = -1;
   Vec ucc_ = nullptr; // cell-centred gas velocity for snapshots
   std::vector<std::string> written_checkpoints_;
+  std::string last_good_checkpoint_; // the newest complete checkpoint: written, or restarted from
   // scratch for the particle views and checkpoint payloads (kept: no reallocation at every output)
   std::vector<int64_t> ids_, rec_count_;
   std::vector<double> xs_[3], vs_[3], ws_[3], rows_, recs_;

@@ -48,10 +48,12 @@ using ParamList = std::vector<std::pair<std::string, std::string>>;
 
 // Writes one snapshot file at `path` (collective). The domain_lo/hi and grid_cells attributes come from
 // gas->grid; without a gas view (a DEM-only scene) pass `box` instead (grid_cells is then 0 0 0). The file is
-// written under path + ".part" and renamed when complete, so `path` never names a half-written snapshot.
+// written under path + ".part" and renamed when complete, so `path` never names a half-written snapshot. The
+// file's space is claimed before it is written (h5::File::create): on a full disk every rank stops with one
+// error naming the file, and `note` (what the caller keeps, what to do) ends its message.
 PetscErrorCode write_snapshot(MPI_Comm comm, const std::string &path, double time, int64_t step,
                               const ParticleView &particles, const GasView *gas, const ParamList &params,
-                              const fb::Box *box = nullptr);
+                              const fb::Box *box = nullptr, const std::string &note = "");
 
 // One snapshot's entry in the XDMF side files.
 struct XdmfEntry {
@@ -76,6 +78,8 @@ public:
   // Writes DIR/snap_NNNNNN.h5 (NNNNNN = next index), updates the XDMF files, returns the path in *path.
   PetscErrorCode write(double time, int64_t step, const ParticleView &particles, const GasView *gas,
                        const ParamList &params, std::string *path = nullptr, const fb::Box *box = nullptr);
+  // What a failed write says at its end (the run's last checkpoint, what to do).
+  void set_error_note(const std::string &note) { note_ = note; }
   int64_t next_index() const { return next_; }
   const std::string &dir() const { return dir_; }
   const std::vector<XdmfEntry> &entries() const { return entries_; }
@@ -83,7 +87,7 @@ public:
 
 private:
   MPI_Comm comm_ = MPI_COMM_NULL;
-  std::string dir_;
+  std::string dir_, note_;
   int64_t next_ = 0;
   std::vector<XdmfEntry> entries_;
 };
