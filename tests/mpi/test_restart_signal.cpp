@@ -9,7 +9,6 @@
 #include <hdf5.h>
 
 #include <csignal>
-#include <cstdarg>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -29,28 +28,9 @@ const int kWidth = 35; // checkpoint state columns of a coupled run
 
 std::string scene() { return kCoupled + (fb::testing::comm_size() >= 3 ? "-pressure_pc_type jacobi " : ""); }
 
-// Everything the runs print, while the object lives (the restart's "bit for bit" line).
-class Capture {
-public:
-  Capture() : old_(PetscVFPrintf) { text().clear(), PetscVFPrintf = &Capture::print; }
-  ~Capture() { PetscVFPrintf = old_; }
-  static std::string &text() {
-    static std::string t;
-    return t;
-  }
-
-private:
-  static PetscErrorCode print(FILE *fd, const char *fmt, va_list ap) {
-    char b[8192];
-    va_list aq;
-    va_copy(aq, ap);
-    vsnprintf(b, sizeof b, fmt, aq);
-    va_end(aq);
-    text() += b;
-    std::fputs(b, fd);
-    return PETSC_SUCCESS;
-  }
-  PetscErrorCode (*old_)(FILE *, const char[], va_list);
+// Everything the runs print, while the object lives (the restart's "bit for bit" line), still printed.
+struct Capture : fb::testing::Capture {
+  Capture() : fb::testing::Capture(true) {}
 };
 
 // What fluidbed 0.1.0 wrote before this issue: a checkpoint without the GAMG matrix.
@@ -75,6 +55,14 @@ std::vector<double> final_state(const std::string &dir) {
   return fb::testing::read_whole_dataset(fb::testing::latest_checkpoint(dir), "/particles/state", kWidth);
 }
 
+// The uninterrupted run and the stopped-and-restarted one end in the same state, to the bit (rank 0 reads both).
+void expect_same_end(const std::string &straight, const std::string &stopped) {
+  if (fb::testing::comm_rank() != 0) return;
+  auto a = final_state(straight), b = final_state(stopped);
+  ASSERT_EQ(a.size(), 600u * kWidth);
+  EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(double))) << "max difference " << max_diff(a, b);
+}
+
 } // namespace
 
 TEST(RestartSignal, SignalOffTheScheduleContinuesBitForBit) {
@@ -92,13 +80,7 @@ TEST(RestartSignal, SignalOffTheScheduleContinuesBitForBit) {
   RunSummary r;
   ASSERT_EQ(run_case(scene() + "-run_time 0.006 -output_dir " + dir + " -restart " + dir, &r), 0);
   EXPECT_EQ(r.clock.macro, 60);
-  if (fb::testing::comm_rank() == 0) {
-    auto a = final_state(straight), b = final_state(dir);
-    ASSERT_EQ(a.size(), 600u * kWidth);
-    double m = 0;
-    for (size_t i = 0; i < a.size(); ++i) m = std::max(m, std::fabs(a[i] - b[i]));
-    EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(double))) << "max difference " << m;
-  }
+  expect_same_end(straight, dir);
 }
 
 TEST(RestartSignal, EndOfRunOffTheScheduleContinuesBitForBit) {
@@ -106,13 +88,7 @@ TEST(RestartSignal, EndOfRunOffTheScheduleContinuesBitForBit) {
   ASSERT_EQ(run_case(scene() + "-run_time 0.006 -output_dir " + straight), 0);
   ASSERT_EQ(run_case(scene() + "-run_time 0.0037 -output_dir " + dir), 0); // 37 flow steps: off the schedule
   ASSERT_EQ(run_case(scene() + "-run_time 0.006 -output_dir " + dir + " -restart " + dir), 0);
-  if (fb::testing::comm_rank() == 0) {
-    auto a = final_state(straight), b = final_state(dir);
-    ASSERT_EQ(a.size(), 600u * kWidth);
-    double m = 0;
-    for (size_t i = 0; i < a.size(); ++i) m = std::max(m, std::fabs(a[i] - b[i]));
-    EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(double))) << "max difference " << m;
-  }
+  expect_same_end(straight, dir);
 }
 
 TEST(RestartSignal, CheckpointsOfTheFormerFormatStillRestart) {

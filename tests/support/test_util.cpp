@@ -1,5 +1,7 @@
 #include "test_util.hpp"
 
+#include "fluidbed/core/petsc_compat.hpp"
+
 #include <cstdio>
 #include <cstdlib>
 #include <functional>
@@ -93,6 +95,54 @@ int run_shell(const std::string &cmd, std::string *out, const std::string &dir) 
   while ((n = fread(buf, 1, sizeof buf, p)) > 0) out->append(buf, n);
   const int st = pclose(p);
   return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+Outcome run_mpiexec(const std::string &args, int np, const std::string &dir, int timeout_s, const std::string &env) {
+  Outcome o;
+  const std::string limit = timeout_s > 0 ? "timeout -k 5 " + std::to_string(timeout_s) + " " : "";
+  o.status = run_shell((env.empty() ? "" : "env " + env + " ") + limit + FLUIDBED_MPIEXEC + " -n " +
+                           std::to_string(np) + " " + args,
+                       &o.text, dir);
+  return o;
+}
+
+void expect_clean_error(const Outcome &o, const std::string &program, const std::string &what) {
+  EXPECT_EQ(o.status, 1) << o.text;
+  const std::string head = program + ": error: ";
+  EXPECT_NE(o.text.find(head), std::string::npos) << o.text;
+  EXPECT_EQ(o.text.find(head), o.text.rfind(head)) << "the message more than once: " << o.text;
+  EXPECT_NE(o.text.find(what), std::string::npos) << "expected '" << what << "' in: " << o.text;
+  EXPECT_EQ(o.text.find("PETSC ERROR"), std::string::npos) << o.text;
+  EXPECT_EQ(o.text.find("MPI_ABORT"), std::string::npos) << o.text;
+  EXPECT_EQ(o.text.find("terminate called"), std::string::npos) << o.text;
+}
+
+namespace {
+bool g_echo = false;
+}
+
+Capture::Capture(bool echo) : old_(PetscVFPrintf), old_echo_(g_echo) {
+  text().clear();
+  g_echo = echo;
+  PetscVFPrintf = &Capture::print;
+}
+
+Capture::~Capture() { PetscVFPrintf = old_, g_echo = old_echo_; }
+
+std::string &Capture::text() {
+  static std::string t;
+  return t;
+}
+
+PetscErrorCode Capture::print(FILE *fd, const char *fmt, va_list ap) {
+  char b[8192];
+  va_list aq;
+  va_copy(aq, ap);
+  vsnprintf(b, sizeof b, fmt, aq);
+  va_end(aq);
+  text() += b;
+  if (g_echo) std::fputs(b, fd);
+  return PETSC_SUCCESS;
 }
 
 } // namespace fb::testing

@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 #include <petscsys.h>
 
+#include <cstdarg>
+#include <cstdio>
 #include <functional>
 #include <string>
 
@@ -39,5 +41,32 @@ const std::string &last_error_message();
 // Open MPI's root and shared-memory settings only), in directory dir when given; returns the exit status (-1
 // when it did not exit) and puts stdout and stderr in *out.
 int run_shell(const std::string &cmd, std::string *out, const std::string &dir = "");
+
+// An executable run as a user runs it: "mpiexec -n np ARGS" through run_shell in dir, with `env` ("NAME=value
+// ...") added to its environment; timeout_s > 0 ends it after that many seconds (status 124, as timeout(1)).
+struct Outcome {
+  int status = -1;
+  std::string text; // stdout and stderr
+};
+Outcome run_mpiexec(const std::string &args, int np, const std::string &dir = "", int timeout_s = 0,
+                    const std::string &env = "");
+// The one input-error path (fb::run_main): exit status 1, a single "PROGRAM: error: " line that mentions `what`,
+// no PETSc traceback, no MPI_ABORT banner, no uncaught exception.
+void expect_clean_error(const Outcome &o, const std::string &program, const std::string &what);
+
+// What PetscPrintf prints (rank 0's lines) while the object lives, in text(); echo: printed as well.
+class Capture {
+public:
+  explicit Capture(bool echo = false);
+  ~Capture();
+  Capture(const Capture &) = delete;
+  Capture &operator=(const Capture &) = delete;
+  static std::string &text();
+
+private:
+  static PetscErrorCode print(FILE *fd, const char *fmt, va_list ap);
+  PetscErrorCode (*old_)(FILE *, const char[], va_list);
+  bool old_echo_;
+};
 
 } // namespace fb::testing

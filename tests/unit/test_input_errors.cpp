@@ -4,7 +4,6 @@
 // mpiexec, on 1 and 2 ranks): exit status 1, one "PROGRAM: error:" line, no PETSc traceback, no MPI_ABORT.
 #include <hdf5.h>
 
-#include <cstdarg>
 #include <filesystem>
 #include <fstream>
 
@@ -35,25 +34,7 @@ std::string write_file(const std::string &name, const std::string &text) {
   return path;
 }
 
-// What the runs print while the object lives (the start-up warnings).
-class Capture {
-public:
-  Capture() : old_(PetscVFPrintf) { text().clear(), PetscVFPrintf = &Capture::print; }
-  ~Capture() { PetscVFPrintf = old_; }
-  static std::string &text() {
-    static std::string t;
-    return t;
-  }
-
-private:
-  static PetscErrorCode print(FILE *fd, const char *fmt, va_list ap) {
-    char b[8192];
-    vsnprintf(b, sizeof b, fmt, ap);
-    text() += b;
-    return PETSC_SUCCESS;
-  }
-  PetscErrorCode (*old_)(FILE *, const char[], va_list);
-};
+using Capture = fb::testing::Capture; // what the runs print (the start-up warnings)
 
 #define EXPECT_MENTIONS(msg, text) EXPECT_NE((msg).find(text), std::string::npos) << "message: " << (msg)
 
@@ -206,25 +187,10 @@ TEST(InputErrors, RestartRefusesChangedPhysicsAndNothingToDo) {
 
 // ---- as a user runs them: mpiexec, exit status, one line ----
 namespace {
-struct Outcome {
-  int status;
-  std::string text;
-};
+using fb::testing::expect_clean_error;
+using fb::testing::Outcome;
 Outcome run_exe(const std::string &args, int np) {
-  Outcome o;
-  o.status = fb::testing::run_shell(std::string(FLUIDBED_MPIEXEC) + " -n " + std::to_string(np) + " " + args, &o.text,
-                                    fb::testing::scratch_dir("exe"));
-  return o;
-}
-void expect_clean_error(const Outcome &o, const std::string &program, const std::string &what) {
-  EXPECT_EQ(o.status, 1) << o.text;
-  const std::string head = program + ": error: ";
-  EXPECT_NE(o.text.find(head), std::string::npos) << o.text;
-  EXPECT_EQ(o.text.find(head), o.text.rfind(head)) << "the message more than once: " << o.text;
-  EXPECT_NE(o.text.find(what), std::string::npos) << "expected '" << what << "' in: " << o.text;
-  EXPECT_EQ(o.text.find("PETSC ERROR"), std::string::npos) << o.text;
-  EXPECT_EQ(o.text.find("MPI_ABORT"), std::string::npos) << o.text;
-  EXPECT_EQ(o.text.find("terminate called"), std::string::npos) << o.text;
+  return fb::testing::run_mpiexec(args, np, fb::testing::scratch_dir("exe"));
 }
 } // namespace
 
