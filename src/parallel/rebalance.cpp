@@ -1,6 +1,7 @@
 #include "fluidbed/parallel/rebalance.hpp"
 
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -103,6 +104,8 @@ void PartitionBalancer::record(const Event &ev, const std::vector<int> *owners) 
   if (rank != 0 || history_.empty()) return;
   FILE *f = std::fopen(history_.c_str(), "ab");
   if (!f) return; // the history only serves bitwise restarts; a run goes on without it
+  std::fseek(f, 0, SEEK_END);
+  const long before = std::ftell(f);
   RecordHead h;
   std::memcpy(h.magic, "FBPM", 4);
   h.applied = ev.applied ? 1 : 0;
@@ -110,12 +113,22 @@ void PartitionBalancer::record(const Event &ev, const std::vector<int> *owners) 
   h.kept_at = kept_at_;
   h.n_blocks = (int32_t)dem_->map().n_blocks();
   h.pad = 0;
-  std::fwrite(&h, sizeof h, 1, f);
+  bool ok = std::fwrite(&h, sizeof h, 1, f) == 1;
   if (ev.applied && owners) {
     std::vector<int32_t> o(owners->begin(), owners->end());
-    std::fwrite(o.data(), sizeof(int32_t), o.size(), f);
+    ok = ok && std::fwrite(o.data(), sizeof(int32_t), o.size(), f) == o.size();
   }
-  std::fclose(f);
+  int e = errno;
+  if (std::fclose(f) != 0 && ok) ok = false, e = errno;
+  if (!ok) { // a full disk: no partial record (the records after one could not be read), said once
+    std::error_code ec;
+    std::filesystem::resize_file(history_, (std::uintmax_t)std::max(0L, before), ec);
+    std::fprintf(stderr,
+                 "WARNING: cannot write %s at step %ld (%s): the partition history stops here; a restart from a later "
+                 "checkpoint may not continue bit for bit\n",
+                 history_.c_str(), (long)ev.step, std::strerror(e));
+    history_.clear();
+  }
 }
 
 PetscErrorCode PartitionBalancer::restore(const std::string &dir, long step, bool *restored) {
@@ -151,9 +164,20 @@ PetscErrorCode PartitionBalancer::restore(const std::string &dir, long step, boo
     if (map_step >= 0 && !history_.empty()) {
       const std::string tmp = history_ + ".part";
       if (FILE *w = std::fopen(tmp.c_str(), "wb")) {
-        std::fwrite(keep.data(), 1, keep.size(), w);
-        std::fclose(w);
-        std::rename(tmp.c_str(), history_.c_str());
+        const bool put = std::fwrite(keep.data(), 1, keep.size(), w) == keep.size();
+        int e = errno;
+        const bool closed = std::fclose(w) == 0;
+        if (!closed && put) e = errno;
+        if (closed && put) std::rename(tmp.c_str(), history_.c_str());
+        else { // a full disk: no history rather than one that mixes in the records after the checkpoint
+          std::remove(tmp.c_str());
+          std::remove(history_.c_str());
+          std::fprintf(stderr,
+                       "WARNING: cannot write %s (%s): this run keeps no partition history; a restart from one of its "
+                       "checkpoints may not continue bit for bit\n",
+                       tmp.c_str(), std::strerror(e));
+          history_.clear();
+        }
       }
     }
   }
