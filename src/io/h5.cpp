@@ -66,8 +66,6 @@ uint64_t file_bytes_bound(uint64_t raw_bytes, size_t n_objects, size_t n_attribu
   return raw_bytes + 16384 + 1024 * (uint64_t)n_objects + 256 * (uint64_t)n_attributes;
 }
 
-namespace {
-
 std::string human_bytes(double b) {
   const char *u[] = {"B", "KB", "MB", "GB", "TB", "PB"};
   int i = 0;
@@ -76,6 +74,8 @@ std::string human_bytes(double b) {
   std::snprintf(s, sizeof s, "%.3g %s", b, u[i]);
   return s;
 }
+
+namespace {
 
 std::string directory_of(const std::string &path) {
   const size_t p = path.rfind('/');

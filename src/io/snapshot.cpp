@@ -275,16 +275,7 @@ uint64_t estimate_snapshot_bytes(int64_t n_particles, std::array<int, 3> cells, 
   return bytes;
 }
 
-namespace {
-std::string human(double b) {
-  const char *u[] = {"B", "KB", "MB", "GB", "TB", "PB"};
-  int i = 0;
-  while (b >= 1000 && i < 5) b /= 1000, ++i;
-  char s[32];
-  std::snprintf(s, sizeof s, "%.3g %s", b, u[i]);
-  return s;
-}
-} // namespace
+using h5::human_bytes;
 
 PetscErrorCode check_disk_space(MPI_Comm comm, const std::string &dir, uint64_t bytes_per_snapshot,
                                 int64_t snapshots_planned, DiskSpace *out) {
@@ -308,9 +299,9 @@ PetscErrorCode check_disk_space(MPI_Comm comm, const std::string &dir, uint64_t 
   out->bytes_free = free_bytes;
   out->snapshots_that_fit = bytes_per_snapshot ? (int64_t)(free_bytes / bytes_per_snapshot) : 0;
   out->enough = out->bytes_planned <= free_bytes;
-  out->message = "snapshot output in '" + dir + "': about " + human((double)bytes_per_snapshot) +
+  out->message = "snapshot output in '" + dir + "': about " + human_bytes((double)bytes_per_snapshot) +
                  " per snapshot, " + std::to_string(snapshots_planned) + " planned = " +
-                 human((double)out->bytes_planned) + "; " + human((double)free_bytes) + " free";
+                 human_bytes((double)out->bytes_planned) + "; " + human_bytes((double)free_bytes) + " free";
   if (!out->enough)
     out->message += ". WARNING: the disk fills after about " + std::to_string(out->snapshots_that_fit) +
                     " snapshots: write less often, to another directory, or free space";

@@ -47,6 +47,9 @@ void silence_error_printing();
 // The most specific messages of HDF5's current error stack ("" when empty), for appending to our errors.
 std::string error_stack();
 
+// A size for messages: "229 KB", "2.46 MB" (powers of 1000).
+std::string human_bytes(double bytes);
+
 // Shape as text: "[286000][3]", "scalar".
 std::string shape_text(const std::vector<hsize_t> &dims);
 
