@@ -5,7 +5,7 @@
 # Without a header a test runs on 1 rank with a 300 s timeout.
 add_library(fluidbed_test_main STATIC support/mpi_gtest_main.cpp support/test_util.cpp support/dem_scene.cpp support/checkpoint_read.cpp)
 target_include_directories(fluidbed_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
-target_link_libraries(fluidbed_test_main PUBLIC fluidbed_core GTest::gtest)
+target_link_libraries(fluidbed_test_main PUBLIC fluidbed_analysis fluidbed_core GTest::gtest)
 # the executables, for the tests that run them as a user does (exit status, the one-line error, signals)
 target_compile_definitions(fluidbed_test_main PUBLIC FLUIDBED_BIN_DIR="${PROJECT_BINARY_DIR}/bin"
   FLUIDBED_MPIEXEC="${MPIEXEC_EXECUTABLE}")

@@ -11,7 +11,6 @@ std::string particles_xdmf(const std::vector<XdmfEntry> &entries);
 std::string gas_xdmf(const std::vector<XdmfEntry> &entries);
 // Writes the XDMF files of a directory; returns "" or what went wrong (rank-local, no PETSc error).
 std::string write_xdmf(const std::string &dir, const std::vector<XdmfEntry> &entries);
-// mkdir -p; returns "" or what went wrong.
-std::string make_dirs(const std::string &dir);
+using io::make_dirs; // public in snapshot.hpp (the analysis uses it too)
 
 } // namespace fb::io::detail

@@ -165,7 +165,6 @@ PetscErrorCode write_snapshot(MPI_Comm comm, const std::string &path, double tim
 }
 
 // -----------------------------------------------------------------------------------------------------------
-namespace detail {
 std::string make_dirs(const std::string &dir) {
   if (dir.empty()) return "empty directory name";
   std::string partial;
@@ -181,7 +180,6 @@ std::string make_dirs(const std::string &dir) {
   if (::stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) return "'" + dir + "' is not a directory";
   return "";
 }
-} // namespace detail
 
 PetscErrorCode make_directories(const std::string &dir) {
   PetscFunctionBeginUser;

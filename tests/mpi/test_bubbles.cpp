@@ -7,7 +7,7 @@
 // fraction and extent against an independent evaluation of the same lattice, its diameter and rise velocity
 // against the true sphere within 10 %, the tracking, the plenum and freeboard exclusions, and that one rank alone
 // gives bitwise the same frames as all ranks.
-#include "fluidbed/io/bubbles.hpp"
+#include "fluidbed/analysis/bubbles.hpp"
 
 #include "test_mixing_support.hpp"
 
@@ -16,6 +16,7 @@
 #include <sstream>
 
 using namespace fb::io;
+using namespace fb::analysis;
 using fb::testing::all_ranks;
 using fb::testing::comm_rank;
 using fb::testing::mixing::Held;

@@ -10,7 +10,7 @@
 #include <fstream>
 #include <functional>
 
-using namespace fb::io::mixing;
+using namespace fb::analysis::mixing;
 using fb::testing::all_ranks;
 using fb::testing::comm_rank;
 using fb::testing::expect_petsc_error;

@@ -13,7 +13,7 @@
 
 #include <hdf5.h>
 
-using namespace fb::io::mixing;
+using namespace fb::analysis::mixing;
 using fb::testing::all_ranks;
 using fb::testing::comm_rank;
 using fb::testing::expect_petsc_error;

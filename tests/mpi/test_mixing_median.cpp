@@ -4,7 +4,7 @@
 // particles over the ranks, and the analysis must colour by exactly that rule.
 #include "test_mixing_support.hpp"
 
-using namespace fb::io::mixing;
+using namespace fb::analysis::mixing;
 using fb::testing::all_ranks;
 using fb::testing::comm_rank;
 using fb::testing::comm_size;

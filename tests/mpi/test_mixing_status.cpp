@@ -13,7 +13,7 @@
 #include <fstream>
 #include <sstream>
 
-using namespace fb::io::mixing;
+using namespace fb::analysis::mixing;
 using fb::testing::comm_rank;
 using fb::testing::mixing::CurveSeries;
 using fb::testing::mixing::mix64;

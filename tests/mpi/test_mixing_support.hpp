@@ -2,7 +2,7 @@
 // Shared by the mixing tests: temporary directories every rank names alike, particles scattered over the ranks
 // in random order, and a synthetic snapshot series whose mixing numbers follow known curves exactly.
 #include "fluidbed/core/grid.hpp"
-#include "fluidbed/io/mixing.hpp"
+#include "fluidbed/analysis/mixing.hpp"
 #include "fluidbed/io/snapshot.hpp"
 #include "test_util.hpp"
 
@@ -99,7 +99,7 @@ struct Synthetic {
     return ((id >> e) & 1) ? a : -a;
   }
   double u(int64_t id, int k, int d, double t) const {
-    const double cw = 0.25 * fb::io::mixing::model(A(k, d), gamma(k, d), omega(k, d), t) + 0.25;
+    const double cw = 0.25 * fb::analysis::mixing::model(A(k, d), gamma(k, d), omega(k, d), t) + 0.25;
     return (white(id, k, d) ? cw : 1.0 - cw) + offset(id, d);
   }
   // Porosity: by z-layer pairs 0.41, 0.65, 0.95 (bin centres of a 50-bin histogram), +-0.02 alternating in time.
@@ -141,8 +141,8 @@ struct Synthetic {
   }
 
   // The analysis options matching the series: windows [k, k + (J-1) dt].
-  fb::io::mixing::Options options(const std::string &out) const {
-    fb::io::mixing::Options o;
+  fb::analysis::mixing::Options options(const std::string &out) const {
+    fb::analysis::mixing::Options o;
     o.out_dir = out;
     o.windows.start = 0.0;
     o.windows.length = (J - 1) * dt;
@@ -227,8 +227,8 @@ struct CurveSeries {
     PetscCall(VecDestroy(&por));
     PetscFunctionReturn(PETSC_SUCCESS);
   }
-  fb::io::mixing::Options options(const std::string &out) const {
-    fb::io::mixing::Options o;
+  fb::analysis::mixing::Options options(const std::string &out) const {
+    fb::analysis::mixing::Options o;
     o.out_dir = out;
     o.windows.start = 0.0, o.windows.length = T, o.windows.stride = T + gap;
     o.plot = false, o.verbose = false;

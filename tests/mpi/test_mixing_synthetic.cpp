@@ -8,7 +8,7 @@
 #include <fstream>
 #include <sstream>
 
-using namespace fb::io::mixing;
+using namespace fb::analysis::mixing;
 using fb::testing::all_ranks;
 using fb::testing::comm_rank;
 using fb::testing::mixing::Synthetic;

@@ -4,13 +4,14 @@
 // (white: the lower half in (z, id) order at the window start, as the mixing analysis colours them), against a
 // serial evaluation of the same rules, with particles dealt to the ranks at random, heights with many ties, and
 // positions that change between snapshots.
-#include "fluidbed/io/slice_pictures.hpp"
+#include "fluidbed/analysis/slice_pictures.hpp"
 
 #include "test_mixing_support.hpp"
 
 #include <fstream>
 
 using namespace fb::io;
+using namespace fb::analysis;
 using fb::testing::all_ranks;
 using fb::testing::comm_rank;
 using fb::testing::mixing::Held;

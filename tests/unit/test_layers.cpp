@@ -22,15 +22,13 @@ TEST(Layers, TheCheckFindsANewBreak) {
   const std::string root = fb::testing::scratch_dir("layers");
   fs::remove_all(root + "/tree");
   for (const char *d : {"/tree/tools", "/tree/include/fluidbed/gas", "/tree/include/fluidbed/dem",
-                        "/tree/include/fluidbed/parallel", "/tree/src/dem", "/tree/src/io"})
+                        "/tree/include/fluidbed/parallel", "/tree/src/dem"})
     fs::create_directories(root + d);
   fs::copy_file(std::string(FLUIDBED_SOURCE_DIR) + "/tools/layer-graph", root + "/tree/tools/layer-graph");
   // the known breaks, so that only the new one is reported
   std::ofstream(root + "/tree/include/fluidbed/dem/dem_system.hpp") << "#include \"fluidbed/parallel/x.hpp\"\n";
   std::ofstream(root + "/tree/src/dem/dem_system.cpp") << "#include \"fluidbed/io/redistribute.hpp\"\n";
   std::ofstream(root + "/tree/include/fluidbed/parallel/rebalance.hpp") << "#include \"fluidbed/coupling/c.hpp\"\n";
-  std::ofstream(root + "/tree/src/io/internal.hpp") << "\n";
-  std::ofstream(root + "/tree/src/io/mixing_analysis.cpp") << "#include \"internal.hpp\"\n";
   std::string out;
   ASSERT_EQ(fb::testing::run_shell("/usr/bin/python3 tools/layer-graph --check", &out, root + "/tree"), 0) << out;
   // the new one: the gas reaching into the DEM

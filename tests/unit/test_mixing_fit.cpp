@@ -2,12 +2,12 @@
 // The serial pieces of the mixing analysis: the damped-oscillator fit with TAO, its starts, its status
 // (measured / not converged / out of range / extrapolated, docs/mixing.md), t95, the analysis windows and the
 // window statistics.
-#include "fluidbed/io/mixing.hpp"
+#include "fluidbed/analysis/mixing.hpp"
 #include "test_util.hpp"
 
 #include <random>
 
-using namespace fb::io::mixing;
+using namespace fb::analysis::mixing;
 using fb::testing::expect_petsc_error;
 using fb::testing::last_error_message;
 

@@ -3,7 +3,7 @@
 // frequency and amplitude plus white noise, sampled like a run's flow steps, gives the frequency within one bin and
 // the standard deviation within a tolerance derived below; the series file in the format of pressure_log.cpp is
 // read, cut to the analysed period and checked (malformed files stop with the line that is wrong).
-#include "fluidbed/io/pressure_spectrum.hpp"
+#include "fluidbed/analysis/pressure_spectrum.hpp"
 
 #include "fluidbed/io/pressure_log.hpp"
 #include "test_util.hpp"
@@ -15,6 +15,7 @@
 #include <random>
 
 using namespace fb::io;
+using namespace fb::analysis;
 
 namespace {
 

@@ -2,7 +2,7 @@
 //   mpiexec -n 4 fluidbed-mixing -run out/1bar -run out/16bar -mixing_out mixing
 // See docs/mixing.md for the method, the options and the output files.
 #include "fluidbed/core/cli.hpp"
-#include "fluidbed/io/mixing.hpp"
+#include "fluidbed/analysis/mixing.hpp"
 
 #include <petscsys.h>
 
@@ -17,13 +17,13 @@ int main(int argc, char **argv) {
   // fb::run_main: a user error is one message and exit status 1 on every rank count (include/fluidbed/core/cli.hpp)
   return fb::run_main(argc, argv, "fluidbed-mixing", help, [&](MPI_Comm comm) -> PetscErrorCode {
     PetscFunctionBeginUser;
-    fb::io::mixing::Options opt;
-    PetscCall(fb::io::mixing::options_from_command_line(comm, argc, argv, &opt));
+    fb::analysis::mixing::Options opt;
+    PetscCall(fb::analysis::mixing::options_from_command_line(comm, argc, argv, &opt));
     PetscBool help_only = PETSC_FALSE;
     PetscCall(PetscOptionsHasHelp(nullptr, &help_only));
     if (!help_only) {
-      std::vector<fb::io::mixing::RunResult> results;
-      PetscCall(fb::io::mixing::run_tool(comm, opt, &results));
+      std::vector<fb::analysis::mixing::RunResult> results;
+      PetscCall(fb::analysis::mixing::run_tool(comm, opt, &results));
     }
     PetscFunctionReturn(PETSC_SUCCESS);
   });

@@ -104,5 +104,8 @@ PetscErrorCode check_disk_space(MPI_Comm comm, const std::string &dir, uint64_t 
 
 // Creates a directory and its parents (rank-local; "exists" is success).
 PetscErrorCode make_directories(const std::string &dir);
+// The same, returning "" or what went wrong instead of stopping (for callers that first agree on the error across
+// ranks: the analysis, the snapshot series).
+std::string make_dirs(const std::string &dir);
 
 } // namespace fb::io

@@ -1,11 +1,11 @@
 // Bubble detection in porosity fields, parallel over z-slabs, tracking between snapshots, per-run statistics and
 // CSV output (docs/bubbles.md).
-#include "fluidbed/io/bubbles.hpp"
+#include "fluidbed/analysis/bubbles.hpp"
 
-#include "extras_text.hpp"
+#include "text.hpp"
 #include "fluidbed/io/h5.hpp"
-#include "fluidbed/io/mixing.hpp"
-#include "internal.hpp"
+#include "fluidbed/analysis/mixing.hpp"
+#include "fluidbed/io/snapshot.hpp" // make_dirs
 
 #include <algorithm>
 #include <cstring>
@@ -13,9 +13,11 @@
 #include <numeric>
 #include <tuple>
 
-namespace fb::io::bubbles {
+namespace fb::analysis::bubbles {
 
-using namespace extras_text;
+using namespace fb::io; // snapshots, h5, the id ranges
+
+using namespace text;
 
 namespace {
 PetscErrorCode particle_box(const h5::File &f, const SnapshotInfo &info, std::array<double, 3> *lo,
@@ -438,7 +440,7 @@ PetscErrorCode write_run_csv(MPI_Comm comm, const RunBubbles &r, const std::stri
               std::to_string(f.active_cells) + "," + std::to_string(f.freeboard_cells) + "," +
               std::to_string(f.small_cells) + "\n";
     }
-    err = detail::make_dirs(out_dir + "/" + r.label);
+    err = io::make_dirs(out_dir + "/" + r.label);
     if (err.empty()) err = write_text(out_dir + "/bubbles_" + r.label + ".csv", b);
     if (err.empty()) err = write_text(out_dir + "/" + r.label + "/bubble_frames.csv", fcsv);
   }
@@ -468,11 +470,11 @@ PetscErrorCode write_summary_csv(MPI_Comm comm, const std::vector<RunBubbles> &r
            num(q.solids_volume_weighted) + "," + num(q.bubble_fraction) + "," + num(q.bed_surface_mean) + "," +
            csv(r.note) + "\n";
     }
-    err = detail::make_dirs(out_dir);
+    err = io::make_dirs(out_dir);
     if (err.empty()) err = write_text(out_dir + "/bubbles_summary.csv", s);
   }
   PetscCall(h5::collective_check(comm, err.empty(), "fluidbed-mixing output: " + err, PETSC_ERR_FILE_WRITE));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-} // namespace fb::io::bubbles
+} // namespace fb::analysis::bubbles

@@ -1,6 +1,6 @@
 // Fitting the damped oscillator M = 1 - A e^{-gamma t} cos(omega t) (paper eq. 6) with PETSc TAO, t95 (eq. 7),
 // analysis windows and window statistics.
-#include "fluidbed/io/mixing.hpp"
+#include "fluidbed/analysis/mixing.hpp"
 
 #include <petsctao.h>
 
@@ -9,7 +9,9 @@
 #include <limits>
 #include <numeric>
 
-namespace fb::io::mixing {
+namespace fb::analysis::mixing {
+
+using namespace fb::io; // snapshots, h5, the id ranges
 
 // ---- initial guess ---------------------------------------------------------------------------------------
 FitParams initial_guess(const std::vector<double> &t, const std::vector<double> &M) {
@@ -387,4 +389,4 @@ Stats mean_two_sigma(const std::vector<double> &v) {
   return s;
 }
 
-} // namespace fb::io::mixing
+} // namespace fb::analysis::mixing

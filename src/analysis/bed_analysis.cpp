@@ -1,8 +1,8 @@
 // fluidbed-mixing's analyses besides the mixing numbers (docs/bubbles.md): per run, the bubbles of the porosity
 // fields; over runs, their summary and charts.
-#include "fluidbed/io/bed_analysis.hpp"
+#include "fluidbed/analysis/bed_analysis.hpp"
 
-#include "extras_text.hpp"
+#include "text.hpp"
 
 #include <unistd.h>
 
@@ -10,9 +10,11 @@
 #include <cstdlib>
 #include <cstring>
 
-namespace fb::io::mixing {
+namespace fb::analysis::mixing {
 
-using namespace extras_text;
+using namespace fb::io; // snapshots, h5, the id ranges
+
+using namespace text;
 
 void analysed_period(const RunResult &run, double *t0, double *t1) {
   *t0 = run.t_first, *t1 = run.t_last;
@@ -271,4 +273,4 @@ PetscErrorCode extra_options_from_command_line(MPI_Comm comm, Options *opt) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-} // namespace fb::io::mixing
+} // namespace fb::analysis::mixing

@@ -1,12 +1,13 @@
 // The mixing analysis of whole runs: listing and checking a run's snapshots, streaming them once through the
 // analysis windows (each rank its id range), the porosity PDF, CSV output and the plotting script.
-#include "fluidbed/io/mixing.hpp"
+#include "fluidbed/analysis/mixing.hpp"
 
-#include "fluidbed/io/bed_analysis.hpp" // bubbles, pressure fluctuations, pictures (docs/bubbles.md)
+#include "fluidbed/analysis/bed_analysis.hpp" // bubbles, pressure fluctuations, pictures (docs/bubbles.md)
 
 #include "fluidbed/io/h5.hpp"
 #include "fluidbed/io/redistribute.hpp"
-#include "internal.hpp"
+#include "fluidbed/io/snapshot.hpp" // make_dirs
+#include "text.hpp"
 
 #include <dirent.h>
 #include <sys/stat.h>
@@ -22,26 +23,15 @@
 #include <numeric>
 #include <sstream>
 
-namespace fb::io::mixing {
+namespace fb::analysis::mixing {
+
+using namespace fb::io; // snapshots, h5, the id ranges
+
+using namespace text;
 
 namespace {
 
 const char kDirName[3] = {'x', 'y', 'z'};
-
-std::string fmt(double v, const char *f = "%.6g") {
-  char b[48];
-  std::snprintf(b, sizeof b, f, v);
-  return b;
-}
-
-PetscErrorCode bcast_string(MPI_Comm comm, std::string *s, int root = 0) {
-  PetscFunctionBeginUser;
-  int len = (int)s->size();
-  PetscCallMPI(MPI_Bcast(&len, 1, MPI_INT, root, comm));
-  s->resize(len);
-  if (len) PetscCallMPI(MPI_Bcast(s->data(), len, MPI_CHAR, root, comm));
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
 
 std::string base_name(std::string dir) {
   while (dir.size() > 1 && dir.back() == '/') dir.pop_back();
@@ -591,24 +581,6 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
 // ---------------------------------------------------------------------------------------------------------------
 namespace {
 
-std::string csv(const std::string &s) {
-  if (s.find_first_of(",\"\n") == std::string::npos) return s;
-  std::string q = "\"";
-  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return q + "\"";
-}
-std::string num(double v) { return std::isfinite(v) ? fmt(v, "%.10g") : std::string("nan"); }
-std::string num_or_empty(double v) { return std::isfinite(v) ? fmt(v, "%.10g") : std::string(); }
-
-std::string write_text(const std::string &path, const std::string &text) {
-  std::ofstream f(path);
-  if (!f) return "cannot create '" + path + "': " + std::strerror(errno);
-  f << text;
-  f.close();
-  if (!f) return "cannot write '" + path + "' (disk full?)";
-  return "";
-}
-
 std::string run_csv_text(const RunResult &r, std::map<std::string, std::string> *files) {
   std::string wcsv = "window,direction,t_start,t_end,n_samples,A,gamma,omega,t95,rms,converged,status,note\n";
   std::array<std::string, 3> mcsv;
@@ -616,14 +588,14 @@ std::string run_csv_text(const RunResult &r, std::map<std::string, std::string> 
   for (const auto &f : r.fits) {
     const int d = f.direction;
     used[d] = true;
-    wcsv += std::to_string(f.window) + "," + kDirName[d] + "," + num(f.t_start) + "," + num(f.t_start + f.length) +
-            "," + std::to_string(f.t.size()) + "," + num(f.fit.A) + "," + num(f.fit.gamma) + "," +
-            num(f.fit.omega) + "," + num(f.fit.t95) + "," + num(f.fit.rms) + "," + (f.fit.converged ? "1" : "0") +
+    wcsv += std::to_string(f.window) + "," + kDirName[d] + "," + num_or_nan(f.t_start) + "," + num_or_nan(f.t_start + f.length) +
+            "," + std::to_string(f.t.size()) + "," + num_or_nan(f.fit.A) + "," + num_or_nan(f.fit.gamma) + "," +
+            num_or_nan(f.fit.omega) + "," + num_or_nan(f.fit.t95) + "," + num_or_nan(f.fit.rms) + "," + (f.fit.converged ? "1" : "0") +
             "," + status_name(f.fit.status) + "," + csv(f.fit.note) + "\n";
     if (mcsv[d].empty()) mcsv[d] = "window,t_abs,t,M,M_fit\n";
     for (size_t j = 0; j < f.t.size(); ++j)
-      mcsv[d] += std::to_string(f.window) + "," + num(f.t_abs[j]) + "," + num(f.t[j]) + "," + num(f.M[j]) + "," +
-                 num(model(f.fit.A, f.fit.gamma, f.fit.omega, f.t[j])) + "\n";
+      mcsv[d] += std::to_string(f.window) + "," + num_or_nan(f.t_abs[j]) + "," + num_or_nan(f.t[j]) + "," + num_or_nan(f.M[j]) + "," +
+                 num_or_nan(model(f.fit.A, f.fit.gamma, f.fit.omega, f.t[j])) + "\n";
   }
   (*files)["mixing_windows.csv"] = wcsv;
   for (int d = 0; d < 3; ++d)
@@ -631,19 +603,19 @@ std::string run_csv_text(const RunResult &r, std::map<std::string, std::string> 
   if (r.has_pdf) {
     std::string p = "bin_lo,bin_hi,bin_centre,pdf\n";
     for (size_t b = 0; b < r.pdf.size(); ++b)
-      p += num(r.pdf_edges[b]) + "," + num(r.pdf_edges[b + 1]) + "," +
-           num(0.5 * (r.pdf_edges[b] + r.pdf_edges[b + 1])) + "," + num(r.pdf[b]) + "\n";
+      p += num_or_nan(r.pdf_edges[b]) + "," + num_or_nan(r.pdf_edges[b + 1]) + "," +
+           num_or_nan(0.5 * (r.pdf_edges[b] + r.pdf_edges[b + 1])) + "," + num_or_nan(r.pdf[b]) + "\n";
     (*files)["porosity_pdf.csv"] = p;
   }
   std::string info = "key,value\n";
   info += "run," + csv(r.dir) + "\nlabel," + csv(r.label) + "\ngas_pressure," + csv(r.gas_pressure) + "\n";
   info += "n_particles," + std::to_string(r.n_particles) + "\nn_snapshots," + std::to_string(r.n_snapshots) + "\n";
-  info += "t_first," + num(r.t_first) + "\nt_last," + num(r.t_last) + "\nwindows," + csv(r.window_note) + "\n";
+  info += "t_first," + num_or_nan(r.t_first) + "\nt_last," + num_or_nan(r.t_last) + "\nwindows," + csv(r.window_note) + "\n";
   info += "origin," + csv(r.walls.note) + "\n";
   info += "walls_recorded," + std::string(r.walls.recorded ? "1" : "0") + "\n";
   for (int d = 0; d < 3; ++d)
-    info += std::string("wall_lo_") + kDirName[d] + "," + num(r.walls.lo[d]) + "\nwall_hi_" + kDirName[d] + "," +
-            num(r.walls.hi[d]) + "\n";
+    info += std::string("wall_lo_") + kDirName[d] + "," + num_or_nan(r.walls.lo[d]) + "\nwall_hi_" + kDirName[d] + "," +
+            num_or_nan(r.walls.hi[d]) + "\n";
   info += "porosity_pdf," + csv(r.pdf_note) + "\n";
   info += "pdf_plenum_planes," + std::to_string(r.pdf_plenum_planes) + "\npdf_cells_per_field," +
           std::to_string(r.pdf_cells) + "\npdf_samples," + std::to_string(r.pdf_samples) + "\n";
@@ -660,7 +632,7 @@ PetscErrorCode write_run_csv(MPI_Comm comm, const RunResult &r, const std::strin
   std::string err;
   if (rank == 0) {
     const std::string dir = out_dir + "/" + r.label;
-    err = detail::make_dirs(dir);
+    err = io::make_dirs(dir);
     std::map<std::string, std::string> files;
     run_csv_text(r, &files);
     for (const auto &kv : files)
@@ -683,12 +655,12 @@ PetscErrorCode write_summary_csv(MPI_Comm comm, const std::vector<RunResult> &ru
       for (int d = 0; d < 3; ++d) {
         if (r.n_windows[d] == 0) continue;
         s += csv(r.label) + "," + csv(r.dir) + "," + csv(r.gas_pressure) + "," + kDirName[d] + "," +
-             std::to_string(r.n_windows[d]) + "," + std::to_string(r.t95[d].n) + "," + num_or_empty(r.t95[d].mean) +
-             "," + num_or_empty(r.t95[d].two_sigma) + "," + num_or_empty(r.t95[d].std_error) + "," +
-             num_or_empty(r.A[d].mean) + "," + num_or_empty(r.gamma[d].mean) + "," + num_or_empty(r.omega[d].mean) +
+             std::to_string(r.n_windows[d]) + "," + std::to_string(r.t95[d].n) + "," + num(r.t95[d].mean) +
+             "," + num(r.t95[d].two_sigma) + "," + num(r.t95[d].std_error) + "," +
+             num(r.A[d].mean) + "," + num(r.gamma[d].mean) + "," + num(r.omega[d].mean) +
              "," + std::to_string(r.n_particles) + "," + csv(r.fit_summary[d]) + "\n";
       }
-    err = detail::make_dirs(out_dir);
+    err = io::make_dirs(out_dir);
     if (err.empty()) err = write_text(out_dir + "/t95_summary.csv", s);
   }
   PetscCall(h5::collective_check(comm, err.empty(), "fluidbed-mixing output: " + err, PETSC_ERR_FILE_WRITE));
@@ -881,4 +853,4 @@ PetscErrorCode options_from_command_line(MPI_Comm comm, int argc, char **argv, O
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-} // namespace fb::io::mixing
+} // namespace fb::analysis::mixing

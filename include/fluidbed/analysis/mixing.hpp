@@ -16,9 +16,9 @@
 #include "fluidbed/core/petsc_compat.hpp"
 #include "fluidbed/io/snapshot_reader.hpp"
 // bubbles, pressure fluctuations, pictures: their options live in Options (docs/bubbles.md)
-#include "fluidbed/io/bubbles.hpp"
-#include "fluidbed/io/pressure_spectrum.hpp"
-#include "fluidbed/io/slice_pictures.hpp"
+#include "fluidbed/analysis/bubbles.hpp"
+#include "fluidbed/analysis/pressure_spectrum.hpp"
+#include "fluidbed/analysis/slice_pictures.hpp"
 
 #include <array>
 #include <cmath>
@@ -26,7 +26,9 @@
 #include <string>
 #include <vector>
 
-namespace fb::io::mixing {
+namespace fb::analysis::mixing {
+
+using io::SnapshotInfo; // the snapshot reader (io)
 
 // ---- colouring by the median -------------------------------------------------------------------------------
 // The total order used for colouring: by coordinate, ties broken by particle id.
@@ -206,4 +208,4 @@ PetscErrorCode run_tool(MPI_Comm comm, const Options &opt, std::vector<RunResult
 // Fills Options from -run DIR (repeatable, or comma-separated), leading positional DIRs and -mixing_* options.
 PetscErrorCode options_from_command_line(MPI_Comm comm, int argc, char **argv, Options *opt);
 
-} // namespace fb::io::mixing
+} // namespace fb::analysis::mixing

@@ -1,11 +1,11 @@
 // Pressure fluctuations: reading OUT/pressure_series.csv, Welch's power spectrum of the bed pressure drop over the
 // analysed period, per-run CSV and the summary over runs (docs/bubbles.md).
-#include "fluidbed/io/pressure_spectrum.hpp"
+#include "fluidbed/analysis/pressure_spectrum.hpp"
 
-#include "extras_text.hpp"
+#include "text.hpp"
 #include "fluidbed/io/h5.hpp"
 #include "fluidbed/io/pressure_log.hpp"
-#include "internal.hpp"
+#include "fluidbed/io/snapshot.hpp" // make_dirs
 
 #include <algorithm>
 #include <complex>
@@ -14,9 +14,11 @@
 #include <numeric>
 #include <sstream>
 
-namespace fb::io::spectrum {
+namespace fb::analysis::spectrum {
 
-using namespace extras_text;
+using namespace fb::io; // snapshots, h5, the id ranges
+
+using namespace text;
 
 namespace {
 std::vector<std::string> split(const std::string &line) {
@@ -266,7 +268,7 @@ PetscErrorCode write_run_csv(MPI_Comm comm, const RunSpectrum &r, const std::str
   if (rank == 0 && r.has_spectrum) {
     std::string s = "f,psd\n";
     for (size_t k = 0; k < r.welch.f.size(); ++k) s += num(r.welch.f[k]) + "," + num(r.welch.psd[k]) + "\n";
-    err = detail::make_dirs(out_dir);
+    err = io::make_dirs(out_dir);
     if (err.empty()) err = write_text(out_dir + "/pressure_spectrum_" + r.label + ".csv", s);
   }
   PetscCall(h5::collective_check(comm, err.empty(), "fluidbed-mixing output: " + err, PETSC_ERR_FILE_WRITE));
@@ -290,11 +292,11 @@ PetscErrorCode write_summary_csv(MPI_Comm comm, const std::vector<RunSpectrum> &
            num(sp ? r.welch.df : NAN) + "," + num(r.f_dominant) + "," + num(r.psd_dominant) + "," + csv(r.note) +
            "\n";
     }
-    err = detail::make_dirs(out_dir);
+    err = io::make_dirs(out_dir);
     if (err.empty()) err = write_text(out_dir + "/pressure_summary.csv", s);
   }
   PetscCall(h5::collective_check(comm, err.empty(), "fluidbed-mixing output: " + err, PETSC_ERR_FILE_WRITE));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-} // namespace fb::io::spectrum
+} // namespace fb::analysis::spectrum

@@ -3,12 +3,12 @@
 // fields (bubbles.hpp), the spectrum of the bed pressure drop (pressure_spectrum.hpp), the paper's slice pictures
 // (slice_pictures.hpp), and the glue that runs it from run_tool, writes the summaries over runs and calls the
 // plotting scripts. Kept apart from mixing_analysis.cpp, which only calls these functions.
-#include "fluidbed/io/mixing.hpp"
+#include "fluidbed/analysis/mixing.hpp"
 
 #include <string>
 #include <vector>
 
-namespace fb::io::mixing {
+namespace fb::analysis::mixing {
 
 struct ExtraResult {
   bubbles::RunBubbles bubbles;
@@ -30,4 +30,4 @@ PetscErrorCode extra_options_from_command_line(MPI_Comm comm, Options *opt);
 // True for the option names (without '-') read by extra_options_from_command_line.
 bool is_extra_option(const std::string &name);
 
-} // namespace fb::io::mixing
+} // namespace fb::analysis::mixing

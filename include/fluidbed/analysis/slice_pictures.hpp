@@ -17,7 +17,9 @@
 #include <string>
 #include <vector>
 
-namespace fb::io::pictures {
+namespace fb::analysis::pictures {
+
+using io::SnapshotInfo; // the snapshot reader (io)
 
 struct Options {
   bool enabled = true;              // -mixing_pictures
@@ -63,4 +65,4 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
 // out_dir/<label>/slice_particles.csv (figure,t_requested,t,id,x,y,z,colour) and slice_info.csv (rank 0).
 PetscErrorCode write_run_csv(MPI_Comm comm, const RunPictures &r, const std::string &out_dir);
 
-} // namespace fb::io::pictures
+} // namespace fb::analysis::pictures

@@ -1,9 +1,11 @@
 // Distributed median by (coordinate, id) and the fixed-point sums of the mixing analysis.
-#include "fluidbed/io/mixing.hpp"
+#include "fluidbed/analysis/mixing.hpp"
 
 #include <algorithm>
 
-namespace fb::io::mixing {
+namespace fb::analysis::mixing {
+
+using namespace fb::io; // snapshots, h5, the id ranges
 
 namespace {
 struct Candidate {
@@ -84,4 +86,4 @@ FixedPoint fixed_point_for(int64_t n_global) {
   return f;
 }
 
-} // namespace fb::io::mixing
+} // namespace fb::analysis::mixing

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-namespace fb::io::spectrum {
+namespace fb::analysis::spectrum {
 
 struct Options {
   bool enabled = true;       // -mixing_pressure
@@ -63,4 +63,4 @@ PetscErrorCode write_run_csv(MPI_Comm comm, const RunSpectrum &r, const std::str
 // out_dir/pressure_summary.csv, one row per run.
 PetscErrorCode write_summary_csv(MPI_Comm comm, const std::vector<RunSpectrum> &runs, const std::string &out_dir);
 
-} // namespace fb::io::spectrum
+} // namespace fb::analysis::spectrum

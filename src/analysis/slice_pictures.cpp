@@ -1,19 +1,21 @@
 // The paper's pictures: slices through the middle of the bed extracted from the snapshots, coloured by the
 // mixing analysis' median rule, written as CSV for tools/plot_pictures.py (docs/bubbles.md).
-#include "fluidbed/io/slice_pictures.hpp"
+#include "fluidbed/analysis/slice_pictures.hpp"
 
-#include "extras_text.hpp"
-#include "fluidbed/io/bubbles.hpp"
+#include "text.hpp"
+#include "fluidbed/analysis/bubbles.hpp"
 #include "fluidbed/io/h5.hpp"
-#include "fluidbed/io/mixing.hpp"
-#include "internal.hpp"
+#include "fluidbed/analysis/mixing.hpp"
+#include "fluidbed/io/snapshot.hpp" // make_dirs
 
 #include <algorithm>
 #include <numeric>
 
-namespace fb::io::pictures {
+namespace fb::analysis::pictures {
 
-using namespace extras_text;
+using namespace fb::io; // snapshots, h5, the id ranges
+
+using namespace text;
 
 PetscErrorCode extract(MPI_Comm comm, int64_t begin, int64_t n, const double *xyz, double y_lo, double y_hi,
                        const uint8_t *white, Picture *out) {
@@ -178,7 +180,7 @@ PetscErrorCode write_run_csv(MPI_Comm comm, const RunPictures &r, const std::str
     info += "slice_y_lo," + num(r.y_lo) + "\nslice_y_hi," + num(r.y_hi) + "\nwindow," +
             (r.window >= 0 ? std::to_string(r.window) : std::string()) + "\nwindow_start," + num(r.window_start) +
             "\nwindow_length," + num(r.window_length) + "\nnote," + csv(r.note) + "\n";
-    err = detail::make_dirs(dir);
+    err = io::make_dirs(dir);
     if (err.empty()) err = write_text(dir + "/slice_particles.csv", s);
     if (err.empty()) err = write_text(dir + "/slice_info.csv", info);
   }
@@ -186,4 +188,4 @@ PetscErrorCode write_run_csv(MPI_Comm comm, const RunPictures &r, const std::str
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-} // namespace fb::io::pictures
+} // namespace fb::analysis::pictures

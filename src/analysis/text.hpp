@@ -1,5 +1,6 @@
 #pragma once
-// Small text helpers shared by the bubble, pressure-spectrum and picture analyses (not part of the public API).
+// Small text helpers shared by the analysis' sources (mixing, bubbles, pressure spectra, pictures): number
+// formatting, CSV fields, whole-file writes, a string broadcast. Private to src/analysis (not part of the public API).
 #include <petscsys.h>
 
 #include <cerrno>
@@ -9,7 +10,7 @@
 #include <fstream>
 #include <string>
 
-namespace fb::io::extras_text {
+namespace fb::analysis::text {
 
 inline std::string fmt(double v, const char *f = "%.6g") {
   char b[64];
@@ -18,6 +19,8 @@ inline std::string fmt(double v, const char *f = "%.6g") {
 }
 // A CSV number; an undefined value (NaN) is an empty field, so that charts and spreadsheets leave it out.
 inline std::string num(double v) { return std::isfinite(v) ? fmt(v, "%.10g") : std::string(); }
+// A CSV number that spells an undefined value "nan" (the mixing analysis' per-window files, docs/mixing.md).
+inline std::string num_or_nan(double v) { return std::isfinite(v) ? fmt(v, "%.10g") : std::string("nan"); }
 inline std::string csv(const std::string &s) {
   if (s.find_first_of(",\"\n") == std::string::npos) return s;
   std::string q = "\"";
@@ -42,4 +45,4 @@ inline PetscErrorCode bcast_string(MPI_Comm comm, std::string *s, int root = 0) 
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-} // namespace fb::io::extras_text
+} // namespace fb::analysis::text

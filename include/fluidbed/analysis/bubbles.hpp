@@ -21,7 +21,11 @@
 #include <string>
 #include <vector>
 
-namespace fb::io::bubbles {
+namespace fb::analysis::bubbles {
+
+using io::SnapshotInfo; // the snapshot reader (io)
+using io::SnapshotReader;
+using io::z_slab;
 
 struct Options {
   bool enabled = true;       // -mixing_bubbles
@@ -122,4 +126,4 @@ PetscErrorCode write_run_csv(MPI_Comm comm, const RunBubbles &r, const std::stri
 PetscErrorCode write_summary_csv(MPI_Comm comm, const std::vector<RunBubbles> &runs, const Options &opt,
                                  const std::string &out_dir);
 
-} // namespace fb::io::bubbles
+} // namespace fb::analysis::bubbles
