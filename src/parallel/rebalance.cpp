@@ -40,11 +40,11 @@ void PartitionBalancer::declare(Params &P) {
            {"particles", "cost"}, std::string("particles"));
 }
 
-PetscErrorCode PartitionBalancer::setup(const Params &P, DemSystem &dem, GasParticleCoupling *coupling, long step,
-                                        const std::string &output_dir) {
+PetscErrorCode PartitionBalancer::setup(const Params &P, DemSystem &dem, std::function<PetscErrorCode()> after_remap,
+                                        long step, const std::string &output_dir) {
   PetscFunctionBeginUser;
   dem_ = &dem;
-  coupling_ = coupling;
+  after_remap_ = std::move(after_remap);
   comm_ = dem.comm();
   metis_ = P.get_choice("partition_map") == "metis";
   cost_ = P.get_choice("partition_weight") == "cost";
@@ -167,7 +167,7 @@ PetscErrorCode PartitionBalancer::restore(const std::string &dir, long step, boo
   double before, after;
   PetscCall(imbalance(&before));
   PetscCall(dem_->remap(owners));
-  if (coupling_) PetscCall(coupling_->rebuild_transfers());
+  if (after_remap_) PetscCall(after_remap_());
   PetscCall(imbalance(&after));
   PetscCall(PetscPrintf(comm_,
                         "partition: restart at step %ld with the map made at step %ld (%s/%s): imbalance %.3f -> %.3f\n",
@@ -261,7 +261,7 @@ PetscErrorCode PartitionBalancer::rebalance(long step, bool force) {
       if (S.owned[i] && owners[m.block_of(S.x_ref[0][i], S.x_ref[1][i], S.x_ref[2][i])] != m.rank) ++leaving;
     PetscCallMPI(MPI_Allreduce(&leaving, &ev.migrated, 1, MPI_LONG, MPI_SUM, comm_));
     PetscCall(dem_->remap(owners));
-    if (coupling_) PetscCall(coupling_->rebuild_transfers());
+    if (after_remap_) PetscCall(after_remap_());
     PetscCall(imbalance(&ev.after));
   } else {
     ev.after = ev.before;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -173,7 +174,10 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   if (with_gas) PetscCall(pressure_log.open(comm, P, grid, dem.box().lo[2], output.dir(), clock.t));
   PetscCall(P.check_unused(comm, false)); // all but the solvers' options (those are read at the first solve)
   PartitionBalancer balancer; // partition_map, partition_rebalance_*: the particles' block -> rank map
-  PetscCall(balancer.setup(P, dem, with_gas ? &coupling : nullptr, clock.macro, output.dir()));
+  // a new map moves particles between ranks: the coupling's particle <-> gas transfers are rebuilt for it
+  std::function<PetscErrorCode()> rebuild_transfers;
+  if (with_gas) rebuild_transfers = [&coupling] { return coupling.rebuild_transfers(); };
+  PetscCall(balancer.setup(P, dem, rebuild_transfers, clock.macro, output.dir()));
 
   PetscLogStage stage_dem, stage_gas, stage_coupling, stage_output; // -log_view splits the run by these
   PetscCall(log_stage("DEM", &stage_dem));

@@ -325,7 +325,7 @@ CoupledRun coupled_run(const std::string &options, int steps, int every) {
   PetscCallAbort(S.comm, gas.setup(S.grid, S.P));
   PetscCallAbort(S.comm, coupling.setup(S.P, S.grid, gas, S.dem));
   PartitionBalancer bal;
-  PetscCallAbort(S.comm, bal.setup(S.P, S.dem, &coupling));
+  PetscCallAbort(S.comm, bal.setup(S.P, S.dem, [&coupling] { return coupling.rebuild_transfers(); }));
   for (int m = 1; m <= steps; ++m) {
     PetscCallAbort(S.comm, coupling.deposit());
     PetscCallAbort(S.comm, gas.step(flow_dt));

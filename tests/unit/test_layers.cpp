@@ -28,7 +28,6 @@ TEST(Layers, TheCheckFindsANewBreak) {
   // the known breaks, so that only the new one is reported
   std::ofstream(root + "/tree/include/fluidbed/dem/dem_system.hpp") << "#include \"fluidbed/parallel/x.hpp\"\n";
   std::ofstream(root + "/tree/src/dem/dem_system.cpp") << "#include \"fluidbed/io/redistribute.hpp\"\n";
-  std::ofstream(root + "/tree/include/fluidbed/parallel/rebalance.hpp") << "#include \"fluidbed/coupling/c.hpp\"\n";
   std::string out;
   ASSERT_EQ(fb::testing::run_shell("/usr/bin/python3 tools/layer-graph --check", &out, root + "/tree"), 0) << out;
   // the new one: the gas reaching into the DEM

@@ -4,17 +4,18 @@
 // partition_check_interval macro steps the imbalance, max/mean of the work per rank (owned particles, or the cost
 // model of partition_weight), is measured with one allgather; above the threshold a METIS map of the current loads
 // (metis_partition.hpp) replaces the map, the particles migrate with their contact history (DemSystem::remap) and
-// the gas-particle transfers are rebuilt (GasParticleCoupling::rebuild_transfers). Only at a macro-step boundary,
+// the caller's after_remap runs (a coupled run rebuilds its gas-particle transfers there,
+// GasParticleCoupling::rebuild_transfers; the balancer does not know the coupling). Only at a macro-step boundary,
 // and one log line each time: step, imbalance before -> after, particles migrated, neighbour ranks.
 //
 // The DEM's sums do not depend on the decomposition (docs/dem.md), so a METIS-mapped or rebalanced granular run
 // is bitwise the run on the DMDA map and on one rank; a coupled run agrees to the pressure solver's tolerance (the
 // deposits reach a gas cell from other ranks in another order).
+#include <functional>
 #include <string>
 #include <vector>
 
 #include "fluidbed/core/params.hpp"
-#include "fluidbed/coupling/coupling.hpp"
 #include "fluidbed/dem/dem_system.hpp"
 #include "fluidbed/parallel/metis_partition.hpp"
 
@@ -35,13 +36,14 @@ public:
 
   static void declare(Params &P); // partition_*
   // After the particles exist (new bed or restart). partition_map: metis makes the first METIS map at once.
-  // coupling may be null (granular scene). Collective. step: the macro step the run starts at (a restart's).
+  // after_remap: called (collectively) each time the particles moved to a new map, before the imbalance after it is
+  // measured; empty in a granular scene. Collective. step: the macro step the run starts at (a restart's).
   // output_dir: where the map history goes (OUT/partition_history.bin, see below); "" keeps none.
   // On a restart the map in force at the checkpoint's step is read back from the restart directory's history,
   // with the state of the rebalancing decisions, so that a METIS-mapped coupled run continues bit for bit (the
   // deposits' summation order depends on the map); without a history a new METIS map is made.
-  PetscErrorCode setup(const Params &P, DemSystem &dem, GasParticleCoupling *coupling = nullptr, long step = 0,
-                       const std::string &output_dir = "");
+  PetscErrorCode setup(const Params &P, DemSystem &dem, std::function<PetscErrorCode()> after_remap = {},
+                       long step = 0, const std::string &output_dir = "");
   // At the end of a macro step: the check on its schedule, a rebalance when the imbalance passed the threshold.
   PetscErrorCode after_macro_step(long step);
   // A METIS map now (force: even if it does not improve the balance). Collective.
@@ -64,7 +66,7 @@ private:
   void record(const Event &ev, const std::vector<int> *owners); // rank 0: append to the history
   std::string history_;                                         // this run's history file ("" : none)
   DemSystem *dem_ = nullptr;
-  GasParticleCoupling *coupling_ = nullptr;
+  std::function<PetscErrorCode()> after_remap_;
   MPI_Comm comm_ = MPI_COMM_NULL;
   bool metis_ = false, cost_ = false;
   double threshold_ = 0;
