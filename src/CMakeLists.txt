@@ -1,21 +1,117 @@
-# The solver library: every module under src/ except the analysis and main.cpp. New modules are picked up by the
-# glob, so adding a physics part does not mean editing this file (re-run cmake; CONFIGURE_DEPENDS does it on the
-# next build).
-file(GLOB_RECURSE FLUIDBED_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*.cpp)
-list(FILTER FLUIDBED_CORE_SOURCES EXCLUDE REGEX "/src/analysis/")
+# One static library per module (docs/architecture.md, "The layers the build enforces"). A module's sources see
+# the headers of the modules it may use and no others, so an #include across a forbidden edge fails to compile
+# ("fluidbed/io/snapshot.hpp: No such file or directory"); tests/layers proves it (CTest unit.layers_build).
+#
+# How: the headers stay in include/fluidbed/<module>/, but no target gets include/ itself. Each module has an
+# include root of its own in the build tree, build/layers/<module>/fluidbed/<module>/*.hpp, symbolic links to its
+# headers only, which is the module's PUBLIC include directory. A module links the modules it may use PRIVATE:
+# its sources get their roots, while a module above it gets only the roots of what it links itself (a static
+# library's PRIVATE links still reach the final link line). So the include path of a module's sources is its own
+# root plus those of exactly the modules of its USES list, the table of docs/architecture.md.
+#
+# New sources and headers are picked up by the globs (CONFIGURE_DEPENDS re-runs cmake on the next build).
+set(FLUIDBED_LAYERS ${PROJECT_BINARY_DIR}/layers)
 
-add_library(fluidbed_core STATIC ${FLUIDBED_CORE_SOURCES})
-target_include_directories(fluidbed_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
-target_link_libraries(fluidbed_core PUBLIC fluidbed::petsc fluidbed::hdf5 MPI::MPI_CXX MPI::MPI_C fluidbed_metis fluidbed_yaml)
+# Links include/<header> for every header given (paths relative to include/) into <root>/<header>.
+function(fluidbed_header_root root)
+  file(REMOVE_RECURSE ${root})
+  foreach(h ${ARGN})
+    get_filename_component(dir ${root}/${h} DIRECTORY)
+    file(MAKE_DIRECTORY ${dir})
+    file(CREATE_LINK ${PROJECT_SOURCE_DIR}/include/${h} ${root}/${h} SYMBOLIC)
+  endforeach()
+endfunction()
+
+# fluidbed_module(<module> SOURCES <files> HEADERS <globs relative to include/> USES <modules it may use>)
+# makes the library fluidbed_<module>.
+function(fluidbed_module name)
+  cmake_parse_arguments(M "" "" "SOURCES;HEADERS;USES" ${ARGN})
+  set(headers)
+  foreach(g ${M_HEADERS})
+    file(GLOB found RELATIVE ${PROJECT_SOURCE_DIR}/include CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/include/${g})
+    list(APPEND headers ${found})
+  endforeach()
+  fluidbed_header_root(${FLUIDBED_LAYERS}/${name} ${headers})
+  add_library(fluidbed_${name} STATIC ${M_SOURCES})
+  target_include_directories(fluidbed_${name} PUBLIC ${FLUIDBED_LAYERS}/${name})
+  foreach(u ${M_USES})
+    target_link_libraries(fluidbed_${name} PRIVATE fluidbed_${u})
+  endforeach()
+  # fluidbed::<module>: the library with the roots its public headers may reach (its own and its USES), for the
+  # executables and tests that use the module from outside
+  add_library(fluidbed_${name}_view INTERFACE)
+  add_library(fluidbed::${name} ALIAS fluidbed_${name}_view)
+  target_link_libraries(fluidbed_${name}_view INTERFACE fluidbed_${name})
+  foreach(u ${M_USES})
+    target_link_libraries(fluidbed_${name}_view INTERFACE fluidbed_${u})
+  endforeach()
+endfunction()
+
+macro(fluidbed_sources var)
+  file(GLOB ${var} CONFIGURE_DEPENDS ${ARGN})
+endmacro()
+
+# core: the vocabulary (Params, Grid, collective_check, json, Progress, Rng); it carries the third-party
+# libraries and the build's definitions for everyone (PUBLIC).
+fluidbed_sources(src_core ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp)
+fluidbed_module(core SOURCES ${src_core} HEADERS fluidbed/core/*.hpp)
+target_link_libraries(fluidbed_core PUBLIC fluidbed::petsc fluidbed::hdf5 MPI::MPI_CXX MPI::MPI_C fluidbed_metis
+                      fluidbed_yaml)
 target_compile_definitions(fluidbed_core PUBLIC FLUIDBED_VERSION="${PROJECT_VERSION}"
   FLUIDBED_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-add_executable(fluidbed main.cpp)
-target_link_libraries(fluidbed PRIVATE fluidbed_core)
-set_target_properties(fluidbed PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+# h5: the checked parallel-HDF5 layer. Its files are still in io/ (src/io/h5.cpp, include/fluidbed/io/h5.hpp),
+# but it is a library of its own below dem and gas, so that the modules can save themselves with it.
+fluidbed_module(h5 SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/io/h5.cpp HEADERS fluidbed/io/h5.hpp USES core)
 
-# The analysis of finished runs (src/analysis: mixing, bubbles, pressure spectra, pictures; docs/mixing.md): its own
-# library, linked by fluidbed-mixing and the tests, not by the solver executable. It reads snapshots through io.
-file(GLOB FLUIDBED_ANALYSIS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/analysis/*.cpp)
-add_library(fluidbed_analysis STATIC ${FLUIDBED_ANALYSIS_SOURCES})
-target_link_libraries(fluidbed_analysis PUBLIC fluidbed_core)
+fluidbed_sources(src_dem ${CMAKE_CURRENT_SOURCE_DIR}/dem/*.cpp)
+fluidbed_module(dem SOURCES ${src_dem} HEADERS fluidbed/dem/*.hpp USES core h5)
+
+fluidbed_sources(src_gas ${CMAKE_CURRENT_SOURCE_DIR}/gas/*.cpp)
+fluidbed_module(gas SOURCES ${src_gas} HEADERS fluidbed/gas/*.hpp USES core h5)
+
+fluidbed_sources(src_parallel ${CMAKE_CURRENT_SOURCE_DIR}/parallel/*.cpp)
+fluidbed_module(parallel SOURCES ${src_parallel} HEADERS fluidbed/parallel/*.hpp USES core h5 dem)
+
+fluidbed_sources(src_coupling ${CMAKE_CURRENT_SOURCE_DIR}/coupling/*.cpp)
+fluidbed_module(coupling SOURCES ${src_coupling} HEADERS fluidbed/coupling/*.hpp USES core h5 dem gas parallel)
+
+fluidbed_sources(src_io ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp)
+list(REMOVE_ITEM src_io ${CMAKE_CURRENT_SOURCE_DIR}/io/h5.cpp)
+file(GLOB hdr_io RELATIVE ${PROJECT_SOURCE_DIR}/include CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/include/fluidbed/io/*.hpp)
+list(REMOVE_ITEM hdr_io fluidbed/io/h5.hpp)
+fluidbed_module(io SOURCES ${src_io} HEADERS ${hdr_io} USES core h5 dem gas parallel coupling)
+
+# analysis: what fluidbed-mixing computes from finished runs; it reads snapshots through io, never the solver.
+fluidbed_sources(src_analysis ${CMAKE_CURRENT_SOURCE_DIR}/analysis/*.cpp)
+fluidbed_module(analysis SOURCES ${src_analysis} HEADERS fluidbed/analysis/*.hpp USES core h5 io)
+
+fluidbed_sources(src_run ${CMAKE_CURRENT_SOURCE_DIR}/run/*.cpp)
+fluidbed_module(run SOURCES ${src_run} HEADERS fluidbed/run/*.hpp USES core h5 dem gas parallel coupling io)
+
+# Exception edges: the breaks of today that the build lets through, each as narrow as one header and documented
+# in docs/architecture.md ("Steps still to take", 3) and tools/layer-graph's KNOWN_BREAKS. Remove one when its
+# break is fixed.
+#  * dem -> parallel: DemSystem owns its ParticleExchange and BlockMap (include/fluidbed/dem/dem_system.hpp), so
+#    these two headers are on dem's PUBLIC path (every module that uses dem may use parallel anyway).
+#  * dem -> io: DemSystem::check_ids uses io's check_particle_ids (src/dem/dem_system.cpp): redistribute.hpp on
+#    dem's PRIVATE path only.
+# The libraries are linked both ways (dem <-> parallel, dem <-> io), which CMake allows for static libraries; the
+# LINK_ONLY entries add the link edge without giving dem the other module's include root.
+fluidbed_header_root(${FLUIDBED_LAYERS}/dem-exception-public fluidbed/parallel/block_map.hpp
+                     fluidbed/parallel/particle_exchange.hpp)
+fluidbed_header_root(${FLUIDBED_LAYERS}/dem-exception-private fluidbed/io/redistribute.hpp)
+target_include_directories(fluidbed_dem PUBLIC ${FLUIDBED_LAYERS}/dem-exception-public
+                           PRIVATE ${FLUIDBED_LAYERS}/dem-exception-private)
+set_property(TARGET fluidbed_dem APPEND PROPERTY INTERFACE_LINK_LIBRARIES $<LINK_ONLY:fluidbed_parallel>
+             $<LINK_ONLY:fluidbed_io>)
+
+# Everything (the tests and the tools, which may use any module).
+add_library(fluidbed_all INTERFACE)
+target_link_libraries(fluidbed_all INTERFACE fluidbed_core fluidbed_h5 fluidbed_dem fluidbed_gas fluidbed_parallel
+                      fluidbed_coupling fluidbed_io fluidbed_analysis fluidbed_run)
+
+# The solver: the run and what it uses, not the analysis.
+add_executable(fluidbed main.cpp)
+target_link_libraries(fluidbed PRIVATE fluidbed::run)
+set_target_properties(fluidbed PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

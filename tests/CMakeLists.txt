@@ -5,7 +5,7 @@
 # Without a header a test runs on 1 rank with a 300 s timeout.
 add_library(fluidbed_test_main STATIC support/mpi_gtest_main.cpp support/test_util.cpp support/dem_scene.cpp support/checkpoint_read.cpp)
 target_include_directories(fluidbed_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
-target_link_libraries(fluidbed_test_main PUBLIC fluidbed_analysis fluidbed_core GTest::gtest)
+target_link_libraries(fluidbed_test_main PUBLIC fluidbed_all GTest::gtest)
 # the executables, for the tests that run them as a user does (exit status, the one-line error, signals)
 target_compile_definitions(fluidbed_test_main PUBLIC FLUIDBED_BIN_DIR="${PROJECT_BINARY_DIR}/bin"
   FLUIDBED_MPIEXEC="${MPIEXEC_EXECUTABLE}")
@@ -50,6 +50,9 @@ foreach(src ${FLUIDBED_TEST_SOURCES})
       ENVIRONMENT "${FLUIDBED_MPI_ENV}" PROCESSORS ${np})
   endforeach()
 endforeach()
+
+# The layer probes and CTest unit.layers_build: an include across a forbidden edge fails to build.
+add_subdirectory(layers)
 
 # The cluster build (docs/install.md): a configure + build of the project into the build tree's cluster_build/
 # with pkg-config blind to PETSc and HDF5 (PETSc by PETSC_DIR, here Debian's tree standing in for a site's; HDF5 by
