@@ -588,14 +588,15 @@ std::string run_csv_text(const RunResult &r, std::map<std::string, std::string> 
   for (const auto &f : r.fits) {
     const int d = f.direction;
     used[d] = true;
-    wcsv += std::to_string(f.window) + "," + kDirName[d] + "," + num_or_nan(f.t_start) + "," + num_or_nan(f.t_start + f.length) +
-            "," + std::to_string(f.t.size()) + "," + num_or_nan(f.fit.A) + "," + num_or_nan(f.fit.gamma) + "," +
-            num_or_nan(f.fit.omega) + "," + num_or_nan(f.fit.t95) + "," + num_or_nan(f.fit.rms) + "," + (f.fit.converged ? "1" : "0") +
-            "," + status_name(f.fit.status) + "," + csv(f.fit.note) + "\n";
+    wcsv += std::to_string(f.window) + "," + kDirName[d] + "," + num_or_nan(f.t_start) + "," +
+            num_or_nan(f.t_start + f.length) + "," + std::to_string(f.t.size()) + "," + num_or_nan(f.fit.A) + "," +
+            num_or_nan(f.fit.gamma) + "," + num_or_nan(f.fit.omega) + "," + num_or_nan(f.fit.t95) + "," +
+            num_or_nan(f.fit.rms) + "," + (f.fit.converged ? "1" : "0") + "," + status_name(f.fit.status) + "," +
+            csv(f.fit.note) + "\n";
     if (mcsv[d].empty()) mcsv[d] = "window,t_abs,t,M,M_fit\n";
     for (size_t j = 0; j < f.t.size(); ++j)
-      mcsv[d] += std::to_string(f.window) + "," + num_or_nan(f.t_abs[j]) + "," + num_or_nan(f.t[j]) + "," + num_or_nan(f.M[j]) + "," +
-                 num_or_nan(model(f.fit.A, f.fit.gamma, f.fit.omega, f.t[j])) + "\n";
+      mcsv[d] += std::to_string(f.window) + "," + num_or_nan(f.t_abs[j]) + "," + num_or_nan(f.t[j]) + "," +
+                 num_or_nan(f.M[j]) + "," + num_or_nan(model(f.fit.A, f.fit.gamma, f.fit.omega, f.t[j])) + "\n";
   }
   (*files)["mixing_windows.csv"] = wcsv;
   for (int d = 0; d < 3; ++d)
@@ -610,7 +611,8 @@ std::string run_csv_text(const RunResult &r, std::map<std::string, std::string> 
   std::string info = "key,value\n";
   info += "run," + csv(r.dir) + "\nlabel," + csv(r.label) + "\ngas_pressure," + csv(r.gas_pressure) + "\n";
   info += "n_particles," + std::to_string(r.n_particles) + "\nn_snapshots," + std::to_string(r.n_snapshots) + "\n";
-  info += "t_first," + num_or_nan(r.t_first) + "\nt_last," + num_or_nan(r.t_last) + "\nwindows," + csv(r.window_note) + "\n";
+  info += "t_first," + num_or_nan(r.t_first) + "\nt_last," + num_or_nan(r.t_last) + "\nwindows," + csv(r.window_note) +
+          "\n";
   info += "origin," + csv(r.walls.note) + "\n";
   info += "walls_recorded," + std::string(r.walls.recorded ? "1" : "0") + "\n";
   for (int d = 0; d < 3; ++d)
