@@ -14,7 +14,6 @@ std::string write_xdmf(const std::string &dir, const std::vector<XdmfEntry> &ent
 // Writes text to path through path + ".tmp" and rename(), so path is always complete (the old or the new text);
 // rank-local. Returns "" or what went wrong, with the system's reason ("No space left on device").
 std::string write_atomically(const std::string &path, const std::string &text);
-// mkdir -p; returns "" or what went wrong.
-std::string make_dirs(const std::string &dir);
+using io::make_dirs; // public in snapshot.hpp (the analysis uses it too)
 
 } // namespace fb::io::detail
