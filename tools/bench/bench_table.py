@@ -2,7 +2,12 @@
 """The table of tools/bench-dem: reads the runs manifest (runs.tsv) and the kept log of each (code, ranks,
 repeat), and prints medians over the repeats. The last line is
     fluidbed/liggghts per-core throughput ratio: X.XX     (agitated phase, 1 rank)
-usage: bench_table.py LOGDIR/runs.tsv [MIN_SHARE [MAX_OTHER]]"""
+Then the peak resident set (RSS) per rank of each code, and its bytes per particle: with a second manifest of
+the same codes on a smaller bed (bench-dem --seed-size), the difference of the two sizes' RSS over the difference
+of their particle counts (what one more particle costs, fixed costs cancelled); without one, RSS / particles
+per rank (an upper bound: it includes the executable, MPI and the libraries).
+usage: bench_table.py LOGDIR/runs.tsv [MIN_SHARE [MAX_OTHER [LOGDIR/runs_small.tsv]]]"""
+import glob
 import re
 import statistics
 import sys
@@ -68,10 +73,61 @@ def liggghts_log(path):
     return out
 
 
+def peak_rss_kb(log):
+    """The largest peak RSS [KB] over the ranks of a run (4th field of LOG.time.RANK), or None (older logs)."""
+    vals = []
+    for path in glob.glob(log[:-len(".log")] + ".time.*" if log.endswith(".log") else log + ".time.*"):
+        f = open(path).read().split()
+        if len(f) >= 4:
+            vals.append(float(f[3]))
+    return max(vals) if vals else None
+
+
+def kept_runs(manifest):
+    """(code, ranks) -> [log of each kept repeat]"""
+    out = {}
+    for fields in [l.rstrip("\n").split("\t") for l in open(manifest)][1:]:
+        if fields[3] == "best":
+            out.setdefault((fields[0], int(fields[1])), []).append(fields[4])
+    return out
+
+
+def particles_of(code, log):
+    res = fluidbed_log(log) if code == "fluidbed" else liggghts_log(log)
+    return next(iter(res.values()))["n"]
+
+
+def memory_table(manifest, base_manifest):
+    runs = kept_runs(manifest)
+    base = kept_runs(base_manifest) if base_manifest else {}
+    print()
+    print("Memory: peak resident set per rank (median over repeats; the largest rank of each run)")
+    for (code, ranks) in sorted(runs, key=lambda k: (k[0] != "fluidbed", k[1])):
+        logs = runs[(code, ranks)]
+        rss = [r for r in (peak_rss_kb(l) for l in logs) if r is not None]
+        if not rss:
+            print("  %-9s %d rank(s): no RSS recorded (older logs)" % (code, ranks))
+            continue
+        n = particles_of(code, logs[0])
+        kb = statistics.median(rss)
+        line = "  %-9s %d rank(s): %8.1f MB per rank, %6.0f bytes per particle (RSS / particles per rank)" % (
+            code, ranks, kb / 1024, kb * 1024 / (n / ranks))
+        if (code, ranks) in base:
+            b_logs = base[(code, ranks)]
+            b_rss = [r for r in (peak_rss_kb(l) for l in b_logs) if r is not None]
+            if b_rss:
+                bn = particles_of(code, b_logs[0])
+                bkb = statistics.median(b_rss)
+                line += "; %.0f bytes per particle from %d to %d particles ((RSS - RSS_%d) / %d)" % (
+                    (kb - bkb) * 1024 / ((n - bn) / ranks), bn, n, bn, n - bn)
+        print(line)
+
+
 def main():
     manifest = sys.argv[1]
     floor = float(sys.argv[2]) if len(sys.argv) > 2 else 0.0
     max_other = float(sys.argv[3]) if len(sys.argv) > 3 else 1e9
+    base_manifest = sys.argv[4] if len(sys.argv) > 4 else None
     lines = [l.rstrip("\n").split("\t") for l in open(manifest)][1:]
     runs = {}  # (code, ranks) -> [(result, share)]
     attempts = {}
@@ -135,6 +191,7 @@ def main():
                 best.append("%s %.0f %%" % (ph, 100 * a["ms_min"] / (2 * b["ms_min"])))
         if parts:
             print("  %-9s %s   (from the fastest blocks: %s)" % (code, ", ".join(parts), ", ".join(best)))
+    memory_table(manifest, base_manifest)
     f, l = med.get(("fluidbed", 1, "static")), med.get(("liggghts", 1, "static"))
     if f and l:
         print("fluidbed/liggghts per-core throughput ratio, static phase, 1 rank: %.2f" % (f["psps_core"] / l["psps_core"]))
