@@ -68,15 +68,10 @@ PetscErrorCode log_stage(const char *name, PetscLogStage *stage) {
   if (*stage < 0) PetscCall(PetscLogStageRegister(name, stage));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
-} // namespace
 
-PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const RunHooks *hooks, RunSummary *summary) {
+// Every module declares its keys; the case file, then the command line, give them values.
+PetscErrorCode read_case(MPI_Comm comm, const std::string &case_file, Params &P, bool *help) {
   PetscFunctionBeginUser;
-  PetscMPIInt size;
-  PetscCallMPI(MPI_Comm_size(comm, &size));
-
-  // ---- case ----
-  Params P;
   declare_run(P);
   Grid::declare(P);
   DemSystem::declare(P);
@@ -87,15 +82,189 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   PartitionBalancer::declare(P);
   P.passthrough("case", "the case file itself (-case PATH)");
   if (!case_file.empty()) PetscCall(P.load_case_file(comm, case_file));
-  PetscBool help = PETSC_FALSE;
-  PetscCall(PetscOptionsHasHelp(nullptr, &help));
+  PetscBool h = PETSC_FALSE;
+  PetscCall(PetscOptionsHasHelp(nullptr, &h));
   PetscCall(P.read(comm));
-  if (help) PetscFunctionReturn(PETSC_SUCCESS);
+  *help = h == PETSC_TRUE;
+  if (*help) PetscFunctionReturn(PETSC_SUCCESS);
   PetscCheck(!case_file.empty() || P.is_set("bed_count") || P.is_set("bed_file") || P.is_set("restart"), comm,
              PETSC_ERR_USER_INPUT,
              "no case given: run 'fluidbed -case cases/demo.yaml' (or give the keys as options; -help lists them)");
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
 
-  // ---- set-up ----
+// The run ends on a whole macro step, at or just before run_time (never a flow step past it); the step count
+// stays exactly representable (a double's 2^53) so that times and counters never wrap.
+PetscErrorCode count_macro_steps(MPI_Comm comm, const Params &P, bool with_gas, double dem_dt, double macro_dt,
+                                 int n_sub, long *n_macro) {
+  PetscFunctionBeginUser;
+  const double t_end = P.get_real("run_time");
+  const double steps_wanted = t_end / macro_dt;
+  PetscCheck(steps_wanted * n_sub < 1e15, comm, PETSC_ERR_USER_INPUT,
+             "'run_time' = %g s is %.3g DEM steps of %.3g s, more than a run can count (1e15): lower run_time "
+             "(%s)",
+             t_end, steps_wanted * n_sub, dem_dt, P.origin("run_time").c_str());
+  *n_macro = (long)std::floor(steps_wanted + 1e-6);
+  PetscCheck(*n_macro >= 1, comm, PETSC_ERR_USER_INPUT,
+             "'run_time' = %g s is shorter than one %s (%g s), so the run would do nothing: raise run_time (%s) "
+             "to at least %g s",
+             t_end, with_gas ? "flow step (gas_flow_step)" : "DEM step", macro_dt, P.origin("run_time").c_str(),
+             macro_dt);
+  if (t_end - *n_macro * macro_dt > 1e-3 * t_end) // a coarse flow step: say where the run ends
+    PetscCall(PetscPrintf(comm, "  WARNING: run_time %g s is not a whole number of %s (%g s): the run ends at t = %.9g s\n",
+                          t_end, with_gas ? "flow steps" : "DEM steps", macro_dt, *n_macro * macro_dt));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode print_banner(MPI_Comm comm, const Params &P, const std::string &case_file, const Grid &grid,
+                            const DemSystem &dem, const gas::GasSolver *gas, const GasParticleCoupling &coupling,
+                            bool restarting, long n_dem_steps, double flow_dt) {
+  PetscFunctionBeginUser;
+  PetscMPIInt size;
+  PetscCallMPI(MPI_Comm_size(comm, &size));
+  const auto &cm = dem.model();
+  PetscCall(PetscPrintf(comm,
+                        "fluidbed %s | case '%s' (%s) | %d ranks, process grid %d x %d x %d\n"
+                        "  box %.4g x %.4g x %.4g m, gas grid %d x %d x %d, %d x %d x %d ownership blocks\n"
+                        "  %s particles, d = %.4g m, rho = %.4g kg/m^3; k_n = %.4g N/m, e_n = %.3g, e_t = %.3g, mu = %.3g\n"
+                        "  t_c = %.4g s, DEM dt = %.4g s (%.3g steps per collision), %ld DEM steps to t = %.4g s\n",
+                        FLUIDBED_VERSION, P.get_text("case_name").c_str(),
+                        case_file.empty() ? "options only" : case_file.c_str(), size, grid.procs[0], grid.procs[1],
+                        grid.procs[2], grid.box().length(0), grid.box().length(1), grid.box().length(2), grid.n[0],
+                        grid.n[1], grid.n[2], dem.map().nb[0], dem.map().nb[1], dem.map().nb[2],
+                        restarting ? "the checkpoint's" : std::to_string(dem.n_global()).c_str(), cm.d, cm.rho, cm.pp.kn, cm.e_n, cm.e_t, cm.mu, cm.pp.t_contact,
+                        dem.dt(), cm.pp.t_contact / dem.dt(), n_dem_steps, P.get_real("run_time")));
+  if (gas)
+    PetscCall(PetscPrintf(comm,
+                          "  gas: p = %.4g Pa, rho = %.4g kg/m^3, mu = %.3g Pa s, U = %.4g m/s%s, drag %s (%s), flow step "
+                          "%.3g s with %d DEM sub-steps, coupling %s\n",
+                          gas->operating_pressure(), gas->density(), gas->viscosity(), gas->inflow_velocity(),
+                          gas->inflow_ramp() > 0 ? (" (reached after a " + std::to_string(gas->inflow_ramp()).substr(0, 5) +
+                                                    " s ramp)").c_str() : "",
+                          drag::law_name(gas->drag_law()), gas->implicit_drag() ? "implicit" : "explicit", flow_dt,
+                          dem.substeps(), coupling.two_way() ? "two-way" : "one-way"));
+  else PetscCall(PetscPrintf(comm, "  granular scene: no gas phase (gas_enabled: false)\n"));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// The -log_view stages; each call of the step below is pushed on the one it belongs to.
+struct Stages {
+  PetscLogStage dem = -1, gas = -1, coupling = -1, output = -1;
+  PetscErrorCode registered() {
+    PetscFunctionBeginUser;
+    PetscCall(log_stage("DEM", &dem));
+    PetscCall(log_stage("Gas", &gas));
+    PetscCall(log_stage("Coupling", &coupling));
+    PetscCall(log_stage("Output", &output));
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+};
+
+// One macro step. Coupled: the gas first, with the drag implicit (deposit the particles' volume and drag
+// coefficients on the grid -> the gas flow step -> interpolate the new gas field back to the particles), then
+// the DEM sub-steps feel that field through the held drag. Granular: one DEM step.
+PetscErrorCode advance_macro_step(bool with_gas, int n_sub, double flow_dt, const Stages &stage,
+                                  GasParticleCoupling &coupling, gas::GasSolver &gas, DemSystem &dem) {
+  PetscFunctionBeginUser;
+  if (with_gas) {
+    PetscCall(PetscLogStagePush(stage.coupling));
+    PetscCall(coupling.deposit());
+    PetscCall(PetscLogStagePop());
+    PetscCall(PetscLogStagePush(stage.gas));
+    PetscCall(gas.step(flow_dt));
+    PetscCall(PetscLogStagePop());
+    PetscCall(PetscLogStagePush(stage.coupling));
+    PetscCall(coupling.interpolate());
+    PetscCall(PetscLogStagePop());
+  }
+  PetscCall(PetscLogStagePush(stage.dem));
+  for (int sub = 0; sub < n_sub && !dem.frozen(); ++sub) {
+    dem.kick_drift();
+    PetscCall(dem.update_neighbours());
+    // the held gas force (the drag at the sub-step's velocities) is coupling work: logged as such
+    if (with_gas) PetscCall(PetscLogStagePush(stage.coupling));
+    dem.add_fluid_forces();
+    if (with_gas) PetscCall(PetscLogStagePop());
+    dem.add_contact_forces();
+    dem.kick();
+  }
+  PetscCall(PetscLogStagePop());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// Time averages over t > start of the bed pressure drop, the floor force and the side-wall friction (z), with
+// the statistical error of the mean pressure drop: block means over block s (longer than a bubble's passage, so
+// that the blocks are nearly independent); standard error = std of the block means / sqrt(blocks).
+struct BedAverages {
+  double start = 0, block_len = 0;
+  double dp_sum = 0, floor_sum = 0, side_sum = 0;
+  long n = 0;
+  double block_sum = 0, block_t0 = 0, blocks_sum = 0, blocks_sq = 0;
+  long block_n = 0, n_blocks = 0;
+
+  BedAverages(double start_, double block) : start(start_), block_len(block), block_t0(start_) {}
+  // collective: the wall forces are summed over the ranks
+  PetscErrorCode add(MPI_Comm comm, double t, double dp_bed, const DemSystem &dem) {
+    PetscFunctionBeginUser;
+    const double local[2] = {dem.tally().wall_normal[4], dem.tally().side_wall_z};
+    double walls[2];
+    PetscCallMPI(MPI_Allreduce(local, walls, 2, MPI_DOUBLE, MPI_SUM, comm));
+    dp_sum += dp_bed, floor_sum += walls[0], side_sum += walls[1], ++n;
+    block_sum += dp_bed, ++block_n;
+    if (t >= block_t0 + block_len - 1e-12) {
+      const double m = block_sum / block_n;
+      blocks_sum += m, blocks_sq += m * m, ++n_blocks;
+      block_sum = 0, block_n = 0, block_t0 = t;
+    }
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+  double standard_error() const { // -1: fewer than 3 blocks
+    if (n_blocks < 3) return -1;
+    const double mb = blocks_sum / n_blocks, var = std::max(0.0, blocks_sq / n_blocks - mb * mb) * n_blocks / (n_blocks - 1);
+    return std::sqrt(var / n_blocks);
+  }
+  double mean(double sum) const { return n > 0 ? sum / n : 0.0; }
+};
+
+// step, simulated time, particle-steps/s, contacts, energy, the gas' state, ETA
+PetscErrorCode print_progress(MPI_Comm comm, const io::RunClock &clock, double t_run0, double t_end, double rate,
+                              double area, DemSystem &dem, const GasParticleCoupling *coupling, const gas::GasSolver *gas,
+                              const Progress &progress, DemStats *st) {
+  PetscFunctionBeginUser;
+  PetscMPIInt size;
+  PetscCallMPI(MPI_Comm_size(comm, &size));
+  PetscCall(dem.stats(st));
+  std::string gas_part;
+  if (coupling) {
+    char b[160];
+    const auto &cs = coupling->stats();
+    std::snprintf(b, sizeof b, "  dp_bed %.4g Pa (drag %.3g, grad-p %.3g Pa)  eps %.3f..%.3f  ksp %d",
+                  coupling->bed_pressure_drop(), cs.drag_on_particles[2] / area, cs.pressure_on_particles[2] / area,
+                  cs.eps_min, cs.eps_max, gas->last_stats().ksp_iterations);
+    gas_part = b;
+  }
+  PetscCall(PetscPrintf(comm,
+                        "step %8ld  t %.5f s (%5.1f %%)  %.3g particle-steps/s (%.3g /core)  contacts/particle "
+                        "%.2f  KE %.3e J%s  ETA %s\n",
+                        clock.dem_steps, clock.t, 100.0 * clock.t / t_end, rate, rate / size,
+                        2.0 * st->pair_contacts / std::max<double>(1, st->n_global), st->ke_translational,
+                        gas_part.c_str(), progress.eta(clock.t - t_run0).c_str()));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+} // namespace
+
+PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const RunHooks *hooks, RunSummary *summary) {
+  PetscFunctionBeginUser;
+  PetscMPIInt size;
+  PetscCallMPI(MPI_Comm_size(comm, &size));
+
+  // ---- case ----
+  Params P;
+  bool help = false;
+  PetscCall(read_case(comm, case_file, P, &help));
+  if (help) PetscFunctionReturn(PETSC_SUCCESS);
+
+  // ---- set-up: grid, particles, gas, coupling, output, partition ----
   const bool with_gas = P.get_flag("gas_enabled"); // a granular scene does not create the gas solver at all
   Grid grid;
   PetscCall(grid.create(comm, P));
@@ -116,49 +285,14 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
     PetscCall(gas.setup(grid, P));
     PetscCall(coupling.setup(P, grid, gas, dem));
   }
-
   // A macro step is one flow step with its DEM sub-steps, or one DEM step in a granular scene.
   const int n_sub = with_gas ? dem.substeps() : 1;
   const double macro_dt = n_sub * dem.dt();
-  const auto &cm = dem.model();
   const double t_end = P.get_real("run_time");
-  // The run ends on a whole macro step, at or just before run_time (never a flow step past it); the step count
-  // stays exactly representable (a double's 2^53) so that times and counters never wrap.
-  const double steps_wanted = t_end / macro_dt;
-  PetscCheck(steps_wanted * n_sub < 1e15, comm, PETSC_ERR_USER_INPUT,
-             "'run_time' = %g s is %.3g DEM steps of %.3g s, more than a run can count (1e15): lower run_time "
-             "(%s)",
-             t_end, steps_wanted * n_sub, dem.dt(), P.origin("run_time").c_str());
-  const long n_macro = (long)std::floor(steps_wanted + 1e-6);
-  PetscCheck(n_macro >= 1, comm, PETSC_ERR_USER_INPUT,
-             "'run_time' = %g s is shorter than one %s (%g s), so the run would do nothing: raise run_time (%s) "
-             "to at least %g s",
-             t_end, with_gas ? "flow step (gas_flow_step)" : "DEM step", macro_dt, P.origin("run_time").c_str(),
-             macro_dt);
-  if (t_end - n_macro * macro_dt > 1e-3 * t_end) // a coarse flow step: say where the run ends
-    PetscCall(PetscPrintf(comm, "  WARNING: run_time %g s is not a whole number of %s (%g s): the run ends at t = %.9g s\n",
-                          t_end, with_gas ? "flow steps" : "DEM steps", macro_dt, n_macro * macro_dt));
-  PetscCall(PetscPrintf(comm,
-                        "fluidbed %s | case '%s' (%s) | %d ranks, process grid %d x %d x %d\n"
-                        "  box %.4g x %.4g x %.4g m, gas grid %d x %d x %d, %d x %d x %d ownership blocks\n"
-                        "  %s particles, d = %.4g m, rho = %.4g kg/m^3; k_n = %.4g N/m, e_n = %.3g, e_t = %.3g, mu = %.3g\n"
-                        "  t_c = %.4g s, DEM dt = %.4g s (%.3g steps per collision), %ld DEM steps to t = %.4g s\n",
-                        FLUIDBED_VERSION, P.get_text("case_name").c_str(),
-                        case_file.empty() ? "options only" : case_file.c_str(), size, grid.procs[0], grid.procs[1],
-                        grid.procs[2], grid.box().length(0), grid.box().length(1), grid.box().length(2), grid.n[0],
-                        grid.n[1], grid.n[2], dem.map().nb[0], dem.map().nb[1], dem.map().nb[2],
-                        restarting ? "the checkpoint's" : std::to_string(dem.n_global()).c_str(), cm.d, cm.rho, cm.pp.kn, cm.e_n, cm.e_t, cm.mu, cm.pp.t_contact,
-                        dem.dt(), cm.pp.t_contact / dem.dt(), n_macro * n_sub, t_end));
-  if (with_gas)
-    PetscCall(PetscPrintf(comm,
-                          "  gas: p = %.4g Pa, rho = %.4g kg/m^3, mu = %.3g Pa s, U = %.4g m/s%s, drag %s (%s), flow step "
-                          "%.3g s with %d DEM sub-steps, coupling %s\n",
-                          gas.operating_pressure(), gas.density(), gas.viscosity(), gas.inflow_velocity(),
-                          gas.inflow_ramp() > 0 ? (" (reached after a " + std::to_string(gas.inflow_ramp()).substr(0, 5) +
-                                                   " s ramp)").c_str() : "",
-                          drag::law_name(gas.drag_law()), gas.implicit_drag() ? "implicit" : "explicit", flow_dt,
-                          n_sub, coupling.two_way() ? "two-way" : "one-way"));
-  else PetscCall(PetscPrintf(comm, "  granular scene: no gas phase (gas_enabled: false)\n"));
+  long n_macro = 0;
+  PetscCall(count_macro_steps(comm, P, with_gas, dem.dt(), macro_dt, n_sub, &n_macro));
+  PetscCall(print_banner(comm, P, case_file, grid, dem, with_gas ? &gas : nullptr, coupling, restarting,
+                         n_macro * n_sub, flow_dt));
 
   io::RunOutput output;
   PetscCall(output.setup(comm, P, grid, dem, with_gas ? &gas : nullptr, macro_dt, n_macro));
@@ -178,60 +312,25 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   std::function<PetscErrorCode()> rebuild_transfers;
   if (with_gas) rebuild_transfers = [&coupling] { return coupling.rebuild_transfers(); };
   PetscCall(balancer.setup(P, dem, rebuild_transfers, clock.macro, output.dir()));
-
-  PetscLogStage stage_dem, stage_gas, stage_coupling, stage_output; // -log_view splits the run by these
-  PetscCall(log_stage("DEM", &stage_dem));
-  PetscCall(log_stage("Gas", &stage_gas));
-  PetscCall(log_stage("Coupling", &stage_coupling));
-  PetscCall(log_stage("Output", &stage_output));
+  Stages stage; // -log_view splits the run by these
+  PetscCall(stage.registered());
 
   // ---- time loop ----
   Progress progress(comm, P.get_real("run_progress_interval"), t_end - clock.t, (long)dem.n_global());
   const long id_check = std::max<long>(1, P.get_int("run_id_check_interval") / n_sub);
   const long macro0 = clock.macro, steps0 = clock.dem_steps;
   const double area = grid.box().length(0) * grid.box().length(1);
+  BedAverages averages(P.get_real("run_average_start") > 0 ? P.get_real("run_average_start") : 0.5 * t_end,
+                       P.get_real("run_average_block"));
   long last_steps = steps0;
-  const double avg_start = P.get_real("run_average_start") > 0 ? P.get_real("run_average_start") : 0.5 * t_end;
-  double dp_sum = 0, floor_sum = 0, side_sum = 0; // time averages over t > avg_start: bed pressure drop,
-                                                  // floor force, side-wall friction (z)
-  long dp_n = 0;
-  // the statistical error of the mean: block means over run_average_block s (longer than a bubble's passage, so
-  // that the blocks are nearly independent); standard error = std of the block means / sqrt(blocks)
-  const double block_len = P.get_real("run_average_block");
-  double block_sum = 0, block_t0 = avg_start, blocks_sum = 0, blocks_sq = 0;
-  long block_n = 0, n_blocks = 0;
   double last_wall = 0;
   DemStats st;
   for (long macro = macro0 + 1; macro <= n_macro; ++macro) {
-    if (with_gas) { // gas first, with the drag implicit; then the particles feel the new gas field
-      PetscCall(PetscLogStagePush(stage_coupling));
-      PetscCall(coupling.deposit());
-      PetscCall(PetscLogStagePop());
-      PetscCall(PetscLogStagePush(stage_gas));
-      PetscCall(gas.step(flow_dt));
-      PetscCall(PetscLogStagePop());
-      PetscCall(PetscLogStagePush(stage_coupling));
-      PetscCall(coupling.interpolate());
-      PetscCall(PetscLogStagePop());
-    }
-    PetscCall(PetscLogStagePush(stage_dem));
-    for (int sub = 0; sub < n_sub && !dem.frozen(); ++sub) {
-      dem.kick_drift();
-      PetscCall(dem.update_neighbours());
-      // the held gas force (the drag at the sub-step's velocities) is coupling work: logged as such
-      if (with_gas) PetscCall(PetscLogStagePush(stage_coupling));
-      dem.add_fluid_forces();
-      if (with_gas) PetscCall(PetscLogStagePop());
-      dem.add_contact_forces();
-      dem.kick();
-    }
-    PetscCall(PetscLogStagePop());
+    PetscCall(advance_macro_step(with_gas, n_sub, flow_dt, stage, coupling, gas, dem));
     PetscCall(balancer.after_macro_step(macro)); // a METIS rebalance when the particle imbalance passed the threshold
     clock.dem_steps += n_sub;
     clock.macro = macro;
     clock.t = macro * macro_dt;
-    const double t = clock.t;
-    const long dem_steps = clock.dem_steps;
 
     // the id set: every step in a Debug build; in Release every run_id_check_interval steps and at every output
     // (snapshots and checkpoints check it as they redistribute the particles by id)
@@ -240,46 +339,23 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
 #else
     if (macro % id_check == 0) PetscCall(dem.check_ids("during the run"));
 #endif
-    bool stop = false;
-    PetscCall(PetscLogStagePush(stage_output));
+    bool stop = false; // a signal asked for a checkpoint and a stop
+    PetscCall(PetscLogStagePush(stage.output));
     PetscCall(output.after_step(clock, &stop));
     PetscCall(PetscLogStagePop());
-    const double dp_bed = with_gas ? coupling.bed_pressure_drop() : 0.0;
-    if (with_gas) PetscCall(pressure_log.record(t, dp_bed, gas.pressure()));
-    if (with_gas && t > avg_start) {
-      const double local[2] = {dem.tally().wall_normal[4], dem.tally().side_wall_z};
-      double walls[2];
-      PetscCallMPI(MPI_Allreduce(local, walls, 2, MPI_DOUBLE, MPI_SUM, comm));
-      dp_sum += dp_bed, floor_sum += walls[0], side_sum += walls[1], ++dp_n;
-      block_sum += dp_bed, ++block_n;
-      if (t >= block_t0 + block_len - 1e-12) {
-        const double m = block_sum / block_n;
-        blocks_sum += m, blocks_sq += m * m, ++n_blocks;
-        block_sum = 0, block_n = 0, block_t0 = t;
-      }
+    if (with_gas) {
+      const double dp_bed = coupling.bed_pressure_drop();
+      PetscCall(pressure_log.record(clock.t, dp_bed, gas.pressure()));
+      if (clock.t > averages.start) PetscCall(averages.add(comm, clock.t, dp_bed, dem));
     }
     if (macro == macro0 + 1) PetscCall(P.check_unused(comm, true)); // now the solvers have read theirs
     if (hooks && hooks->after_macro_step) hooks->after_macro_step(clock, dem);
     if (progress.due(macro)) {
-      PetscCall(dem.stats(&st));
       const double now = progress.elapsed();
-      const double rate = dem.n_global() * (double)(dem_steps - last_steps) / std::max(1e-9, now - last_wall);
-      last_steps = dem_steps, last_wall = now;
-      std::string gas_part;
-      if (with_gas) {
-        char b[160];
-        const auto &cs = coupling.stats();
-        std::snprintf(b, sizeof b, "  dp_bed %.4g Pa (drag %.3g, grad-p %.3g Pa)  eps %.3f..%.3f  ksp %d",
-                      coupling.bed_pressure_drop(), cs.drag_on_particles[2] / area, cs.pressure_on_particles[2] / area,
-                      cs.eps_min, cs.eps_max, gas.last_stats().ksp_iterations);
-        gas_part = b;
-      }
-      PetscCall(PetscPrintf(comm,
-                            "step %8ld  t %.5f s (%5.1f %%)  %.3g particle-steps/s (%.3g /core)  contacts/particle "
-                            "%.2f  KE %.3e J%s  ETA %s\n",
-                            dem_steps, t, 100.0 * t / t_end, rate, rate / size,
-                            2.0 * st.pair_contacts / std::max<double>(1, st.n_global), st.ke_translational,
-                            gas_part.c_str(), progress.eta(t - macro0 * macro_dt).c_str()));
+      const double rate = dem.n_global() * (double)(clock.dem_steps - last_steps) / std::max(1e-9, now - last_wall);
+      last_steps = clock.dem_steps, last_wall = now;
+      PetscCall(print_progress(comm, clock, macro0 * macro_dt, t_end, rate, area, dem, with_gas ? &coupling : nullptr,
+                               with_gas ? &gas : nullptr, progress, &st));
     }
     if (stop) break;
   }
@@ -288,6 +364,7 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   const double t = clock.t;
 
   // ---- summary ----
+  const auto &cm = dem.model();
   PetscCall(dem.check_ids("at the end of the run"));
   PetscCall(dem.stats(&st));
   const double wall = progress.elapsed(), rate = progress.particle_steps_per_second(n_steps);
@@ -304,28 +381,27 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
                         2.0 * st.pair_contacts / std::max<double>(1, st.n_global), st.wall_contacts, st.max_overlap,
                         st.ke_translational, st.ke_rotational, st.z_max, st.floor_force,
                         weight > 0 ? st.floor_force / weight : 0.0, weight));
-  double dp_se = -1; // standard error of the mean bed pressure drop; -1: fewer than 3 blocks
-  if (n_blocks >= 3) {
-    const double mb = blocks_sum / n_blocks, var = std::max(0.0, blocks_sq / n_blocks - mb * mb) * n_blocks / (n_blocks - 1);
-    dp_se = std::sqrt(var / n_blocks);
-  }
+  const double dp_se = averages.standard_error(); // of the mean bed pressure drop; -1: fewer than 3 blocks
+  const long dp_n = averages.n, n_blocks = averages.n_blocks;
+  const double dp_mean = averages.mean(averages.dp_sum), block_len = averages.block_len, avg_start = averages.start;
   if (with_gas && dp_n > 0 && dp_se >= 0)
     PetscCall(PetscPrintf(comm, "  dp_bed standard error %.3g Pa (%.2f %%) from %ld blocks of %.3g s\n",
-                          dp_se, 100 * dp_se / std::max(1e-300, std::fabs(dp_sum / dp_n)), n_blocks, block_len));
+                          dp_se, 100 * dp_se / std::max(1e-300, std::fabs(dp_mean)), n_blocks, block_len));
   if (with_gas && dp_n > 0)
     PetscCall(PetscPrintf(comm,
                           "  bed pressure drop (mean over t > %.4g s) %.5g Pa; bed weight less buoyancy per area %.5g Pa "
                           "(ratio %.4f); the floor carries %.4f of it, side-wall friction %.4f; largest dp/p %.2e\n",
-                          avg_start, dp_sum / dp_n, buoyant / area, dp_sum / dp_n / (buoyant / area),
-                          floor_sum / dp_n / buoyant, side_sum / dp_n / buoyant, gas.last_stats().dp_over_p));
+                          avg_start, dp_mean, buoyant / area, dp_mean / (buoyant / area),
+                          averages.mean(averages.floor_sum) / buoyant, averages.mean(averages.side_sum) / buoyant,
+                          gas.last_stats().dp_over_p));
   RunSummary rs; // what the lines above print, as data: OUT/summary.json (run/run_summary.hpp)
   rs.clock = clock;
   rs.dem = st;
   rs.wall_seconds = wall;
-  rs.bed_pressure_drop = dp_n > 0 ? dp_sum / dp_n : 0.0;
+  rs.bed_pressure_drop = dp_mean;
   rs.bed_pressure_drop_se = dp_se;
-  rs.mean_floor_force = dp_n > 0 ? floor_sum / dp_n : 0.0;
-  rs.mean_side_wall_z = dp_n > 0 ? side_sum / dp_n : 0.0;
+  rs.mean_floor_force = averages.mean(averages.floor_sum);
+  rs.mean_side_wall_z = averages.mean(averages.side_sum);
   rs.bed_weight_per_area = buoyant / area;
   rs.output_dir = output.dir();
   rs.case_name = P.get_text("case_name");
