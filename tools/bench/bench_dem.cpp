@@ -388,10 +388,12 @@ PetscErrorCode settle(MPI_Comm comm, const fb::Params &P, const fb::Grid &grid) 
   PetscCall(cm.setup(comm, P));
   std::vector<fb::ParticleInit> bed;
   PetscCall(fb::BedInsertion::create(comm, P, cm, grid.box(), bed));
-  PetscCall(PetscPrintf(comm, "fluidbed-bench-dem settle: %zu particles inserted at random below z = %g m; %ld steps at "
-                              "%g g, then %ld at 1 g -> %s\n",
-                        bed.size(), P.get_real("bed_zmax"), P.get_int("bench_settle_steps1"),
-                        P.get_real("bench_settle_gmul"), P.get_int("bench_settle_steps2"), out.c_str()));
+  const std::string from = P.get_choice("bed_source") == "file"
+                               ? "read from " + P.get_text("bed_file")
+                               : "inserted at random below z = " + std::to_string(P.get_real("bed_zmax")) + " m";
+  PetscCall(PetscPrintf(comm, "fluidbed-bench-dem settle: %zu particles %s; %ld steps at %g g, then %ld at 1 g -> %s\n",
+                        bed.size(), from.c_str(), P.get_int("bench_settle_steps1"), P.get_real("bench_settle_gmul"),
+                        P.get_int("bench_settle_steps2"), out.c_str()));
   {
     fb::Params Q;
     PetscCall(params_with_gravity(comm, g * P.get_real("bench_settle_gmul"), Q));
