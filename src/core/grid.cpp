@@ -5,17 +5,6 @@
 
 namespace fb {
 
-void Grid::declare(Params &P) {
-  P.real("domain_lx", "m", "Box width (x)", 0.025, Range::positive());
-  P.real("domain_ly", "m", "Box depth (y)", 0.025, Range::positive());
-  P.real("domain_lz", "m", "Box height (z, gravity along -z)", 0.1, Range::positive());
-  P.real("domain_gravity", "m/s^2", "Gravitational acceleration, along -z, on particles and gas", 9.81,
-         Range::nonnegative());
-  P.integer("grid_nx", "-", "Gas cells in x (also the particle ownership blocks)", 20, Range::at_least(1));
-  P.integer("grid_ny", "-", "Gas cells in y", 20, Range::at_least(1));
-  P.integer("grid_nz", "-", "Gas cells in z", 80, Range::at_least(1));
-}
-
 Grid::~Grid() {
   if (dm_) DMDestroy(&dm_);
 }
@@ -39,11 +28,11 @@ std::array<int, 3> horizontal_first_procs(int P, std::array<int, 3> n) {
   return best;
 }
 
-PetscErrorCode Grid::create(MPI_Comm comm, const Params &P) {
+PetscErrorCode Grid::create(MPI_Comm comm, const DomainParams &D) {
   PetscFunctionBeginUser;
   Box b;
-  b.hi = {P.get_real("domain_lx"), P.get_real("domain_ly"), P.get_real("domain_lz")};
-  PetscCall(create(comm, b, {(int)P.get_int("grid_nx"), (int)P.get_int("grid_ny"), (int)P.get_int("grid_nz")}));
+  b.hi = D.length;
+  PetscCall(create(comm, b, D.cells));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -320,7 +320,7 @@ void Params::passthrough(const std::string &prefix, const std::string &help) {
   passthrough_.emplace_back(prefix, help);
 }
 
-std::string Params::where(const std::string &name) const {
+std::string Params::where(const std::string &name) {
   return "set it with -" + name + " on the command line or as '" + yaml_spelling(name) + "' in the case file";
 }
 

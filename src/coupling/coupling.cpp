@@ -60,19 +60,8 @@ inline double gather_superficial(const Grid &g, const KernelWeights &k, const Gr
 PetscLogEvent ev_deposit = -1, ev_interp;
 } // namespace
 
-void GasParticleCoupling::declare(Params &P) {
-  P.flag("gas_enabled", "Solve the gas phase and couple it to the particles (false: a granular scene, no gas work)",
-         false);
-  P.choice("coupling_mode",
-           "two_way: particles and gas act on each other; one_way: the gas moves the particles but does not see "
-           "them (porosity 1, no drag on the gas)",
-           {"two_way", "one_way"}, std::string("two_way"));
-  P.real("coupling_min_porosity", "-",
-         "Guard: porosity is raised to this value where the kernel sums more solid than fits (counted, reported)",
-         0.2, Range::open(0.0, 1.0));
-}
-
-PetscErrorCode GasParticleCoupling::setup(const Params &P, const Grid &grid, gas::GasSolver &gas, DemSystem &dem) {
+PetscErrorCode GasParticleCoupling::setup(const CouplingParams &p, double gravity, const Grid &grid,
+                                          gas::GasSolver &gas, DemSystem &dem) {
   PetscFunctionBeginUser;
   if (ev_deposit < 0) {
     PetscClassId cid;
@@ -83,9 +72,9 @@ PetscErrorCode GasParticleCoupling::setup(const Params &P, const Grid &grid, gas
   grid_ = &grid;
   gas_ = &gas;
   dem_ = &dem;
-  two_way_ = P.get_choice("coupling_mode") == "two_way";
-  gravity_ = P.get_real("domain_gravity");
-  eps_min_ = P.get_real("coupling_min_porosity");
+  two_way_ = p.mode == CouplingMode::TwoWay;
+  gravity_ = gravity;
+  eps_min_ = p.min_porosity;
   vcell_ = grid.h[0] * grid.h[1] * grid.h[2];
   vp_ = kPi / 6.0 * std::pow(dem.model().d, 3);
   // cell layers below the particles' floor are the plenum: no particle volume there (particle_kernel.hpp)

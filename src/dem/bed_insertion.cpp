@@ -11,55 +11,31 @@
 
 namespace fb {
 
-void BedInsertion::declare(Params &P) {
-  P.choice("bed_source", "Initial particles: 'random' insertion in a region (then settling), or a LAMMPS 'sphere' data 'file'",
-           {"random", "file"}, std::string("random"));
-  P.choice("bed_insertion",
-           "How random particles are placed: 'random' sequential addition (up to a packing fraction of 0.30 in the "
-           "region), or 'lattice', random sites of a jittered cubic lattice (up to 0.45: dense beds, the seed's box)",
-           {"random", "lattice"}, std::string("random"));
-  P.integer("bed_count", "-", "Number of particles for random insertion (required with bed_source random)", 0,
-            Range::nonnegative());
-  P.text("bed_file", "path", "LAMMPS/LIGGGHTS data file (atom_style sphere) with bed_source file", std::string(""));
-  P.real("bed_overlap_tolerance", "-",
-         "Largest overlap of two particles, or of a particle and a wall, accepted in a bed_file, as a fraction of "
-         "the diameter (a settled bed's soft contacts overlap by ~1e-3)",
-         0.02, Range::closed(0.0, 0.5));
-  P.real("bed_zmin", "m", "Bottom of the insertion region", 0.0, Range::nonnegative());
-  P.real("bed_zmax", "m", "Top of the insertion region (0: the top of the box)", 0.0, Range::nonnegative());
-  P.real("bed_gap", "m", "Smallest surface gap between inserted particles", 1.0e-5, Range::nonnegative());
-  P.integer("bed_seed", "-", "Seed of the insertion and initial-velocity random numbers", 1, Range::at_least(0));
-  P.real("bed_velocity_rms", "m/s", "RMS speed of random initial velocities (0: at rest)", 0.0, Range::nonnegative());
-}
-
-PetscErrorCode BedInsertion::create(MPI_Comm comm, const Params &P, const ContactModel &cm, const Box &box,
+PetscErrorCode BedInsertion::create(MPI_Comm comm, const BedParams &p, const ContactModel &cm, const Box &box,
                                     std::vector<ParticleInit> &out) {
   PetscFunctionBeginUser;
-  if (P.get_choice("bed_source") == "file") {
-    PetscCheck(!P.get_text("bed_file").empty(), comm, PETSC_ERR_USER_INPUT,
-               "bed_source is 'file' but bed_file is empty: give the data file with -bed_file PATH");
-    PetscCall(read_lammps_data(comm, P.get_text("bed_file"), cm, box, out, P.get_real("bed_overlap_tolerance")));
+  if (p.source == BedSource::File) {
+    PetscCall(read_lammps_data(comm, p.file, cm, box, out, p.overlap_tolerance));
   } else {
-    const long n = P.get_int("bed_count");
+    const long n = p.count;
     PetscCheck(n > 0, comm, PETSC_ERR_USER_INPUT,
                "bed_count is required with bed_source random (number of particles to insert, > 0); %s",
-               P.where("bed_count").c_str());
+               Params::where("bed_count").c_str());
     Box region = box;
-    region.lo[2] = std::max(box.lo[2], P.get_real("bed_zmin"));
-    region.hi[2] = P.get_real("bed_zmax") > 0 ? P.get_real("bed_zmax") : box.hi[2];
+    region.lo[2] = std::max(box.lo[2], p.zmin);
+    region.hi[2] = p.zmax > 0 ? p.zmax : box.hi[2];
     PetscCheck(region.hi[2] <= box.hi[2] && region.lo[2] < region.hi[2], comm, PETSC_ERR_USER_INPUT,
                "the insertion region z in [%g, %g] m must lie inside the particles' box [%g, %g] m (above the floor, "
                "dem_floor_height): fix bed_zmin/bed_zmax",
                region.lo[2], region.hi[2], box.lo[2], box.hi[2]);
-    if (P.get_choice("bed_insertion") == "lattice")
-      PetscCall(lattice(comm, n, cm.d, P.get_real("bed_gap"), region, (uint64_t)P.get_int("bed_seed"), out));
-    else PetscCall(random(comm, n, cm.d, P.get_real("bed_gap"), region, (uint64_t)P.get_int("bed_seed"), out));
+    if (p.placement == BedPlacement::Lattice) PetscCall(lattice(comm, n, cm.d, p.gap, region, p.seed, out));
+    else PetscCall(random(comm, n, cm.d, p.gap, region, p.seed, out));
   }
-  const double vrms = P.get_real("bed_velocity_rms");
+  const double vrms = p.velocity_rms;
   if (vrms > 0) {
     const double s = vrms / std::sqrt(3.0);
     for (size_t i = 0; i < out.size(); ++i)
-      for (int c = 0; c < 3; ++c) out[i].v[c] = s * hashed_normal((uint64_t)P.get_int("bed_seed"), i, c);
+      for (int c = 0; c < 3; ++c) out[i].v[c] = s * hashed_normal(p.seed, i, c);
   }
   PetscFunctionReturn(PETSC_SUCCESS);
 }

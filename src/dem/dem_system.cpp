@@ -8,30 +8,14 @@
 
 namespace fb {
 
-void DemSystem::declare(Params &P) {
-  ContactModel::declare(P);
-  DemTimeStep::declare(P);
-  BedInsertion::declare(P);
-  P.real("dem_skin", "m", "Verlet-list skin: lists are rebuilt when a particle has moved half of it", 1.0e-4,
-         Range::positive());
-  P.flag("dem_walls", "Contacts with the six walls of the box (false: particles must stay away from them)", true);
-  P.real("dem_floor_height", "m",
-         "Height of the particles' floor (the distributor) above the bottom of the box; -1: one gas cell when the "
-         "gas is enabled (the lowest cell layer is the plenum below the distributor, so every particle's drag acts "
-         "on solved gas faces and the bed's weight shows in full in the pressure drop), else 0",
-         -1.0, Range::at_least(-1.0));
-  P.flag("dem_frozen", "Hold the particles fixed where they are inserted (packed-bed studies: no DEM work)", false);
-}
-
-PetscErrorCode DemSystem::setup(MPI_Comm comm, const Params &P, const Grid &grid, double flow_step) {
+PetscErrorCode DemSystem::setup(MPI_Comm comm, const DemParams &p, const Grid &grid, double gravity, double floor,
+                                double flow_step) {
   PetscFunctionBeginUser;
   comm_ = comm;
   PetscCallMPI(MPI_Comm_rank(comm, &rank_));
-  PetscCall(cm_.setup(comm, P));
-  PetscCall(DemTimeStep::choose(comm, P, cm_, flow_step, &dt_, &n_sub_));
+  PetscCall(cm_.setup(comm, p.contact));
+  PetscCall(DemTimeStep::choose(comm, p.time_step, cm_, flow_step, &dt_, &n_sub_));
   box_ = grid.box();
-  double floor = P.get_real("dem_floor_height");
-  if (floor < 0) floor = (P.is_declared("gas_enabled") && P.get_flag("gas_enabled")) ? grid.h[2] : 0.0;
   PetscCheck(floor + cm_.d < box_.length(2), comm, PETSC_ERR_USER_INPUT,
              "dem_floor_height = %g m leaves no room for particles in a %g m tall box", floor, box_.length(2));
   box_.lo[2] += floor; // the particles' walls; the gas grid and the ownership blocks keep the whole box
@@ -39,11 +23,11 @@ PetscErrorCode DemSystem::setup(MPI_Comm comm, const Params &P, const Grid &grid
     PetscCheck(box_.length(d) > cm_.d, comm, PETSC_ERR_USER_INPUT,
                "the box (%g x %g x %g m) must be wider than a particle (dem_diameter %g m) in every direction",
                box_.length(0), box_.length(1), box_.length(2), cm_.d);
-  skin_ = P.get_real("dem_skin");
+  skin_ = p.skin;
   cutoff_ = cm_.d + skin_;
-  gravity_[2] = -P.get_real("domain_gravity");
-  walls_ = P.get_flag("dem_walls");
-  frozen_ = P.get_flag("dem_frozen");
+  gravity_[2] = -gravity;
+  walls_ = p.walls;
+  frozen_ = p.frozen;
   PetscCall(map_.create_from_grid(grid, cutoff_));
   PetscCall(exchange_.setup(comm, &map_, cutoff_));
   nl_.configure(box_, cutoff_);

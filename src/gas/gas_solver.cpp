@@ -82,48 +82,6 @@ void ghost_pass(PaddedField &f, int d, int n, bool staggered, Ghost lower, Ghost
 }
 } // namespace
 
-void GasSolver::declare(Params &P) {
-  P.real("gas_pressure", "Pa",
-         "Operating (absolute) gas pressure; sets the gas density by the ideal gas law. In Pa: 1 bar = 1e5, "
-         "16 bar = 16e5",
-         1e5, Range::positive());
-  P.real("gas_temperature", "K", "Gas temperature", 293.15, Range::positive());
-  P.real("gas_molar_mass", "kg/mol", "Molar mass of the gas (air: 0.02897)", 0.02897, Range::positive());
-  P.real("gas_viscosity", "Pa s", "Dynamic viscosity of the gas", 1.8e-5, Range::positive());
-  P.real("gas_inflow_velocity", "m/s",
-         "Superficial gas velocity through the bottom, eps u = U at z = 0 (seed paper at 1 bar: 0.265)", 0.265,
-         Range::nonnegative());
-  P.real("gas_inflow_ramp", "s",
-         "Start-up: the inflow rises linearly from 0 to gas_inflow_velocity over this time (0: full flow at once). "
-         "A bed hit by the full flow at once can rise as a plug in a narrow column and lock against the lid",
-         0.0, Range::nonnegative());
-  P.real("gas_flow_step", "s", "Flow time step", 1e-4, Range::positive());
-  P.choice("gas_drag", "Drag closure beta(eps, Re) used by the coupling", {"koch_hill", "gidaspow", "beetstra"},
-           "koch_hill");
-  P.choice("gas_drag_scheme",
-           "Drag in the gas momentum predictor: implicit (stable at any B dt/(eps rho_g)) or explicit (unstable "
-           "for B dt/(eps rho_g) > 2; kept to demonstrate that)",
-           {"implicit", "explicit"}, "implicit");
-  P.flag("gas_allow_unstable", "Run gas_drag_scheme: explicit even beyond its stability limit", false);
-  P.choice("gas_wall_bc", "Side-wall condition for the gas", {"no_slip", "free_slip"}, "no_slip");
-  P.choice("gas_convection", "Momentum convection: first-order upwind, or none (Stokes flow)", {"upwind", "none"},
-           "upwind");
-  P.flag("gas_allow_small_cells", "Accept gas cells smaller than gas_min_cell_diameters particle diameters", false);
-  P.real("gas_min_cell_diameters", "-",
-         "Smallest gas cell edge, in particle diameters (dem_diameter), accepted without gas_allow_small_cells", 1.5,
-         Range::positive());
-  P.real("gas_dp_warn", "-",
-         "Warn when (max p - min p)/gas_pressure exceeds this: the constant-density assumption then no longer holds",
-         0.01, Range::positive());
-  P.integer("gas_amg_rebuild_interval", "steps",
-            "With the default GAMG pressure preconditioner: rebuild its interpolation (aggregates) every this many "
-            "flow steps and reuse it in between (the coarse operators are recomputed every step). A restart from a "
-            "checkpoint taken on a multiple of it continues bit for bit; 1 = always rebuild",
-            20, Range::at_least(1));
-  P.passthrough("pressure_", "PETSc options of the pressure Poisson solver, e.g. -pressure_ksp_type cg "
-                             "-pressure_pc_type gamg -pressure_ksp_rtol 1e-10");
-}
-
 GasSolver::~GasSolver() {
   Vec *vs[] = {&eps_, &eps_old_, &p_, &dp_, &rhs_, &u_, &ustar_, &B_, &Bv_, &cell_loc_, &face_loc_};
   for (Vec *v : vs)
@@ -154,7 +112,7 @@ PetscErrorCode GasSolver::check_cell_size(const Grid &grid, double d, bool allow
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode GasSolver::setup(const Grid &grid, const Params &P) {
+PetscErrorCode GasSolver::setup(const Grid &grid, const GasParams &p, double gravity, double particle_diameter) {
   PetscFunctionBeginUser;
   PetscCall(register_events());
   PetscCheck(!face_, grid.comm(), PETSC_ERR_ORDER, "GasSolver::setup() called twice; make a new GasSolver instead");
@@ -164,24 +122,23 @@ PetscErrorCode GasSolver::setup(const Grid &grid, const Params &P) {
   n_ = grid.n, h_ = grid.h, lo_ = grid.lo, hi_ = grid.hi;
   for (int d = 0; d < 3; ++d) fhi_[d] = hi_[d] + (hi_[d] == n_[d] ? 1 : 0);
 
-  p_op_ = P.get_real("gas_pressure");
-  rho_ = p_op_ * P.get_real("gas_molar_mass") / (kGasConstant * P.get_real("gas_temperature"));
-  mu_ = P.get_real("gas_viscosity");
-  U_target_ = P.get_real("gas_inflow_velocity");
-  ramp_ = P.get_real("gas_inflow_ramp");
+  p_op_ = p.pressure;
+  rho_ = p_op_ * p.molar_mass / (kGasConstant * p.temperature);
+  mu_ = p.viscosity;
+  U_target_ = p.inflow_velocity;
+  ramp_ = p.inflow_ramp;
   U_in_ = ramp_ > 0 ? 0.0 : U_target_; // the flow at step 0 (the ramp sets it in every step)
-  dt_default_ = P.get_real("gas_flow_step");
-  g_ = P.get_real("domain_gravity"); // one gravity for gas and particles (fb::Grid declares it)
-  law_ = drag::parse_law(P.get_choice("gas_drag"));
-  implicit_ = P.get_choice("gas_drag_scheme") == "implicit";
-  allow_unstable_ = P.get_flag("gas_allow_unstable");
-  no_slip_ = P.get_choice("gas_wall_bc") == "no_slip";
-  upwind_ = P.get_choice("gas_convection") == "upwind";
-  dp_warn_ = P.get_real("gas_dp_warn");
-  amg_rebuild_ = P.get_int("gas_amg_rebuild_interval");
-  if (P.is_declared("dem_diameter"))
-    PetscCall(check_cell_size(grid, P.get_real("dem_diameter"), P.get_flag("gas_allow_small_cells"),
-                              P.get_real("gas_min_cell_diameters")));
+  dt_default_ = p.flow_step;
+  g_ = gravity; // one gravity for gas and particles (domain_gravity)
+  law_ = p.drag;
+  implicit_ = p.implicit_drag;
+  allow_unstable_ = p.allow_unstable;
+  no_slip_ = p.wall_bc == WallBc::NoSlip;
+  upwind_ = p.convection == Convection::Upwind;
+  dp_warn_ = p.dp_warn;
+  amg_rebuild_ = p.amg_rebuild_interval;
+  if (particle_diameter > 0)
+    PetscCall(check_cell_size(grid, particle_diameter, p.allow_small_cells, p.min_cell_diameters));
   // The pressure system is scaled to units of one cell's inflow flux, so KSP tolerances and the reported mass
   // residual read the same whatever the grid and velocity (1 mm/s floor for a closed box).
   flux_scale_ = 1.0 / (std::max(U_target_, 1e-3) * h_[0] * h_[1]);

@@ -12,15 +12,6 @@
 
 namespace fb::io {
 
-void PressureLog::declare(Params &P) {
-  P.flag("output_pressure_series",
-         "Write OUT/pressure_series.csv: t, bed pressure drop and plane-mean pressures at every flow step", true);
-  P.integer("output_pressure_probes", "-",
-            "Heights of the plane-mean pressures in pressure_series.csv (cell layers from the particles' floor to the "
-            "top)",
-            4, Range::closed(0, 64));
-}
-
 PressureLog::~PressureLog() {
   if (file_) std::fclose(file_);
 }
@@ -47,13 +38,13 @@ bool truncate_after(const std::string &path, double t_keep) {
 }
 } // namespace
 
-PetscErrorCode PressureLog::open(MPI_Comm comm, const Params &P, const Grid &grid, double floor_z,
+PetscErrorCode PressureLog::open(MPI_Comm comm, const PressureLogParams &p, const Grid &grid, double floor_z,
                                  const std::string &dir, double t_start) {
   PetscFunctionBeginUser;
   comm_ = comm, grid_ = &grid;
-  enabled_ = P.get_flag("output_pressure_series");
+  enabled_ = p.enabled;
   if (!enabled_) PetscFunctionReturn(PETSC_SUCCESS);
-  const int n_probes = (int)P.get_int("output_pressure_probes");
+  const int n_probes = p.probes;
   const int k0 = std::min(grid.n[2] - 1, grid.cell_index(2, floor_z + 0.5 * grid.h[2]));
   const int k1 = grid.n[2] - 1;
   for (int m = 0; m < n_probes; ++m) {

@@ -132,38 +132,24 @@ bool same_value(const std::string &a, const std::string &b) {
 }
 } // namespace
 
-void RunOutput::declare(Params &P) {
-  P.text("output_dir", "path", "Directory for snapshots and checkpoints ('': out/<case_name>)", std::string(""));
-  P.real("output_interval", "s", "Simulated time between snapshots (0: no snapshots)", 0.0, Range::nonnegative());
-  P.flag("output_gas", "Write the gas fields (porosity, pressure, velocity) into the snapshots", true);
-  P.real("checkpoint_interval", "s", "Simulated time between checkpoints (0: only at the end and on a signal)", 0.0,
-         Range::nonnegative());
-  P.integer("checkpoint_keep", "-", "Checkpoints kept on disk (older ones are removed)", 2, Range::at_least(1));
-  P.flag("checkpoint_at_end", "Write a checkpoint when the run ends", true);
-  P.text("restart", "path", "Continue from a checkpoint file, or from the newest one in a directory", std::string(""));
-  P.text("restart_accept", "keys",
-         "Model keys a restart may change from the checkpoint's values (comma list, or 'all'); any other change of "
-         "the physics is refused",
-         std::string(""));
-}
-
-PetscErrorCode RunOutput::setup(MPI_Comm comm, const Params &P, const Grid &grid, DemSystem &dem,
-                                gas::GasSolver *gas, double macro_dt, long n_macro) {
+PetscErrorCode RunOutput::setup(MPI_Comm comm, const OutputParams &p, const Params &P, const std::string &case_name,
+                                const Grid &grid, DemSystem &dem, gas::GasSolver *gas, double macro_dt, long n_macro) {
   PetscFunctionBeginUser;
   comm_ = comm, P_ = &P, grid_ = &grid, dem_ = &dem, gas_ = gas, macro_dt_ = macro_dt;
-  dir_ = P.get_text("output_dir").empty() ? "out/" + P.get_text("case_name") : P.get_text("output_dir");
-  restart_ = P.get_text("restart");
-  keep_ = (int)P.get_int("checkpoint_keep");
-  gas_fields_ = gas && P.get_flag("output_gas");
-  final_checkpoint_ = P.get_flag("checkpoint_at_end");
+  out_ = p;
+  dir_ = p.dir.empty() ? "out/" + case_name : p.dir;
+  restart_ = p.restart;
+  keep_ = p.checkpoint_keep;
+  gas_fields_ = gas && p.gas_fields;
+  final_checkpoint_ = p.checkpoint_at_end;
   auto every = [&](double interval) {
     return interval > 0 ? std::max<long>(1, std::lround(interval / macro_dt)) : 0L;
   };
-  snap_every_ = every(P.get_real("output_interval"));
-  ckpt_every_ = every(P.get_real("checkpoint_interval"));
+  snap_every_ = every(p.interval);
+  ckpt_every_ = every(p.checkpoint_interval);
   if (gas && ckpt_every_ > 0) {
     // on the gas solver's preconditioner schedule a restart continues bit for bit (gas_solver.hpp, resume())
-    const long amg = P.get_int("gas_amg_rebuild_interval");
+    const long amg = gas->amg_rebuild_interval();
     ckpt_every_ = (ckpt_every_ + amg - 1) / amg * amg;
   }
   PetscMPIInt rank;
@@ -444,7 +430,7 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
     std::map<std::string, std::string> was(saved.begin(), saved.end());
     std::set<std::string> accept;
     {
-      std::stringstream ss(P_->get_text("restart_accept"));
+      std::stringstream ss(out_.restart_accept);
       for (std::string k; std::getline(ss, k, ',');)
         if (!k.empty()) accept.insert(k);
     }
@@ -531,7 +517,7 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
       PetscCall(gas_->resume_amg(amg_step, m));
       amg_restored = gas_->amg_rebuild_step() >= 0;
     }
-    on_schedule = gsteps % P_->get_int("gas_amg_rebuild_interval") == 0;
+    on_schedule = gsteps % gas_->amg_rebuild_interval() == 0;
   }
   PetscCall(f.close());
   if (snap_every_ > 0) PetscCall(series_.open(comm_, dir_, clock->macro / snap_every_ + 1));

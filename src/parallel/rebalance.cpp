@@ -23,38 +23,17 @@ PetscErrorCode partition_stage(PetscLogStage *stage) {
 }
 } // namespace
 
-void PartitionBalancer::declare(Params &P) {
-  P.choice("partition_map",
-           "Particle ownership map at the start: dmda (the gas DMDA's own ownership: the gas and particle partitions "
-           "coincide) or metis (the block graph weighted by the particles, cut by METIS; the gas stays on its DMDA)",
-           {"dmda", "metis"}, std::string("dmda"));
-  P.real("partition_rebalance_threshold", "-",
-         "Re-partition the particles with METIS when the imbalance (max/mean work per rank) exceeds this, checked "
-         "every partition_check_interval steps; 0: never",
-         0.0, Range::nonnegative());
-  P.integer("partition_check_interval", "steps",
-            "Macro steps (flow steps, or DEM steps in a granular scene) between imbalance checks", 100,
-            Range::at_least(1));
-  P.choice("partition_weight",
-           "Work of a block: particles (its particle count) or cost (particles + listed contact pairs, a model of "
-           "the DEM's work from the neighbour lists)",
-           {"particles", "cost"}, std::string("particles"));
-}
-
-PetscErrorCode PartitionBalancer::setup(const Params &P, DemSystem &dem, std::function<PetscErrorCode()> after_remap,
-                                        long step, const std::string &output_dir) {
+PetscErrorCode PartitionBalancer::setup(const PartitionParams &p, DemSystem &dem,
+                                        std::function<PetscErrorCode()> after_remap, long step,
+                                        const std::string &output_dir, const std::string &restart) {
   PetscFunctionBeginUser;
   dem_ = &dem;
   after_remap_ = std::move(after_remap);
   comm_ = dem.comm();
-  metis_ = P.get_choice("partition_map") == "metis";
-  cost_ = P.get_choice("partition_weight") == "cost";
-  threshold_ = P.get_real("partition_rebalance_threshold");
-  interval_ = P.get_int("partition_check_interval");
-  PetscCheck(threshold_ == 0.0 || threshold_ >= 1.0, comm_, PETSC_ERR_USER_INPUT,
-             "partition_rebalance_threshold = %g: the imbalance max/mean is at least 1, so give 0 (never rebalance) "
-             "or a value >= 1 (e.g. 1.1)",
-             threshold_);
+  metis_ = p.map == PartitionMap::Metis;
+  cost_ = p.weight == PartitionWeight::Cost;
+  threshold_ = p.rebalance_threshold;
+  interval_ = p.check_interval;
   PetscMPIInt size;
   PetscCallMPI(MPI_Comm_size(comm_, &size));
   if (metis_ || threshold_ > 0)
@@ -69,9 +48,9 @@ PetscErrorCode PartitionBalancer::setup(const Params &P, DemSystem &dem, std::fu
   if (size == 1 || (!metis_ && threshold_ <= 0)) PetscFunctionReturn(PETSC_SUCCESS);
   // the history: on a restart, read the map in force at its step from the restart's directory
   std::string restart_dir;
-  if (P.is_declared("restart") && !P.get_text("restart").empty()) {
+  if (!restart.empty()) {
     namespace fs = std::filesystem;
-    const fs::path r(P.get_text("restart"));
+    const fs::path r(restart);
     restart_dir = (fs::is_directory(r) ? r : r.parent_path()).string();
     if (restart_dir.empty()) restart_dir = ".";
   }

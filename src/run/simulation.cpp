@@ -9,21 +9,39 @@
 #include <string>
 #include <vector>
 
+#include "fluidbed/core/domain_params.hpp"
 #include "fluidbed/core/grid.hpp"
 #include "fluidbed/core/params.hpp"
 #include "fluidbed/core/progress.hpp"
 #include "fluidbed/coupling/coupling.hpp"
+#include "fluidbed/coupling/coupling_params.hpp"
+#include "fluidbed/dem/dem_params.hpp"
 #include "fluidbed/dem/dem_system.hpp"
+#include "fluidbed/gas/gas_params.hpp"
 #include "fluidbed/gas/gas_solver.hpp"
+#include "fluidbed/io/output_params.hpp"
 #include "fluidbed/io/pressure_log.hpp"
 #include "fluidbed/io/run_output.hpp"
+#include "fluidbed/parallel/partition_params.hpp"
 #include "fluidbed/parallel/rebalance.hpp"
 #include "fluidbed/run/run_summary.hpp"
 
 namespace fb {
 
 namespace {
-void declare_run(Params &P) {
+// The run's own keys (case_name, run_*).
+struct RunParams {
+  std::string case_name = "fluidbed";
+  double time = 0.1;              // run_time [s]
+  double progress_interval = 5.0; // run_progress_interval [s]
+  double average_block = 0.1;     // run_average_block [s]
+  double average_start = 0.0;     // run_average_start [s], 0: half the run
+  long id_check_interval = 10000; // run_id_check_interval [DEM steps]
+  static void declare(Params &P);
+  static PetscErrorCode parse(const Params &P, RunParams *out);
+};
+
+void RunParams::declare(Params &P) {
   P.text("case_name", "-", "Name of the case (for output and logs)", std::string("fluidbed"));
   P.real("run_time", "s", "Simulated time to run", 0.1, Range::positive());
   P.real("run_progress_interval", "s", "Wall time between progress lines (0: none)", 5.0, Range::nonnegative());
@@ -36,12 +54,37 @@ void declare_run(Params &P) {
             10000, Range::at_least(1));
 }
 
+PetscErrorCode RunParams::parse(const Params &P, RunParams *out) {
+  PetscFunctionBeginUser;
+  out->case_name = P.get_text("case_name");
+  out->time = P.get_real("run_time");
+  out->progress_interval = P.get_real("run_progress_interval");
+  out->average_block = P.get_real("run_average_block");
+  out->average_start = P.get_real("run_average_start");
+  out->id_check_interval = P.get_int("run_id_check_interval");
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// Every module's values as its own struct, parsed once from the case (read_case). The run owns the loop, so it is
+// the one that hands the values two modules share (gravity, the flow step, the floor, gas on or off, restart or
+// not) from one struct to another module's set-up.
+struct Case {
+  RunParams run;
+  DomainParams domain;
+  DemParams dem;
+  gas::GasParams gas;
+  CouplingParams coupling;
+  io::OutputParams output;
+  io::PressureLogParams pressure_log;
+  PartitionParams partition;
+};
+
 // Keys that do nothing in this configuration (gas keys with the gas off, bed keys on a restart, ...): a warning at
 // the start, since a person toggling one switch of a complete case file means to go on.
-PetscErrorCode warn_idle_keys(MPI_Comm comm, const Params &P, bool with_gas, bool restarting) {
+PetscErrorCode warn_idle_keys(MPI_Comm comm, const Params &P, const Case &C, bool with_gas, bool restarting) {
   PetscFunctionBeginUser;
   std::vector<std::pair<std::string, std::string>> idle; // key, why
-  const bool from_file = P.get_choice("bed_source") == "file";
+  const bool from_file = C.dem.bed.source == BedSource::File;
   for (const auto &[k, spec] : P.specs()) {
     if (!P.is_set(k)) continue;
     if (!with_gas && (spec.section == "gas" || spec.section == "coupling") && k != "gas_enabled")
@@ -70,16 +113,16 @@ PetscErrorCode log_stage(const char *name, PetscLogStage *stage) {
 }
 
 // Every module declares its keys; the case file, then the command line, give them values.
-PetscErrorCode read_case(MPI_Comm comm, const std::string &case_file, Params &P, bool *help) {
+PetscErrorCode read_case(MPI_Comm comm, const std::string &case_file, Params &P, Case *C, bool *help) {
   PetscFunctionBeginUser;
-  declare_run(P);
-  Grid::declare(P);
-  DemSystem::declare(P);
-  gas::GasSolver::declare(P);
-  GasParticleCoupling::declare(P);
-  io::RunOutput::declare(P);
-  io::PressureLog::declare(P);
-  PartitionBalancer::declare(P);
+  RunParams::declare(P);
+  DomainParams::declare(P);
+  DemParams::declare(P);
+  gas::GasParams::declare(P);
+  CouplingParams::declare(P);
+  io::OutputParams::declare(P);
+  io::PressureLogParams::declare(P);
+  PartitionParams::declare(P);
   P.passthrough("case", "the case file itself (-case PATH)");
   if (!case_file.empty()) PetscCall(P.load_case_file(comm, case_file));
   PetscBool h = PETSC_FALSE;
@@ -90,15 +133,22 @@ PetscErrorCode read_case(MPI_Comm comm, const std::string &case_file, Params &P,
   PetscCheck(!case_file.empty() || P.is_set("bed_count") || P.is_set("bed_file") || P.is_set("restart"), comm,
              PETSC_ERR_USER_INPUT,
              "no case given: run 'fluidbed -case cases/demo.yaml' (or give the keys as options; -help lists them)");
+  PetscCall(RunParams::parse(P, &C->run));
+  PetscCall(DomainParams::parse(comm, P, &C->domain));
+  PetscCall(DemParams::parse(comm, P, &C->dem));
+  PetscCall(gas::GasParams::parse(comm, P, &C->gas));
+  PetscCall(CouplingParams::parse(comm, P, &C->coupling));
+  PetscCall(io::OutputParams::parse(comm, P, &C->output));
+  PetscCall(io::PressureLogParams::parse(comm, P, &C->pressure_log));
+  PetscCall(PartitionParams::parse(comm, P, &C->partition));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 // The run ends on a whole macro step, at or just before run_time (never a flow step past it); the step count
 // stays exactly representable (a double's 2^53) so that times and counters never wrap.
-PetscErrorCode count_macro_steps(MPI_Comm comm, const Params &P, bool with_gas, double dem_dt, double macro_dt,
-                                 int n_sub, long *n_macro) {
+PetscErrorCode count_macro_steps(MPI_Comm comm, const Params &P, double t_end, bool with_gas, double dem_dt,
+                                 double macro_dt, int n_sub, long *n_macro) {
   PetscFunctionBeginUser;
-  const double t_end = P.get_real("run_time");
   const double steps_wanted = t_end / macro_dt;
   PetscCheck(steps_wanted * n_sub < 1e15, comm, PETSC_ERR_USER_INPUT,
              "'run_time' = %g s is %.3g DEM steps of %.3g s, more than a run can count (1e15): lower run_time "
@@ -116,7 +166,7 @@ PetscErrorCode count_macro_steps(MPI_Comm comm, const Params &P, bool with_gas, 
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode print_banner(MPI_Comm comm, const Params &P, const std::string &case_file, const Grid &grid,
+PetscErrorCode print_banner(MPI_Comm comm, const RunParams &R, const std::string &case_file, const Grid &grid,
                             const DemSystem &dem, const gas::GasSolver *gas, const GasParticleCoupling &coupling,
                             bool restarting, long n_dem_steps, double flow_dt) {
   PetscFunctionBeginUser;
@@ -128,12 +178,12 @@ PetscErrorCode print_banner(MPI_Comm comm, const Params &P, const std::string &c
                         "  box %.4g x %.4g x %.4g m, gas grid %d x %d x %d, %d x %d x %d ownership blocks\n"
                         "  %s particles, d = %.4g m, rho = %.4g kg/m^3; k_n = %.4g N/m, e_n = %.3g, e_t = %.3g, mu = %.3g\n"
                         "  t_c = %.4g s, DEM dt = %.4g s (%.3g steps per collision), %ld DEM steps to t = %.4g s\n",
-                        FLUIDBED_VERSION, P.get_text("case_name").c_str(),
+                        FLUIDBED_VERSION, R.case_name.c_str(),
                         case_file.empty() ? "options only" : case_file.c_str(), size, grid.procs[0], grid.procs[1],
                         grid.procs[2], grid.box().length(0), grid.box().length(1), grid.box().length(2), grid.n[0],
                         grid.n[1], grid.n[2], dem.map().nb[0], dem.map().nb[1], dem.map().nb[2],
                         restarting ? "the checkpoint's" : std::to_string(dem.n_global()).c_str(), cm.d, cm.rho, cm.pp.kn, cm.e_n, cm.e_t, cm.mu, cm.pp.t_contact,
-                        dem.dt(), cm.pp.t_contact / dem.dt(), n_dem_steps, P.get_real("run_time")));
+                        dem.dt(), cm.pp.t_contact / dem.dt(), n_dem_steps, R.time));
   if (gas)
     PetscCall(PetscPrintf(comm,
                           "  gas: p = %.4g Pa, rho = %.4g kg/m^3, mu = %.3g Pa s, U = %.4g m/s%s, drag %s (%s), flow step "
@@ -260,42 +310,44 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
 
   // ---- case ----
   Params P;
+  Case C;
   bool help = false;
-  PetscCall(read_case(comm, case_file, P, &help));
+  PetscCall(read_case(comm, case_file, P, &C, &help));
   if (help) PetscFunctionReturn(PETSC_SUCCESS);
 
   // ---- set-up: grid, particles, gas, coupling, output, partition ----
-  const bool with_gas = P.get_flag("gas_enabled"); // a granular scene does not create the gas solver at all
+  const bool with_gas = C.coupling.gas_enabled; // a granular scene does not create the gas solver at all
+  const double gravity = C.domain.gravity;      // one gravity for the particles, the gas and the coupling
   Grid grid;
-  PetscCall(grid.create(comm, P));
+  PetscCall(grid.create(comm, C.domain));
   DemSystem dem;
-  const double flow_dt = with_gas ? P.get_real("gas_flow_step") : 0.0;
-  PetscCall(dem.setup(comm, P, grid, flow_dt));
-  const bool restarting = !P.get_text("restart").empty();
-  PetscCall(warn_idle_keys(comm, P, with_gas, restarting));
+  const double flow_dt = with_gas ? C.gas.flow_step : 0.0;
+  PetscCall(dem.setup(comm, C.dem, grid, gravity, C.dem.floor(with_gas, grid.h[2]), flow_dt));
+  const bool restarting = !C.output.restart.empty();
+  PetscCall(warn_idle_keys(comm, P, C, with_gas, restarting));
   if (!restarting) { // a new bed; a restart reads its particles from the checkpoint instead
     std::vector<ParticleInit> initial;
-    PetscCall(BedInsertion::create(comm, P, dem.model(), dem.box(), initial)); // above the particles' floor
+    PetscCall(BedInsertion::create(comm, C.dem.bed, dem.model(), dem.box(), initial)); // above the particles' floor
     PetscCall(dem.add_particles(initial));
     PetscCall(dem.initialize());
   }
   gas::GasSolver gas;
   GasParticleCoupling coupling;
   if (with_gas) {
-    PetscCall(gas.setup(grid, P));
-    PetscCall(coupling.setup(P, grid, gas, dem));
+    PetscCall(gas.setup(grid, C.gas, gravity, dem.model().d)); // the cells are checked against the particles
+    PetscCall(coupling.setup(C.coupling, gravity, grid, gas, dem));
   }
   // A macro step is one flow step with its DEM sub-steps, or one DEM step in a granular scene.
   const int n_sub = with_gas ? dem.substeps() : 1;
   const double macro_dt = n_sub * dem.dt();
-  const double t_end = P.get_real("run_time");
+  const double t_end = C.run.time;
   long n_macro = 0;
-  PetscCall(count_macro_steps(comm, P, with_gas, dem.dt(), macro_dt, n_sub, &n_macro));
-  PetscCall(print_banner(comm, P, case_file, grid, dem, with_gas ? &gas : nullptr, coupling, restarting,
+  PetscCall(count_macro_steps(comm, P, t_end, with_gas, dem.dt(), macro_dt, n_sub, &n_macro));
+  PetscCall(print_banner(comm, C.run, case_file, grid, dem, with_gas ? &gas : nullptr, coupling, restarting,
                          n_macro * n_sub, flow_dt));
 
   io::RunOutput output;
-  PetscCall(output.setup(comm, P, grid, dem, with_gas ? &gas : nullptr, macro_dt, n_macro));
+  PetscCall(output.setup(comm, C.output, P, C.run.case_name, grid, dem, with_gas ? &gas : nullptr, macro_dt, n_macro));
   io::RunClock clock;
   bool restarted = false;
   PetscCall(output.restart(&clock, &restarted));
@@ -305,23 +357,22 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
              clock.t, t_end, P.origin("run_time").c_str(), clock.t);
   if (!restarted) PetscCall(output.start(clock));
   io::PressureLog pressure_log; // OUT/pressure_series.csv: the bed pressure drop at every flow step
-  if (with_gas) PetscCall(pressure_log.open(comm, P, grid, dem.box().lo[2], output.dir(), clock.t));
+  if (with_gas) PetscCall(pressure_log.open(comm, C.pressure_log, grid, dem.box().lo[2], output.dir(), clock.t));
   PetscCall(P.check_unused(comm, false)); // all but the solvers' options (those are read at the first solve)
   PartitionBalancer balancer; // partition_map, partition_rebalance_*: the particles' block -> rank map
   // a new map moves particles between ranks: the coupling's particle <-> gas transfers are rebuilt for it
   std::function<PetscErrorCode()> rebuild_transfers;
   if (with_gas) rebuild_transfers = [&coupling] { return coupling.rebuild_transfers(); };
-  PetscCall(balancer.setup(P, dem, rebuild_transfers, clock.macro, output.dir()));
+  PetscCall(balancer.setup(C.partition, dem, rebuild_transfers, clock.macro, output.dir(), C.output.restart));
   Stages stage; // -log_view splits the run by these
   PetscCall(stage.registered());
 
   // ---- time loop ----
-  Progress progress(comm, P.get_real("run_progress_interval"), t_end - clock.t, (long)dem.n_global());
-  const long id_check = std::max<long>(1, P.get_int("run_id_check_interval") / n_sub);
+  Progress progress(comm, C.run.progress_interval, t_end - clock.t, (long)dem.n_global());
+  const long id_check = std::max<long>(1, C.run.id_check_interval / n_sub);
   const long macro0 = clock.macro, steps0 = clock.dem_steps;
   const double area = grid.box().length(0) * grid.box().length(1);
-  BedAverages averages(P.get_real("run_average_start") > 0 ? P.get_real("run_average_start") : 0.5 * t_end,
-                       P.get_real("run_average_block"));
+  BedAverages averages(C.run.average_start > 0 ? C.run.average_start : 0.5 * t_end, C.run.average_block);
   long last_steps = steps0;
   double last_wall = 0;
   DemStats st;
@@ -404,7 +455,7 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   rs.mean_side_wall_z = averages.mean(averages.side_sum);
   rs.bed_weight_per_area = buoyant / area;
   rs.output_dir = output.dir();
-  rs.case_name = P.get_text("case_name");
+  rs.case_name = C.run.case_name;
   rs.case_file = case_file;
   rs.ranks = size;
   rs.substeps = n_sub;

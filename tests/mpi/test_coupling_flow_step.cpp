@@ -48,13 +48,17 @@ double sum_all(double v) {
 PetscErrorCode measure(int warm_steps, int warm, int n, Exchange *e) {
   PetscFunctionBeginUser;
   fb::testing::DemScene S(kScene);
-  gas::GasSolver::declare(S.P);
-  GasParticleCoupling::declare(S.P);
+  gas::GasParams::declare(S.P);
+  CouplingParams::declare(S.P);
   PetscCall(S.create_from_case());
   gas::GasSolver gas;
   GasParticleCoupling coupling;
-  PetscCall(gas.setup(S.grid, S.P));
-  PetscCall(coupling.setup(S.P, S.grid, gas, S.dem));
+  gas::GasParams gp;
+  CouplingParams cp;
+  PetscCall(gas::GasParams::parse(S.comm, S.P, &gp));
+  PetscCall(CouplingParams::parse(S.comm, S.P, &cp));
+  PetscCall(gas.setup(S.grid, gp, S.domain.gravity, S.dem.model().d));
+  PetscCall(coupling.setup(cp, S.domain.gravity, S.grid, gas, S.dem));
   const double dt = S.dem.dt();
   auto flow_step = [&](int sub) -> PetscErrorCode {
     PetscFunctionBeginUser;

@@ -171,10 +171,12 @@ TEST(MetisMap, DemTrajectoriesBitwiseSerialAndDmdaThroughRebalances) {
   DemScene metis(kScene + vertical() + "-partition_map metis -partition_rebalance_threshold 1.01 "
                                        "-partition_check_interval 100",
                  PETSC_COMM_WORLD);
-  PartitionBalancer::declare(metis.P);
+  PartitionParams::declare(metis.P);
   ASSERT_EQ(metis.create_from_case(), 0);
   PartitionBalancer bal;
-  ASSERT_EQ(bal.setup(metis.P, metis.dem), 0);
+  PartitionParams pp;
+  ASSERT_EQ(PartitionParams::parse(metis.comm, metis.P, &pp), 0);
+  ASSERT_EQ(bal.setup(pp, metis.dem), 0);
   ASSERT_EQ(bal.events().size(), 1u); // the first METIS map
   EXPECT_TRUE(bal.events()[0].applied);
   for (long s = 1; s <= 3000; ++s) {
@@ -216,10 +218,12 @@ TEST(MetisMap, CountIdsConservedAcrossRebalancingAFallingBed) {
   ASSERT_EQ(serial.create_from_case(), 0);
   DemScene S(scene + vertical() + "-partition_rebalance_threshold 1.03 -partition_check_interval 50 "
                                   "-partition_weight cost");
-  PartitionBalancer::declare(S.P);
+  PartitionParams::declare(S.P);
   ASSERT_EQ(S.create_from_case(), 0);
   PartitionBalancer bal;
-  ASSERT_EQ(bal.setup(S.P, S.dem), 0);
+  PartitionParams pp;
+  ASSERT_EQ(PartitionParams::parse(S.comm, S.P, &pp), 0);
+  ASSERT_EQ(bal.setup(pp, S.dem), 0);
   EXPECT_TRUE(bal.events().empty()); // partition_map dmda: nothing at set-up
   for (long s = 1; s <= 3000; ++s) {
     ASSERT_EQ(serial.dem.step(), 0);
@@ -309,23 +313,28 @@ struct CoupledRun {
 CoupledRun coupled_run(const std::string &options, int steps, int every) {
   CoupledRun out;
   DemScene S(options + (every ? "-partition_map metis -partition_weight cost " : ""));
-  gas::GasSolver::declare(S.P);
-  GasParticleCoupling::declare(S.P);
-  PartitionBalancer::declare(S.P);
-  PetscCallAbort(S.comm, S.P.read(S.comm));
-  PetscCallAbort(S.comm, S.grid.create(S.comm, S.P));
-  const double flow_dt = S.P.get_real("gas_flow_step");
-  PetscCallAbort(S.comm, S.dem.setup(S.comm, S.P, S.grid, flow_dt));
+  gas::GasParams::declare(S.P);
+  CouplingParams::declare(S.P);
+  PartitionParams::declare(S.P);
+  PetscCallAbort(S.comm, S.read());
+  gas::GasParams gp;
+  CouplingParams cp;
+  PartitionParams pp;
+  PetscCallAbort(S.comm, gas::GasParams::parse(S.comm, S.P, &gp));
+  PetscCallAbort(S.comm, CouplingParams::parse(S.comm, S.P, &cp));
+  PetscCallAbort(S.comm, PartitionParams::parse(S.comm, S.P, &pp));
+  const double flow_dt = gp.flow_step;
+  PetscCallAbort(S.comm, S.setup_dem(flow_dt));
   std::vector<ParticleInit> all;
-  PetscCallAbort(S.comm, BedInsertion::create(S.comm, S.P, S.dem.model(), S.dem.box(), all));
+  PetscCallAbort(S.comm, BedInsertion::create(S.comm, S.dem_params.bed, S.dem.model(), S.dem.box(), all));
   PetscCallAbort(S.comm, S.dem.add_particles(all));
   PetscCallAbort(S.comm, S.dem.initialize());
   gas::GasSolver gas;
   GasParticleCoupling coupling;
-  PetscCallAbort(S.comm, gas.setup(S.grid, S.P));
-  PetscCallAbort(S.comm, coupling.setup(S.P, S.grid, gas, S.dem));
+  PetscCallAbort(S.comm, gas.setup(S.grid, gp, S.domain.gravity, S.dem.model().d));
+  PetscCallAbort(S.comm, coupling.setup(cp, S.domain.gravity, S.grid, gas, S.dem));
   PartitionBalancer bal;
-  PetscCallAbort(S.comm, bal.setup(S.P, S.dem, [&coupling] { return coupling.rebuild_transfers(); }));
+  PetscCallAbort(S.comm, bal.setup(pp, S.dem, [&coupling] { return coupling.rebuild_transfers(); }));
   for (int m = 1; m <= steps; ++m) {
     PetscCallAbort(S.comm, coupling.deposit());
     PetscCallAbort(S.comm, gas.step(flow_dt));

@@ -5,15 +5,30 @@
 namespace fb::testing {
 
 DemScene::DemScene(const std::string &options, MPI_Comm c) : comm(c), opts_(options) {
-  Grid::declare(P);
-  DemSystem::declare(P);
+  DomainParams::declare(P);
+  DemParams::declare(P);
+}
+
+PetscErrorCode DemScene::read() {
+  PetscFunctionBeginUser;
+  PetscCall(P.read(comm));
+  PetscCall(DomainParams::parse(comm, P, &domain));
+  PetscCall(DemParams::parse(comm, P, &dem_params));
+  gas_enabled = P.is_declared("gas_enabled") && P.get_flag("gas_enabled");
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode DemScene::setup_dem(double flow_step) {
+  PetscFunctionBeginUser;
+  PetscCall(read());
+  PetscCall(grid.create(comm, domain));
+  PetscCall(dem.setup(comm, dem_params, grid, domain.gravity, dem_params.floor(gas_enabled, grid.h[2]), flow_step));
+  PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 PetscErrorCode DemScene::create(const std::vector<ParticleInit> &particles) {
   PetscFunctionBeginUser;
-  PetscCall(P.read(comm));
-  PetscCall(grid.create(comm, P));
-  PetscCall(dem.setup(comm, P, grid));
+  PetscCall(setup_dem());
   PetscCall(dem.add_particles(particles));
   PetscCall(dem.initialize());
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -21,11 +36,9 @@ PetscErrorCode DemScene::create(const std::vector<ParticleInit> &particles) {
 
 PetscErrorCode DemScene::create_from_case() {
   PetscFunctionBeginUser;
-  PetscCall(P.read(comm));
-  PetscCall(grid.create(comm, P));
-  PetscCall(dem.setup(comm, P, grid));
+  PetscCall(setup_dem());
   std::vector<ParticleInit> all;
-  PetscCall(BedInsertion::create(comm, P, dem.model(), dem.box(), all));
+  PetscCall(BedInsertion::create(comm, dem_params.bed, dem.model(), dem.box(), all));
   PetscCall(dem.add_particles(all));
   PetscCall(dem.initialize());
   PetscFunctionReturn(PETSC_SUCCESS);

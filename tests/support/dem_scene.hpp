@@ -5,8 +5,10 @@
 #include <string>
 #include <vector>
 
+#include "fluidbed/core/domain_params.hpp"
 #include "fluidbed/core/grid.hpp"
 #include "fluidbed/core/params.hpp"
+#include "fluidbed/dem/dem_params.hpp"
 #include "fluidbed/dem/dem_system.hpp"
 #include "test_util.hpp"
 
@@ -21,12 +23,20 @@ class DemScene {
 public:
   // options: e.g. "-domain_lx 0.01 -grid_nx 4 -domain_gravity 0"
   explicit DemScene(const std::string &options, MPI_Comm comm = PETSC_COMM_WORLD);
+  // P.read() and the domain and DEM structs from it (create() and create_from_case() call it first). The DEM's
+  // shared values, as the run gives them: gravity from domain, the floor from dem_params with the gas on when
+  // gas_enabled is declared (CouplingParams::declare) and true.
+  PetscErrorCode read();
   PetscErrorCode create(const std::vector<ParticleInit> &particles); // grid, dem, add, initialize
   PetscErrorCode create_from_case();                                  // BedInsertion from the bed_* options
+  PetscErrorCode setup_dem(double flow_step = 0.0);                  // read(), grid and dem (no particles)
   PetscErrorCode run(long steps);
   std::vector<ParticleState> gather() const; // sorted by id, on every rank
   MPI_Comm comm;
   Params P;
+  DomainParams domain;  // after read()
+  DemParams dem_params; // after read()
+  bool gas_enabled = false;
   Grid grid;
   DemSystem dem;
 

@@ -44,11 +44,11 @@ void contact_vt(const ParticleState &a, const ParticleState &b, const double n[3
 // The surfaces start (2 + phase) steps of approach apart.
 Measured collide(const std::string &opts, double vn, double vt, double phase, ContactModel *model = nullptr) {
   DemScene S(kBase + opts);
-  PetscCallAbort(PETSC_COMM_WORLD, S.P.read(PETSC_COMM_WORLD));
+  PetscCallAbort(PETSC_COMM_WORLD, S.read());
   ContactModel cm0;
-  PetscCallAbort(PETSC_COMM_WORLD, cm0.setup(PETSC_COMM_WORLD, S.P));
+  PetscCallAbort(PETSC_COMM_WORLD, cm0.setup(PETSC_COMM_WORLD, S.dem_params.contact));
   const double d = cm0.d;
-  const double gap = (2.0 + phase) * vn * cm0.pp.t_contact / S.P.get_real("dem_steps_per_collision");
+  const double gap = (2.0 + phase) * vn * cm0.pp.t_contact / S.dem_params.time_step.steps_per_collision;
   const double c = 0.005;
   std::vector<ParticleInit> p(2);
   p[0] = {{c - 0.5 * d - 0.5 * gap, c, c}, {0.5 * vn, 0.5 * vt, 0}, {0, 0, 0}};

@@ -19,17 +19,21 @@ namespace fb::testing {
 struct GasCase {
   std::unique_ptr<ScopedOptions> opts;
   Params P;
+  DomainParams domain;
+  gas::GasParams params;
   Grid grid;
   gas::GasSolver gas;
 
   PetscErrorCode make(const std::string &options, MPI_Comm comm = PETSC_COMM_WORLD) {
     PetscFunctionBeginUser;
     opts = std::make_unique<ScopedOptions>(options);
-    Grid::declare(P);
-    gas::GasSolver::declare(P);
+    DomainParams::declare(P);
+    gas::GasParams::declare(P);
     PetscCall(P.read(comm));
-    PetscCall(grid.create(comm, P));
-    PetscCall(gas.setup(grid, P));
+    PetscCall(DomainParams::parse(comm, P, &domain));
+    PetscCall(gas::GasParams::parse(comm, P, &params));
+    PetscCall(grid.create(comm, domain));
+    PetscCall(gas.setup(grid, params, domain.gravity));
     PetscFunctionReturn(PETSC_SUCCESS);
   }
   ~GasCase() = default;

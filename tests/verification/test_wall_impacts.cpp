@@ -25,10 +25,10 @@ struct WallImpact {
 // A particle above the floor at (x, y) = (2.3, 7.1) mm moving (vt, 0, -vn), (2 + phase) steps from contact.
 WallImpact impact(double vn, double vt, double phase, ContactModel *model) {
   DemScene S(kBase);
-  PetscCallAbort(PETSC_COMM_WORLD, S.P.read(PETSC_COMM_WORLD));
+  PetscCallAbort(PETSC_COMM_WORLD, S.read());
   ContactModel cm0;
-  PetscCallAbort(PETSC_COMM_WORLD, cm0.setup(PETSC_COMM_WORLD, S.P));
-  const double R = cm0.R, dt0 = cm0.pp.t_contact / S.P.get_real("dem_steps_per_collision");
+  PetscCallAbort(PETSC_COMM_WORLD, cm0.setup(PETSC_COMM_WORLD, S.dem_params.contact));
+  const double R = cm0.R, dt0 = cm0.pp.t_contact / S.dem_params.time_step.steps_per_collision;
   std::vector<ParticleInit> p(1);
   p[0] = {{0.0023, 0.0071, R + (2.0 + phase) * vn * dt0}, {vt, 0, -vn}, {0, 0, 0}};
   PetscCallAbort(PETSC_COMM_WORLD, S.create(p));

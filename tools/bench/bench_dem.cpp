@@ -76,8 +76,8 @@ void declare_bench(fb::Params &P) {
 
 void declare_all(fb::Params &P) {
   declare_bench(P);
-  fb::Grid::declare(P);
-  fb::DemSystem::declare(P);
+  fb::DomainParams::declare(P);
+  fb::DemParams::declare(P);
   P.passthrough("case", "the case file itself (-case PATH)");
 }
 
@@ -316,22 +316,12 @@ PetscErrorCode gather_particles(const fb::DemSystem &dem, std::vector<fb::Partic
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-// A fresh Params from the options database with domain_gravity replaced (the settle mode's two stages).
-PetscErrorCode params_with_gravity(MPI_Comm comm, double g, fb::Params &Q) {
-  PetscFunctionBeginUser;
-  char v[64];
-  std::snprintf(v, sizeof v, "%.17g", g);
-  PetscCall(PetscOptionsSetValue(nullptr, "-domain_gravity", v));
-  declare_all(Q);
-  PetscCall(Q.read(comm));
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
-PetscErrorCode settle_stage(MPI_Comm comm, const fb::Params &Q, const fb::Grid &grid, bool peer_walls,
+// One stage of the settle mode: the DEM under gravity g (no gas, so the floor is dem_floor_height or 0).
+PetscErrorCode settle_stage(MPI_Comm comm, const fb::DemParams &D, double g, const fb::Grid &grid, bool peer_walls,
                             std::vector<fb::ParticleInit> &bed, long steps, const char *label) {
   PetscFunctionBeginUser;
   fb::DemSystem dem;
-  PetscCall(dem.setup(comm, Q, grid));
+  PetscCall(dem.setup(comm, D, grid, g, D.floor(false, grid.h[2])));
   if (peer_walls) dem.model().pw = dem.model().pp;
   PetscCall(dem.add_particles(bed));
   PetscCall(dem.initialize());
@@ -379,31 +369,23 @@ PetscErrorCode write_lammps_data(MPI_Comm comm, const std::string &path, const s
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode settle(MPI_Comm comm, const fb::Params &P, const fb::Grid &grid) {
+PetscErrorCode settle(MPI_Comm comm, const fb::Params &P, const fb::DemParams &D, double g, const fb::Grid &grid) {
   PetscFunctionBeginUser;
   const std::string out = P.get_text("bench_write_settled");
-  const double g = P.get_real("domain_gravity");
   const bool peer_walls = P.get_flag("bench_peer_walls");
   fb::ContactModel cm;
-  PetscCall(cm.setup(comm, P));
+  PetscCall(cm.setup(comm, D.contact));
   std::vector<fb::ParticleInit> bed;
-  PetscCall(fb::BedInsertion::create(comm, P, cm, grid.box(), bed));
-  const std::string from = P.get_choice("bed_source") == "file"
-                               ? "read from " + P.get_text("bed_file")
-                               : "inserted at random below z = " + std::to_string(P.get_real("bed_zmax")) + " m";
+  PetscCall(fb::BedInsertion::create(comm, D.bed, cm, grid.box(), bed));
+  const std::string from = D.bed.source == fb::BedSource::File
+                               ? "read from " + D.bed.file
+                               : "inserted at random below z = " + std::to_string(D.bed.zmax) + " m";
   PetscCall(PetscPrintf(comm, "fluidbed-bench-dem settle: %zu particles %s; %ld steps at %g g, then %ld at 1 g -> %s\n",
                         bed.size(), from.c_str(), P.get_int("bench_settle_steps1"), P.get_real("bench_settle_gmul"),
                         P.get_int("bench_settle_steps2"), out.c_str()));
-  {
-    fb::Params Q;
-    PetscCall(params_with_gravity(comm, g * P.get_real("bench_settle_gmul"), Q));
-    PetscCall(settle_stage(comm, Q, grid, peer_walls, bed, P.get_int("bench_settle_steps1"), "stage 1"));
-  }
-  {
-    fb::Params Q;
-    PetscCall(params_with_gravity(comm, g, Q));
-    PetscCall(settle_stage(comm, Q, grid, peer_walls, bed, P.get_int("bench_settle_steps2"), "stage 2"));
-  }
+  PetscCall(settle_stage(comm, D, g * P.get_real("bench_settle_gmul"), grid, peer_walls, bed,
+                         P.get_int("bench_settle_steps1"), "stage 1"));
+  PetscCall(settle_stage(comm, D, g, grid, peer_walls, bed, P.get_int("bench_settle_steps2"), "stage 2"));
   PetscCall(write_lammps_data(comm, out, bed, cm, grid.box()));
   PetscCall(PetscPrintf(comm, "wrote %s\n", out.c_str()));
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -434,10 +416,14 @@ PetscErrorCode run(int argc, char **argv) {
   PetscCall(P.read(comm));
   if (help) PetscFunctionReturn(PETSC_SUCCESS);
 
+  fb::DomainParams domain;
+  fb::DemParams D;
+  PetscCall(fb::DomainParams::parse(comm, P, &domain));
+  PetscCall(fb::DemParams::parse(comm, P, &D));
   fb::Grid grid;
-  PetscCall(grid.create(comm, P));
+  PetscCall(grid.create(comm, domain));
   if (!P.get_text("bench_write_settled").empty()) {
-    PetscCall(settle(comm, P, grid));
+    PetscCall(settle(comm, P, D, domain.gravity, grid));
     PetscFunctionReturn(PETSC_SUCCESS);
   }
   const std::string data = P.get_text("bench_data");
@@ -446,7 +432,7 @@ PetscErrorCode run(int argc, char **argv) {
              "-bench_write_settled FILE or the peers' LAMMPS settle); -help lists every key");
 
   fb::DemSystem dem;
-  PetscCall(dem.setup(comm, P, grid));
+  PetscCall(dem.setup(comm, D, grid, domain.gravity, D.floor(false, grid.h[2])));
   if (P.get_flag("bench_peer_walls")) dem.model().pw = dem.model().pp;
   {
     std::vector<fb::ParticleInit> bed;

@@ -6,7 +6,7 @@
 #include <array>
 #include <vector>
 
-#include "fluidbed/core/params.hpp"
+#include "fluidbed/core/domain_params.hpp"
 
 namespace fb {
 
@@ -18,15 +18,14 @@ struct Box {
 
 class Grid {
 public:
-  static void declare(Params &P); // domain_lx.., grid_nx..
   Grid() = default;
   ~Grid();
   Grid(const Grid &) = delete;
   Grid &operator=(const Grid &) = delete;
 
-  // Reads domain_* and grid_* from P and creates the DMDA. The process grid splits horizontally first
+  // The box [0, L] and the cells of D (domain_*, grid_*), as a DMDA. The process grid splits horizontally first
   // (x, then y) because a bed's particles sit in the lower part of the column; -da_processors_x/y/z override.
-  PetscErrorCode create(MPI_Comm comm, const Params &P);
+  PetscErrorCode create(MPI_Comm comm, const DomainParams &D);
   PetscErrorCode create(MPI_Comm comm, const Box &box, std::array<int, 3> cells);
 
   DM dm() const { return dm_; } // cells, dof 1, box stencil of width 2

@@ -85,8 +85,9 @@ public:
   const std::map<std::string, Spec> &specs() const { return specs_; }
   // All values as text in declaration order (for output attributes and the run log).
   std::vector<std::pair<std::string, std::string>> values_as_text() const;
-  // The message that names a key and how to change it (used by modules for cross-key checks).
-  std::string where(const std::string &name) const;
+  // The message that names a key and how to change it (used by modules for cross-key checks; it needs only the
+  // name, so a module's set-up can say it from its parameter struct).
+  static std::string where(const std::string &name);
 
   // Suggests the declared key nearest to a misspelt one ("" when none is close).
   std::string nearest_key(const std::string &name) const;

@@ -9,7 +9,7 @@
 //                  F = (c0 + c1 |u - v|)(u - v) at every particle, held through the DEM sub-steps
 // The kernel (particle_kernel.hpp) is the same both ways. Fields cross from the DMDA partition to the particle
 // partition through FieldTransfer (PetscSF), built once per block map.
-#include "fluidbed/core/params.hpp"
+#include "fluidbed/coupling/coupling_params.hpp"
 #include "fluidbed/dem/dem_system.hpp"
 #include "fluidbed/gas/gas_solver.hpp"
 #include "fluidbed/parallel/field_transfer.hpp"
@@ -24,8 +24,10 @@ public:
     double drag_on_particles[3] = {0, 0, 0};     // sum over particles of the drag at the start of the step [N]
     double pressure_on_particles[3] = {0, 0, 0}; // sum of -V grad p at the particles [N]
   };
-  static void declare(Params &P); // gas_enabled, coupling_*
-  PetscErrorCode setup(const Params &P, const Grid &grid, gas::GasSolver &gas, DemSystem &dem);
+  // p: the coupling_* keys (CouplingParams::parse); gravity [m/s^2] (domain_gravity) for the gas's hydrostatic
+  // head in bed_pressure_drop().
+  PetscErrorCode setup(const CouplingParams &p, double gravity, const Grid &grid, gas::GasSolver &gas,
+                       DemSystem &dem);
   PetscErrorCode rebuild_transfers(); // after the block map changed
   PetscErrorCode deposit();
   PetscErrorCode interpolate();

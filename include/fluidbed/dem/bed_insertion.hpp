@@ -17,9 +17,8 @@ struct ParticleInit {
 };
 
 struct BedInsertion {
-  static void declare(Params &P);
   // Fills `out` (ids are the indices) from the bed_* keys; identical on every rank.
-  static PetscErrorCode create(MPI_Comm comm, const Params &P, const ContactModel &cm, const Box &box,
+  static PetscErrorCode create(MPI_Comm comm, const BedParams &p, const ContactModel &cm, const Box &box,
                                std::vector<ParticleInit> &out);
   // Random sequential addition of n spheres of diameter d with a surface gap >= gap in [lo, hi] (centres).
   static PetscErrorCode random(MPI_Comm comm, long n, double d, double gap, const Box &region, uint64_t seed,

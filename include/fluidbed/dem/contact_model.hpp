@@ -2,7 +2,7 @@
 // Linear spring-dashpot contact law with a tangential spring, history and Coulomb limit (Deen et al. 2007;
 // docs/design.md §2, docs/dem.md), for one species of spheres. Coefficients follow from (k_n, e_n, e_t, mu) and the pair's
 // effective mass: m/2 between two particles, m against a wall.
-#include "fluidbed/core/params.hpp"
+#include "fluidbed/dem/dem_params.hpp"
 
 namespace fb {
 
@@ -14,8 +14,7 @@ struct ContactCoefficients {
 };
 
 struct ContactModel {
-  static void declare(Params &P);
-  PetscErrorCode setup(MPI_Comm comm, const Params &P);
+  PetscErrorCode setup(MPI_Comm comm, const ContactParams &p); // dem_diameter .. dem_rotation
 
   // species
   double d = 0, R = 0, rho = 0;
@@ -39,10 +38,9 @@ struct ContactModel {
 // dem_allow_unstable_step is set.
 struct DemTimeStep {
   static constexpr double kMinStepsPerCollision = 5.45;
-  static void declare(Params &P);
   // Returns dt for a stand-alone DEM run; with flow_step > 0 the DEM is sub-cycled and dt = flow_step / n_sub.
-  static PetscErrorCode choose(MPI_Comm comm, const Params &P, const ContactModel &cm, double flow_step, double *dt,
-                               int *n_sub);
+  static PetscErrorCode choose(MPI_Comm comm, const TimeStepParams &p, const ContactModel &cm, double flow_step,
+                               double *dt, int *n_sub);
 };
 
 } // namespace fb

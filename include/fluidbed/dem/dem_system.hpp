@@ -39,9 +39,11 @@ struct DemStats {
 
 class DemSystem {
 public:
-  static void declare(Params &P);
-  // flow_step > 0: the DEM is sub-cycled inside a gas step and dt divides it.
-  PetscErrorCode setup(MPI_Comm comm, const Params &P, const Grid &grid, double flow_step = 0.0);
+  // p: the dem_* keys (DemParams::parse). The values the DEM shares, given by the code that owns the loop:
+  // gravity [m/s^2] (domain_gravity, along -z), floor [m] the particles' floor above the bottom of the box
+  // (p.floor(gas_enabled, ...)), and flow_step > 0 when the DEM is sub-cycled inside a gas step (dt divides it).
+  PetscErrorCode setup(MPI_Comm comm, const DemParams &p, const Grid &grid, double gravity, double floor,
+                       double flow_step = 0.0);
   // Every rank passes the same full list (index = id); each keeps the particles its blocks own.
   PetscErrorCode add_particles(const std::vector<ParticleInit> &all);
   // First rebuild and force evaluation, so that the first kick has forces.

@@ -27,8 +27,8 @@
 #include <vector>
 
 #include "fluidbed/core/grid.hpp"
-#include "fluidbed/core/params.hpp"
 #include "fluidbed/gas/drag.hpp"
+#include "fluidbed/gas/gas_params.hpp"
 #include "fluidbed/gas/padded_field.hpp"
 
 namespace fb::gas {
@@ -49,15 +49,16 @@ public:
     double inflow = 0, outflow = 0, storage = 0;
   };
 
-  static void declare(fb::Params &P); // gas_* keys and the pressure_ passthrough
   GasSolver() = default;
   ~GasSolver();
   GasSolver(const GasSolver &) = delete;
   GasSolver &operator=(const GasSolver &) = delete;
 
   // Creates the face DM, vectors, the pressure matrix and KSP (options prefix "pressure_"). The grid must
-  // outlive the solver. Porosity starts at 1, velocity and pressure at 0, drag fields at 0.
-  PetscErrorCode setup(const fb::Grid &grid, const fb::Params &P);
+  // outlive the solver. Porosity starts at 1, velocity and pressure at 0, drag fields at 0. p: the gas_* keys
+  // (GasParams::parse); gravity [m/s^2] (domain_gravity, along -z) is the particles' too; particle_diameter > 0
+  // [m] (dem_diameter in a coupled run) is checked against the cell size (check_cell_size), 0 skips that.
+  PetscErrorCode setup(const fb::Grid &grid, const GasParams &p, double gravity, double particle_diameter = 0.0);
 
   // Cell DM. The coupling writes eps^{n+1} into porosity() before step(); the solver keeps eps^n itself
   // (porosity_old() is copied from porosity() at the end of every step and before the first one).
@@ -107,6 +108,7 @@ public:
   double current_inflow_velocity() const { return U_in_; } // during a gas_inflow_ramp: the ramp's value
   double inflow_ramp() const { return ramp_; }              // [s], 0: none
   double flow_step() const { return dt_default_; }
+  long amg_rebuild_interval() const { return amg_rebuild_; } // gas_amg_rebuild_interval [flow steps]
   fb::drag::Law drag_law() const { return law_; }
   bool implicit_drag() const { return implicit_; }
   Stats last_stats() const { return stats_; }
@@ -120,7 +122,7 @@ public:
 
   // Refuses gas cells smaller than min_ratio particle diameters (volume averaging needs several particles per
   // cell) unless allow; the message names grid_nx/ny/nz and gas_allow_small_cells. setup() calls it with
-  // dem_diameter when that key is declared.
+  // the particle diameter it is given.
   static PetscErrorCode check_cell_size(const fb::Grid &grid, double d, bool allow, double min_ratio = 1.5);
 
   // Largest B dt/(eps rho) the explicit drag update survives: u^{n+1} = (1 - B dt/(eps rho)) u^n needs |.| <= 1.

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "fluidbed/core/grid.hpp"
-#include "fluidbed/core/params.hpp"
+#include "fluidbed/io/output_params.hpp"
 
 #include <petscvec.h>
 
@@ -20,7 +20,6 @@ inline constexpr const char *kPressureSeriesFile = "pressure_series.csv";
 
 class PressureLog {
 public:
-  static void declare(Params &P); // output_pressure_series, output_pressure_probes
   PressureLog() = default;
   ~PressureLog();
   PressureLog(const PressureLog &) = delete;
@@ -29,8 +28,9 @@ public:
   // Opens DIR/pressure_series.csv (collective). floor_z is the particles' floor: the probes are the cell layers
   // spread evenly from the first layer above it to the top layer. t_start > 0 continues a restarted run: rows
   // with t > t_start are dropped first.
-  PetscErrorCode open(MPI_Comm comm, const Params &P, const Grid &grid, double floor_z, const std::string &dir,
-                      double t_start);
+  // p: output_pressure_series, output_pressure_probes (PressureLogParams::parse).
+  PetscErrorCode open(MPI_Comm comm, const PressureLogParams &p, const Grid &grid, double floor_z,
+                      const std::string &dir, double t_start);
   // One row (collective): the pressure Vec is the gas solver's cell-centred gauge pressure.
   PetscErrorCode record(double t, double bed_pressure_drop, Vec pressure);
   bool enabled() const { return enabled_; }

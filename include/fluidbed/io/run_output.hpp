@@ -14,6 +14,7 @@
 #include "fluidbed/coupling/coupling.hpp"
 #include "fluidbed/dem/dem_system.hpp"
 #include "fluidbed/gas/gas_solver.hpp"
+#include "fluidbed/io/output_params.hpp"
 #include "fluidbed/io/redistribute.hpp"
 #include "fluidbed/io/snapshot.hpp"
 
@@ -29,10 +30,12 @@ struct RunClock {
 
 class RunOutput {
 public:
-  static void declare(Params &P);
+  // p: the output_*, checkpoint_* and restart keys (OutputParams::parse). P: every case value, read here only
+  // as text (values_as_text(), origin()) for the parameters a snapshot and a checkpoint record and for the
+  // restart's comparison of the model with the checkpoint's; case_name names the default output directory.
   // gas may be null (granular scene). Prints the output plan (sizes, disk) and installs the signal handlers.
-  PetscErrorCode setup(MPI_Comm comm, const Params &P, const Grid &grid, DemSystem &dem, gas::GasSolver *gas,
-                       double macro_dt, long n_macro);
+  PetscErrorCode setup(MPI_Comm comm, const OutputParams &p, const Params &P, const std::string &case_name,
+                       const Grid &grid, DemSystem &dem, gas::GasSolver *gas, double macro_dt, long n_macro);
   // -restart PATH (a checkpoint file, or a directory holding checkpoint.latest): loads it and sets the clock.
   // Returns false in *restarted when no restart was asked for.
   PetscErrorCode restart(RunClock *clock, bool *restarted);
@@ -60,6 +63,7 @@ private:
   PetscErrorCode print_plan(long macro0);
   MPI_Comm comm_ = MPI_COMM_NULL;
   const Params *P_ = nullptr;
+  OutputParams out_;
   const Grid *grid_ = nullptr;
   DemSystem *dem_ = nullptr;
   gas::GasSolver *gas_ = nullptr;

@@ -15,9 +15,9 @@
 #include <string>
 #include <vector>
 
-#include "fluidbed/core/params.hpp"
 #include "fluidbed/dem/dem_system.hpp"
 #include "fluidbed/parallel/metis_partition.hpp"
+#include "fluidbed/parallel/partition_params.hpp"
 
 namespace fb {
 
@@ -34,16 +34,16 @@ public:
     bool applied = false;     // false: METIS would not have improved the balance, map kept
   };
 
-  static void declare(Params &P); // partition_*
   // After the particles exist (new bed or restart). partition_map: metis makes the first METIS map at once.
   // after_remap: called (collectively) each time the particles moved to a new map, before the imbalance after it is
   // measured; empty in a granular scene. Collective. step: the macro step the run starts at (a restart's).
   // output_dir: where the map history goes (OUT/partition_history.bin, see below); "" keeps none.
-  // On a restart the map in force at the checkpoint's step is read back from the restart directory's history,
+  // restart: the checkpoint (file or directory, the restart key) this run continues, "" for a new run. On a restart
+  // the map in force at the checkpoint's step is read back from the restart directory's history,
   // with the state of the rebalancing decisions, so that a METIS-mapped coupled run continues bit for bit (the
   // deposits' summation order depends on the map); without a history a new METIS map is made.
-  PetscErrorCode setup(const Params &P, DemSystem &dem, std::function<PetscErrorCode()> after_remap = {},
-                       long step = 0, const std::string &output_dir = "");
+  PetscErrorCode setup(const PartitionParams &p, DemSystem &dem, std::function<PetscErrorCode()> after_remap = {},
+                       long step = 0, const std::string &output_dir = "", const std::string &restart = "");
   // At the end of a macro step: the check on its schedule, a rebalance when the imbalance passed the threshold.
   PetscErrorCode after_macro_step(long step);
   // A METIS map now (force: even if it does not improve the balance). Collective.

@@ -1,0 +1,70 @@
+#include "fluidbed/gas/gas_params.hpp"
+
+namespace fb::gas {
+
+void GasParams::declare(Params &P) {
+  P.real("gas_pressure", "Pa",
+         "Operating (absolute) gas pressure; sets the gas density by the ideal gas law. In Pa: 1 bar = 1e5, "
+         "16 bar = 16e5",
+         1e5, Range::positive());
+  P.real("gas_temperature", "K", "Gas temperature", 293.15, Range::positive());
+  P.real("gas_molar_mass", "kg/mol", "Molar mass of the gas (air: 0.02897)", 0.02897, Range::positive());
+  P.real("gas_viscosity", "Pa s", "Dynamic viscosity of the gas", 1.8e-5, Range::positive());
+  P.real("gas_inflow_velocity", "m/s",
+         "Superficial gas velocity through the bottom, eps u = U at z = 0 (seed paper at 1 bar: 0.265)", 0.265,
+         Range::nonnegative());
+  P.real("gas_inflow_ramp", "s",
+         "Start-up: the inflow rises linearly from 0 to gas_inflow_velocity over this time (0: full flow at once). "
+         "A bed hit by the full flow at once can rise as a plug in a narrow column and lock against the lid",
+         0.0, Range::nonnegative());
+  P.real("gas_flow_step", "s", "Flow time step", 1e-4, Range::positive());
+  P.choice("gas_drag", "Drag closure beta(eps, Re) used by the coupling", {"koch_hill", "gidaspow", "beetstra"},
+           "koch_hill");
+  P.choice("gas_drag_scheme",
+           "Drag in the gas momentum predictor: implicit (stable at any B dt/(eps rho_g)) or explicit (unstable "
+           "for B dt/(eps rho_g) > 2; kept to demonstrate that)",
+           {"implicit", "explicit"}, "implicit");
+  P.flag("gas_allow_unstable", "Run gas_drag_scheme: explicit even beyond its stability limit", false);
+  P.choice("gas_wall_bc", "Side-wall condition for the gas", {"no_slip", "free_slip"}, "no_slip");
+  P.choice("gas_convection", "Momentum convection: first-order upwind, or none (Stokes flow)", {"upwind", "none"},
+           "upwind");
+  P.flag("gas_allow_small_cells", "Accept gas cells smaller than gas_min_cell_diameters particle diameters", false);
+  P.real("gas_min_cell_diameters", "-",
+         "Smallest gas cell edge, in particle diameters (dem_diameter), accepted without gas_allow_small_cells", 1.5,
+         Range::positive());
+  P.real("gas_dp_warn", "-",
+         "Warn when (max p - min p)/gas_pressure exceeds this: the constant-density assumption then no longer holds",
+         0.01, Range::positive());
+  P.integer("gas_amg_rebuild_interval", "steps",
+            "With the default GAMG pressure preconditioner: rebuild its interpolation (aggregates) every this many "
+            "flow steps and reuse it in between (the coarse operators are recomputed every step). A restart from a "
+            "checkpoint taken on a multiple of it continues bit for bit; 1 = always rebuild",
+            20, Range::at_least(1));
+  P.passthrough("pressure_", "PETSc options of the pressure Poisson solver, e.g. -pressure_ksp_type cg "
+                             "-pressure_pc_type gamg -pressure_ksp_rtol 1e-10");
+}
+
+PetscErrorCode GasParams::parse(MPI_Comm, const Params &P, GasParams *out) {
+  PetscFunctionBeginUser;
+  GasParams g;
+  g.pressure = P.get_real("gas_pressure");
+  g.temperature = P.get_real("gas_temperature");
+  g.molar_mass = P.get_real("gas_molar_mass");
+  g.viscosity = P.get_real("gas_viscosity");
+  g.inflow_velocity = P.get_real("gas_inflow_velocity");
+  g.inflow_ramp = P.get_real("gas_inflow_ramp");
+  g.flow_step = P.get_real("gas_flow_step");
+  g.drag = drag::parse_law(P.get_choice("gas_drag"));
+  g.implicit_drag = P.get_choice("gas_drag_scheme") == "implicit";
+  g.allow_unstable = P.get_flag("gas_allow_unstable");
+  g.wall_bc = P.get_choice("gas_wall_bc") == "no_slip" ? WallBc::NoSlip : WallBc::FreeSlip;
+  g.convection = P.get_choice("gas_convection") == "upwind" ? Convection::Upwind : Convection::None;
+  g.allow_small_cells = P.get_flag("gas_allow_small_cells");
+  g.min_cell_diameters = P.get_real("gas_min_cell_diameters");
+  g.dp_warn = P.get_real("gas_dp_warn");
+  g.amg_rebuild_interval = P.get_int("gas_amg_rebuild_interval");
+  *out = g;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace fb::gas
