@@ -1,4 +1,4 @@
-"""The three drag closures written out from their papers (as in docs/design.md §2, docs/gas.md §8 and src/gas/drag.cpp),
+"""The three drag closures written out from their papers (as in docs/design.md §2, docs/gas.md §8 and src/coupling/drag.cpp),
 for the tools' analytic numbers: beta [kg m^-3 s^-1] at porosity eps and interstitial slip s, and the minimum
 fluidization velocity where the drag on a packed bed at eps carries its weight."""
 import math
@@ -22,7 +22,7 @@ def beta(law, eps, s, rho, d=D, mu=MU):
         f3 = 0.0673 + 0.212 * phi + 0.0232 / eps ** 5
         return 18 * mu * eps * eps * phi * (f0 + 0.5 * f3 * re) / d ** 2
     if law == "gidaspow":
-        if eps <= 0.8:  # Ergun up to and including 0.8 (as MFiX and src/gas/drag.cpp)
+        if eps <= 0.8:  # Ergun up to and including 0.8 (as MFiX and src/coupling/drag.cpp)
             return 150 * phi * phi * mu / (eps * d * d) + 1.75 * phi * rho * s / d
         cd = 24 / re * (1 + 0.15 * re ** 0.687) if re < 1000 else 0.44
         return 0.75 * cd * eps * phi * rho * s * eps ** -2.65 / d

@@ -63,6 +63,8 @@ PetscLogEvent ev_deposit = -1, ev_interp;
 void GasParticleCoupling::declare(Params &P) {
   P.flag("gas_enabled", "Solve the gas phase and couple it to the particles (false: a granular scene, no gas work)",
          false);
+  P.choice("gas_drag", "Drag closure beta(eps, Re) used by the coupling", {"koch_hill", "gidaspow", "beetstra"},
+           "koch_hill");
   P.choice("coupling_mode",
            "two_way: particles and gas act on each other; one_way: the gas moves the particles but does not see "
            "them (porosity 1, no drag on the gas)",
@@ -83,6 +85,7 @@ PetscErrorCode GasParticleCoupling::setup(const Params &P, const Grid &grid, gas
   grid_ = &grid;
   gas_ = &gas;
   dem_ = &dem;
+  law_ = drag::parse_law(P.get_choice("gas_drag"));
   two_way_ = P.get_choice("coupling_mode") == "two_way";
   gravity_ = P.get_real("domain_gravity");
   eps_min_ = P.get_real("coupling_min_porosity");
@@ -165,7 +168,8 @@ PetscErrorCode GasParticleCoupling::particle_drag(bool deposit_to_faces) {
   ParticleStore &S = dem_->particles();
   const GridBox &cb = cells_.box(), &fb_ = faces_.box();
   const double d = dem_->model().d, rho = gas_->density(), mu = gas_->viscosity();
-  const auto law = gas_->drag_law();
+  const auto law = law_;
+  constexpr int U = HeldGas::kGasVelocity;
   const bool dep = deposit_to_faces && two_way_;
   if (dep) B_.assign(faces_.leaf_size(), 0.0), Bv_.assign(faces_.leaf_size(), 0.0);
   double drag[3] = {0, 0, 0};
@@ -174,21 +178,14 @@ PetscErrorCode GasParticleCoupling::particle_drag(bool deposit_to_faces) {
     const double x[3] = {S.x[0][i], S.x[1][i], S.x[2][i]};
     double eps = gather(cell_kernel(*grid_, x, kfloor_), cb, eps_, 1, 0);
     eps = std::min(eps, 1.0 - 1e-9); // beta / (1 - eps) stays finite for a lone particle
-    const double sx = S.fluid[0][i] - S.v[0][i], sy = S.fluid[1][i] - S.v[1][i], sz = S.fluid[2][i] - S.v[2][i];
+    const double sx = S.fluid[U][i] - S.v[0][i], sy = S.fluid[U + 1][i] - S.v[1][i],
+                 sz = S.fluid[U + 2][i] - S.v[2][i];
     const double slip = std::sqrt(sx * sx + sy * sy + sz * sz);
-    const drag::SlipDrag sd = drag::prepare(law, eps, d, rho, mu);
-    double c0, c1;
-    const bool affine = law == drag::Law::KochHill || (law == drag::Law::Gidaspow && sd.branch == 0);
-    if (affine) c0 = sd.c0, c1 = sd.c1;
-    else { // tangent of beta(slip) at the current slip
-      const double b0 = sd.beta(slip), ds = 1e-6 + 1e-3 * slip;
-      c1 = (sd.beta(slip + ds) - b0) / ds;
-      c0 = b0 - c1 * slip;
-    }
+    const drag::Linear lin = drag::linearise(drag::prepare(law, eps, d, rho, mu), slip);
     const double k = vp_ / (1.0 - eps);
-    S.fluid[6][i] = k * c0;
-    S.fluid[7][i] = k * c1;
-    const double c = k * (c0 + c1 * slip); // V beta / (1 - eps) [kg/s]
+    S.fluid[HeldGas::kDragC0][i] = k * lin.c0;
+    S.fluid[HeldGas::kDragC1][i] = k * lin.c1;
+    const double c = k * (lin.c0 + lin.c1 * slip); // V beta / (1 - eps) [kg/s]
     drag[0] += c * sx, drag[1] += c * sy, drag[2] += c * sz;
     // The particle sees u_p = sum w eps_f u_f / eps_p (gather_superficial), so the gas's implicit coefficient
     // on face f is the same weight times eps_f / eps_p: the momentum the gas loses, sum V_cell (B u - Bv),
@@ -251,7 +248,7 @@ PetscErrorCode GasParticleCoupling::interpolate() {
     const double eps_p = std::min(gather(cell_kernel(*grid_, x, kfloor_), cb, eps_, 1, 0), 1.0 - 1e-9);
     for (int comp = 0; comp < 3; ++comp) {
       const KernelWeights kw = face_kernel(*grid_, x, comp, kfloor_);
-      S.fluid[comp][i] = gather_superficial(*grid_, kw, fb_, cb, u_, eps_, comp, kfloor_) / eps_p;
+      S.fluid[HeldGas::kGasVelocity + comp][i] = gather_superficial(*grid_, kw, fb_, cb, u_, eps_, comp, kfloor_) / eps_p;
       double g = 0;
       for (int z = 0; z < 2; ++z)
         for (int y = 0; y < 2; ++y)
@@ -259,17 +256,38 @@ PetscErrorCode GasParticleCoupling::interpolate() {
             const double w = kw.w(xx, y, z);
             if (w != 0.0) g += w * grad_p(comp, kw.i0[0] + xx, kw.i0[1] + y, kw.i0[2] + z);
           }
-      S.fluid[3 + comp][i] = -vp_ * g;
+      S.fluid[HeldGas::kPressureForce + comp][i] = -vp_ * g;
     }
   }
   double pf[3] = {0, 0, 0};
   for (size_t i = 0; i < S.n_local; ++i)
     if (S.owned[i])
-      for (int c = 0; c < 3; ++c) pf[c] += S.fluid[3 + c][i];
+      for (int c = 0; c < 3; ++c) pf[c] += S.fluid[HeldGas::kPressureForce + c][i];
   PetscCallMPI(MPI_Allreduce(pf, stats_.pressure_on_particles, 3, MPI_DOUBLE, MPI_SUM, grid_->comm()));
   PetscCall(particle_drag(false));
   PetscCall(PetscLogEventEnd(ev_interp, 0, 0, 0, 0));
   PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+void GasParticleCoupling::add_particle_forces() {
+  ParticleStore &P = dem_->particles();
+  const size_t n = P.n_local;
+  // F = -V grad p + (c0 + c1 |u - v|)(u - v) with the particle's current v: the held data of this flow step.
+  // Every local particle, owned and ghost alike, as the integration passes of the DEM do.
+  const double *ux = P.fluid[HeldGas::kGasVelocityX].data(), *uy = P.fluid[HeldGas::kGasVelocityY].data(),
+               *uz = P.fluid[HeldGas::kGasVelocityZ].data();
+  const double *gx = P.fluid[HeldGas::kPressureForceX].data(), *gy = P.fluid[HeldGas::kPressureForceY].data(),
+               *gz = P.fluid[HeldGas::kPressureForceZ].data();
+  const double *c0 = P.fluid[HeldGas::kDragC0].data(), *c1 = P.fluid[HeldGas::kDragC1].data();
+  const double *vx = P.v[0].data(), *vy = P.v[1].data(), *vz = P.v[2].data();
+  double *fx = P.f[0].data(), *fy = P.f[1].data(), *fz = P.f[2].data();
+  for (size_t i = 0; i < n; ++i) {
+    const double sx = ux[i] - vx[i], sy = uy[i] - vy[i], sz = uz[i] - vz[i];
+    const double k = c0[i] + c1[i] * std::sqrt(sx * sx + sy * sy + sz * sz);
+    fx[i] += gx[i] + k * sx;
+    fy[i] += gy[i] + k * sy;
+    fz[i] += gz[i] + k * sz;
+  }
 }
 
 PetscErrorCode GasParticleCoupling::momentum_balance(double particles[3], double gas[3]) {
@@ -289,7 +307,7 @@ PetscErrorCode GasParticleCoupling::momentum_balance(double particles[3], double
                  eps_p -
              S.v[c][i];
     const double slip = std::sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
-    const double k = S.fluid[6][i] + S.fluid[7][i] * slip;
+    const double k = S.fluid[HeldGas::kDragC0][i] + S.fluid[HeldGas::kDragC1][i] * slip;
     for (int c = 0; c < 3; ++c) loc[c] += k * s[c];
   }
   PetscCallMPI(MPI_Allreduce(loc, particles, 3, MPI_DOUBLE, MPI_SUM, grid_->comm()));

@@ -7,35 +7,6 @@
 
 namespace fb {
 
-void set_body_forces(ParticleStore &P, const ContactModel &cm, const double g[3]) {
-  const size_t n = P.n_local;
-  const double m = cm.mass;
-  for (int c = 0; c < 3; ++c) {
-    double *f = P.f[c].data(), *t = P.t[c].data();
-    const double mg = m * g[c];
-    for (size_t i = 0; i < n; ++i) f[i] = mg, t[i] = 0.0;
-  }
-  add_fluid_forces(P);
-}
-
-void add_fluid_forces(ParticleStore &P) {
-  if (!P.has_fluid()) return;
-  const size_t n = P.n_local;
-  // Held gas data of this flow step: F = -V grad p + (c0 + c1 |u - v|)(u - v), with the particle's current v.
-  const double *ux = P.fluid[0].data(), *uy = P.fluid[1].data(), *uz = P.fluid[2].data();
-  const double *gx = P.fluid[3].data(), *gy = P.fluid[4].data(), *gz = P.fluid[5].data();
-  const double *c0 = P.fluid[6].data(), *c1 = P.fluid[7].data();
-  const double *vx = P.v[0].data(), *vy = P.v[1].data(), *vz = P.v[2].data();
-  double *fx = P.f[0].data(), *fy = P.f[1].data(), *fz = P.f[2].data();
-  for (size_t i = 0; i < n; ++i) {
-    double sx = ux[i] - vx[i], sy = uy[i] - vy[i], sz = uz[i] - vz[i];
-    double k = c0[i] + c1[i] * std::sqrt(sx * sx + sy * sy + sz * sz);
-    fx[i] += gx[i] + k * sx;
-    fy[i] += gy[i] + k * sy;
-    fz[i] += gz[i] + k * sz;
-  }
-}
-
 namespace {
 
 // A contact inside a step. The force sample at t_n stands for the impulse over [t_n - dt/2, t_n + dt/2] (half

@@ -84,7 +84,7 @@ PetscErrorCode DemSystem::initialize() {
   PetscCall(rebuild(true));
   vmax_ = 1e300; // no bound yet: the first evaluation looks at every listed pair up to its window
   reset_forces(); // (in the time loop kick_drift() does this)
-  compute_forces();
+  add_contact_forces();
   PetscCall(check_ids("after set-up"));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -199,24 +199,17 @@ void DemSystem::reset_forces() {
   }
 }
 
-void DemSystem::add_fluid_forces() { fb::add_fluid_forces(P_); }
-
 void DemSystem::add_contact_forces() {
   tally_.clear();
   if (walls_) add_wall_forces(P_, near_wall_, box_, cm_, dt_, vmax_, tally_);
   add_pair_forces(P_, nl_, cm_, dt_, vmax_, tally_);
 }
 
-void DemSystem::compute_forces() {
-  add_fluid_forces();
-  add_contact_forces();
-}
-
 PetscErrorCode DemSystem::step() {
   PetscFunctionBeginUser;
   kick_drift();
   PetscCall(update_neighbours());
-  compute_forces();
+  add_contact_forces();
   kick();
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -298,43 +291,50 @@ PetscErrorCode DemSystem::check_ids(const char *when) const {
 
 PetscErrorCode DemSystem::stats(DemStats *s) const {
   PetscFunctionBeginUser;
-  double sum[14] = {0}, mx[4] = {0, 0, -1e300, 0};
+  // what is summed over the ranks, by name; reduced as one array of doubles (the counts are exact in a double)
+  struct Sums {
+    double ke_translational = 0, ke_rotational = 0, wall_force[6] = {0, 0, 0, 0, 0, 0};
+    double pair_contacts = 0, wall_contacts = 0, momentum_per_mass[3] = {0, 0, 0}, z = 0;
+  } sum, gs;
+  struct Maxima {
+    double max_overlap = 0, max_speed = 0, z_max = -1e300, owned = 0;
+  } mx, gm;
+  static_assert(sizeof(Sums) == 14 * sizeof(double) && sizeof(Maxima) == 4 * sizeof(double));
   const double m = cm_.mass, I = cm_.inertia;
   for (size_t i = 0; i < P_.n_local; ++i) {
     if (!P_.owned[i]) continue;
     double v2 = 0, w2 = 0;
     for (int c = 0; c < 3; ++c) v2 += P_.v[c][i] * P_.v[c][i], w2 += P_.w[c][i] * P_.w[c][i];
-    sum[0] += 0.5 * m * v2;
-    sum[1] += 0.5 * I * w2;
-    mx[1] = std::max(mx[1], std::sqrt(v2));
-    mx[2] = std::max(mx[2], P_.x[2][i]);
-    for (int c = 0; c < 3; ++c) sum[10 + c] += P_.v[c][i];
-    sum[13] += P_.x[2][i];
+    sum.ke_translational += 0.5 * m * v2;
+    sum.ke_rotational += 0.5 * I * w2;
+    mx.max_speed = std::max(mx.max_speed, std::sqrt(v2));
+    mx.z_max = std::max(mx.z_max, P_.x[2][i]);
+    for (int c = 0; c < 3; ++c) sum.momentum_per_mass[c] += P_.v[c][i];
+    sum.z += P_.x[2][i];
   }
-  for (int k = 0; k < 6; ++k) sum[2 + k] = tally_.wall_normal[k];
-  sum[8] = (double)tally_.pair_contacts;
-  sum[9] = (double)tally_.wall_contacts;
-  mx[0] = tally_.max_overlap;
-  mx[3] = (double)P_.n_owned;
-  double gs[14], gm[4];
-  PetscCallMPI(MPI_Allreduce(sum, gs, 14, MPI_DOUBLE, MPI_SUM, comm_));
-  PetscCallMPI(MPI_Allreduce(mx, gm, 4, MPI_DOUBLE, MPI_MAX, comm_));
+  for (int k = 0; k < 6; ++k) sum.wall_force[k] = tally_.wall_normal[k];
+  sum.pair_contacts = (double)tally_.pair_contacts;
+  sum.wall_contacts = (double)tally_.wall_contacts;
+  mx.max_overlap = tally_.max_overlap;
+  mx.owned = (double)P_.n_owned;
+  PetscCallMPI(MPI_Allreduce(&sum, &gs, 14, MPI_DOUBLE, MPI_SUM, comm_));
+  PetscCallMPI(MPI_Allreduce(&mx, &gm, 4, MPI_DOUBLE, MPI_MAX, comm_));
   long counts[2] = {(long)exchange_.n_ghosts(), -(long)P_.n_owned}, gc[2];
   PetscCallMPI(MPI_Allreduce(&counts[0], &gc[0], 1, MPI_LONG, MPI_SUM, comm_));
   PetscCallMPI(MPI_Allreduce(&counts[1], &gc[1], 1, MPI_LONG, MPI_MAX, comm_));
   s->n_global = n_global_;
-  s->ke_translational = gs[0];
-  s->ke_rotational = gs[1];
-  for (int k = 0; k < 6; ++k) s->wall_force[k] = gs[2 + k];
-  s->floor_force = gs[6];
-  s->pair_contacts = (long)gs[8];
-  s->wall_contacts = (long)gs[9];
-  s->max_overlap = gm[0];
-  s->max_speed = gm[1];
-  s->z_max = gm[2];
-  for (int c = 0; c < 3; ++c) s->mean_velocity[c] = n_global_ ? gs[10 + c] / n_global_ : 0.0;
-  s->mean_z = n_global_ ? gs[13] / n_global_ : 0.0;
-  s->owned_max = (long)gm[3];
+  s->ke_translational = gs.ke_translational;
+  s->ke_rotational = gs.ke_rotational;
+  for (int k = 0; k < 6; ++k) s->wall_force[k] = gs.wall_force[k];
+  s->floor_force = gs.wall_force[ForceTally::kFloor];
+  s->pair_contacts = (long)gs.pair_contacts;
+  s->wall_contacts = (long)gs.wall_contacts;
+  s->max_overlap = gm.max_overlap;
+  s->max_speed = gm.max_speed;
+  s->z_max = gm.z_max;
+  for (int c = 0; c < 3; ++c) s->mean_velocity[c] = n_global_ ? gs.momentum_per_mass[c] / n_global_ : 0.0;
+  s->mean_z = n_global_ ? gs.z / n_global_ : 0.0;
+  s->owned_max = (long)gm.owned;
   s->owned_min = -gc[1];
   s->ghosts = gc[0];
   s->rebuilds = rebuilds_;

@@ -98,8 +98,6 @@ void GasSolver::declare(Params &P) {
          "A bed hit by the full flow at once can rise as a plug in a narrow column and lock against the lid",
          0.0, Range::nonnegative());
   P.real("gas_flow_step", "s", "Flow time step", 1e-4, Range::positive());
-  P.choice("gas_drag", "Drag closure beta(eps, Re) used by the coupling", {"koch_hill", "gidaspow", "beetstra"},
-           "koch_hill");
   P.choice("gas_drag_scheme",
            "Drag in the gas momentum predictor: implicit (stable at any B dt/(eps rho_g)) or explicit (unstable "
            "for B dt/(eps rho_g) > 2; kept to demonstrate that)",
@@ -172,7 +170,6 @@ PetscErrorCode GasSolver::setup(const Grid &grid, const Params &P) {
   U_in_ = ramp_ > 0 ? 0.0 : U_target_; // the flow at step 0 (the ramp sets it in every step)
   dt_default_ = P.get_real("gas_flow_step");
   g_ = P.get_real("domain_gravity"); // one gravity for gas and particles (fb::Grid declares it)
-  law_ = drag::parse_law(P.get_choice("gas_drag"));
   implicit_ = P.get_choice("gas_drag_scheme") == "implicit";
   allow_unstable_ = P.get_flag("gas_allow_unstable");
   no_slip_ = P.get_choice("gas_wall_bc") == "no_slip";

@@ -141,7 +141,7 @@ PetscErrorCode print_banner(MPI_Comm comm, const Params &P, const std::string &c
                           gas->operating_pressure(), gas->density(), gas->viscosity(), gas->inflow_velocity(),
                           gas->inflow_ramp() > 0 ? (" (reached after a " + std::to_string(gas->inflow_ramp()).substr(0, 5) +
                                                     " s ramp)").c_str() : "",
-                          drag::law_name(gas->drag_law()), gas->implicit_drag() ? "implicit" : "explicit", flow_dt,
+                          drag::law_name(coupling.drag_law()), gas->implicit_drag() ? "implicit" : "explicit", flow_dt,
                           dem.substeps(), coupling.two_way() ? "two-way" : "one-way"));
   else PetscCall(PetscPrintf(comm, "  granular scene: no gas phase (gas_enabled: false)\n"));
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -183,7 +183,7 @@ PetscErrorCode advance_macro_step(bool with_gas, int n_sub, double flow_dt, cons
     PetscCall(dem.update_neighbours());
     // the held gas force (the drag at the sub-step's velocities) is coupling work: logged as such
     if (with_gas) PetscCall(PetscLogStagePush(stage.coupling));
-    dem.add_fluid_forces();
+    if (with_gas) coupling.add_particle_forces();
     if (with_gas) PetscCall(PetscLogStagePop());
     dem.add_contact_forces();
     dem.kick();
@@ -206,7 +206,7 @@ struct BedAverages {
   // collective: the wall forces are summed over the ranks
   PetscErrorCode add(MPI_Comm comm, double t, double dp_bed, const DemSystem &dem) {
     PetscFunctionBeginUser;
-    const double local[2] = {dem.tally().wall_normal[4], dem.tally().side_wall_z};
+    const double local[2] = {dem.tally().wall_normal[ForceTally::kFloor], dem.tally().side_wall_z};
     double walls[2];
     PetscCallMPI(MPI_Allreduce(local, walls, 2, MPI_DOUBLE, MPI_SUM, comm));
     dp_sum += dp_bed, floor_sum += walls[0], side_sum += walls[1], ++n;

@@ -64,7 +64,8 @@ PetscErrorCode measure(int warm_steps, int warm, int n, Exchange *e) {
     for (int k = 0; k < sub; ++k) {
       S.dem.kick_drift();
       PetscCall(S.dem.update_neighbours());
-      S.dem.compute_forces();
+      coupling.add_particle_forces();
+      S.dem.add_contact_forces();
       S.dem.kick();
     }
     PetscFunctionReturn(PETSC_SUCCESS);
@@ -81,7 +82,7 @@ PetscErrorCode measure(int warm_steps, int warm, int n, Exchange *e) {
   for (size_t i = 0; i < P.n_local; ++i) {
     if (!P.owned[i]) continue;
     double s2 = 0;
-    for (int c = 0; c < 3; ++c) s2 += (P.fluid[c][i] - P.v[c][i]) * (P.fluid[c][i] - P.v[c][i]);
+    for (int c = 0; c < 3; ++c) s2 += (P.fluid[HeldGas::kGasVelocity + c][i] - P.v[c][i]) * (P.fluid[HeldGas::kGasVelocity + c][i] - P.v[c][i]);
     ids.push_back(P.id[i]), s_old.push_back(std::sqrt(s2));
     for (int c = 0; c < 3; ++c) v0.push_back(P.v[c][i]);
   }
@@ -97,10 +98,10 @@ PetscErrorCode measure(int warm_steps, int warm, int n, Exchange *e) {
     for (size_t i = 0; i < P.n_local; ++i) {
       if (!P.owned[i]) continue;
       double s2 = 0;
-      for (int c = 0; c < 3; ++c) s2 += (P.fluid[c][i] - P.v[c][i]) * (P.fluid[c][i] - P.v[c][i]);
+      for (int c = 0; c < 3; ++c) s2 += (P.fluid[HeldGas::kGasVelocity + c][i] - P.v[c][i]) * (P.fluid[HeldGas::kGasVelocity + c][i] - P.v[c][i]);
       const double s = std::sqrt(s2);
-      lag += P.fluid[7][i] * std::fabs(s - s_old[q]) * s;
-      cprime_mine.push_back(P.fluid[6][i] + 2.0 * P.fluid[7][i] * s);
+      lag += P.fluid[HeldGas::kDragC1][i] * std::fabs(s - s_old[q]) * s;
+      cprime_mine.push_back(P.fluid[HeldGas::kDragC0][i] + 2.0 * P.fluid[HeldGas::kDragC1][i] * s);
       ++q;
     }
   }
@@ -120,12 +121,13 @@ PetscErrorCode measure(int warm_steps, int warm, int n, Exchange *e) {
   for (int k = 0; k < n; ++k) {
     S.dem.kick_drift();
     PetscCall(S.dem.update_neighbours());
-    S.dem.compute_forces();
+    coupling.add_particle_forces();
+    S.dem.add_contact_forces();
     for (size_t i = 0; i < P.n_local; ++i) {
       if (!P.owned[i]) continue;
       double s[3], s2 = 0;
-      for (int c = 0; c < 3; ++c) s[c] = P.fluid[c][i] - P.v[c][i], s2 += s[c] * s[c];
-      const double kk = P.fluid[6][i] + P.fluid[7][i] * std::sqrt(s2);
+      for (int c = 0; c < 3; ++c) s[c] = P.fluid[HeldGas::kGasVelocity + c][i] - P.v[c][i], s2 += s[c] * s[c];
+      const double kk = P.fluid[HeldGas::kDragC0][i] + P.fluid[HeldGas::kDragC1][i] * std::sqrt(s2);
       for (int c = 0; c < 3; ++c) imp[c] += dt * kk * s[c];
     }
     S.dem.kick();

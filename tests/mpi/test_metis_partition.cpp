@@ -330,7 +330,13 @@ CoupledRun coupled_run(const std::string &options, int steps, int every) {
     PetscCallAbort(S.comm, coupling.deposit());
     PetscCallAbort(S.comm, gas.step(flow_dt));
     PetscCallAbort(S.comm, coupling.interpolate());
-    for (int k = 0; k < S.dem.substeps(); ++k) PetscCallAbort(S.comm, S.dem.step());
+    for (int k = 0; k < S.dem.substeps(); ++k) { // the coupled sub-step, as run/simulation.cpp makes it
+      S.dem.kick_drift();
+      PetscCallAbort(S.comm, S.dem.update_neighbours());
+      coupling.add_particle_forces();
+      S.dem.add_contact_forces();
+      S.dem.kick();
+    }
     if (every && m % every == 0) {
       PetscCallAbort(S.comm, bal.rebalance(m, true));
       PetscCallAbort(S.comm, S.dem.check_ids("after a coupled rebalance"));

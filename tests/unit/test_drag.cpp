@@ -73,7 +73,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "fluidbed/gas/drag.hpp"
+#include "fluidbed/coupling/drag.hpp"
 
 using fb::drag::Law;
 

@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "fluidbed/gas/drag.hpp"
+#include "fluidbed/coupling/drag.hpp"
 #include "test_gas_case.hpp"
 
 using fb::testing::GasCase;

@@ -17,7 +17,7 @@
 
 #include <cmath>
 
-#include "fluidbed/gas/drag.hpp"
+#include "fluidbed/coupling/drag.hpp"
 #include "test_gas_case.hpp"
 
 using fb::testing::GasCase;

@@ -21,7 +21,7 @@ TEST(SettledBed, FloorCarriesTheWeight) {
       ke_max = std::max(ke_max, st.ke_translational);
     }
     if (c.t > 0.13) {
-      double mine = dem.tally().wall_normal[4], all = 0;
+      double mine = dem.tally().wall_normal[fb::ForceTally::kFloor], all = 0;
       MPI_Allreduce(&mine, &all, 1, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
       floor_sum += all, ++n_avg;
     }

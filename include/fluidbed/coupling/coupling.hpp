@@ -6,10 +6,13 @@
 //                  B_f = sum w V_p beta/(1-eps) / V_cell and (Bv)_f on the velocity faces -> GasSolver inputs
 //   (gas.step())   the gas advances with the drag implicit in B
 //   interpolate(): gas velocity u, pressure-gradient force -V grad p and the drag coefficients of
-//                  F = (c0 + c1 |u - v|)(u - v) at every particle, held through the DEM sub-steps
+//                  F = (c0 + c1 |u - v|)(u - v) at every particle, held through the DEM sub-steps (HeldGas)
+//   add_particle_forces(): in each DEM sub-step, that force at the particle's current velocity
+// All of drag is here: the law and its linearisation (drag.hpp), the deposit on the gas, the particles' force.
 // The kernel (particle_kernel.hpp) is the same both ways. Fields cross from the DMDA partition to the particle
 // partition through FieldTransfer (PetscSF), built once per block map.
 #include "fluidbed/core/params.hpp"
+#include "fluidbed/coupling/drag.hpp"
 #include "fluidbed/dem/dem_system.hpp"
 #include "fluidbed/gas/gas_solver.hpp"
 #include "fluidbed/parallel/field_transfer.hpp"
@@ -29,6 +32,10 @@ public:
   PetscErrorCode rebuild_transfers(); // after the block map changed
   PetscErrorCode deposit();
   PetscErrorCode interpolate();
+  // In every DEM sub-step, after kick_drift() reset the forces and before the contacts: f += the held gas force
+  // (-V grad p and the drag at the particle's current velocity). Same order on every rank count.
+  void add_particle_forces();
+  drag::Law drag_law() const { return law_; }
   const Stats &stats() const { return stats_; }
   bool two_way() const { return two_way_; }
   // Momentum check at the current state: drag the particles feel (sum c_p (u_p - v_p)) against the sink the
@@ -47,6 +54,7 @@ private:
   std::vector<double> solid_, eps_, p_, u_, B_, Bv_; // box arrays
   Vec solid_vec_ = nullptr;
   double eps_min_ = 0.2, vcell_ = 0, vp_ = 0, gravity_ = 9.81;
+  drag::Law law_ = drag::Law::KochHill;
   bool two_way_ = true;
   int kfloor_ = 0; // first cell layer above the particles' floor
   Stats stats_;

@@ -1,7 +1,7 @@
 #pragma once
-// Forces on the particles: body forces (gravity, and the gas's held fluid force when coupled), the six walls
-// of the box, and the pair contacts of the half list. Called in this order, so that every particle's force is
-// summed in the same order on any number of ranks.
+// Contact forces on the particles: the six walls of the box and the pair contacts of the half list, added in
+// this order onto what the step has already put there (gravity from DemSystem::kick_drift, the held gas force
+// from the coupling), so that every particle's force is summed in the same order on any number of ranks.
 #include "fluidbed/core/grid.hpp"
 #include "fluidbed/dem/contact_model.hpp"
 #include "fluidbed/dem/neighbor_list.hpp"
@@ -9,7 +9,9 @@
 namespace fb {
 
 struct ForceTally {
-  double wall_normal[6] = {0, 0, 0, 0, 0, 0}; // normal force pushing on walls x-, x+, y-, y+, z-, z+ [N]
+  // the walls in wall_normal's order: 2 axis + (0 low, 1 high); the floor is the low z wall (the distributor)
+  enum Wall : int { kWallXLow, kWallXHigh, kWallYLow, kWallYHigh, kFloor, kLid };
+  double wall_normal[6] = {0, 0, 0, 0, 0, 0}; // normal force pushing on each Wall [N]
   double side_wall_z = 0; // vertical (z) force the side walls exert on the particles (friction) [N]
   long pair_contacts = 0;
   long wall_contacts = 0;
@@ -17,10 +19,6 @@ struct ForceTally {
   void clear() { *this = ForceTally(); }
 };
 
-// f = m g + fluid force (if held), t = 0, for every local particle.
-void set_body_forces(ParticleStore &P, const ContactModel &cm, const double gravity[3]);
-// f += the held fluid force (-V grad p and the drag at the particle's current velocity), if any.
-void add_fluid_forces(ParticleStore &P);
 // Adds the contact forces of the walls of box on the listed particles (those near a wall) and advances their
 // wall springs by dt.
 // vmax bounds the speed of every particle the rank holds: it limits which gaps can close within the step.

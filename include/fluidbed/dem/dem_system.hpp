@@ -6,8 +6,8 @@
 //                        coming evaluation
 //   update_neighbours()  rebuild (migrate, ghosts, sort, lists) if any particle moved half the skin, else
 //                        refresh the ghosts
-//   compute_forces()     adds the held fluid force (add_fluid_forces) and the walls and pair contacts
-//                        (add_contact_forces): the time loop calls the two itself, to log the first as coupling
+//   add_contact_forces() adds the walls and pair contacts; in a coupled sub-step the coupling adds the held gas
+//                        force before it (GasParticleCoupling::add_particle_forces), so the order is the same
 //   kick()               v += dt/2 (a_new - a_old): velocity Verlet's v(n+1), same for w
 #include <vector>
 
@@ -25,7 +25,7 @@ struct DemStats {
   int64_t n_global = 0;
   double ke_translational = 0, ke_rotational = 0; // [J]
   double floor_force = 0;                         // normal force on the bottom wall [N]
-  double wall_force[6] = {0, 0, 0, 0, 0, 0};
+  double wall_force[6] = {0, 0, 0, 0, 0, 0};    // on each ForceTally::Wall [N]
   long pair_contacts = 0, wall_contacts = 0;
   double max_overlap = 0; // relative to d
   double max_speed = 0;
@@ -49,11 +49,9 @@ public:
 
   void kick_drift();
   PetscErrorCode update_neighbours();
-  void compute_forces(); // add_fluid_forces() then add_contact_forces(), onto what kick_drift() set
-  void add_fluid_forces();   // the gas's held force, if any (the coupling's share of a DEM step)
-  void add_contact_forces(); // walls and pairs
+  void add_contact_forces(); // walls and pairs, onto what kick_drift() set (a coupled step adds the gas's first)
   void kick();
-  PetscErrorCode step(); // the four above
+  PetscErrorCode step(); // the four above: a granular step (the coupled sub-step is in run/simulation.cpp)
 
   // Sort, migrate, ghost and list rebuild. reset_reference = false keeps x_ref (restart: rebuilds the lists a
   // checkpoint was taken with, so a restarted run continues bit for bit).

@@ -10,6 +10,24 @@ namespace fb {
 
 using Vec3Array = std::array<std::vector<double>, 3>;
 
+// The gas data a particle holds through a flow step, by name (as MFIX-Exa names its interphase-transfer
+// indices): the interstitial gas velocity u at the particle, the pressure-gradient force -V_p grad p, and the
+// drag's linearisation in the slip, V_p beta / (1 - eps) = c0 + c1 |u - v| (coupling/drag.hpp, linearise()).
+struct HeldGas {
+  enum Field : int {
+    kGasVelocityX, kGasVelocityY, kGasVelocityZ, // u at the particle [m/s]
+    kPressureForceX, kPressureForceY, kPressureForceZ, // -V_p grad p [N]
+    kDragC0, kDragC1, // [kg/s] and [kg/m]
+    kCount
+  };
+  static constexpr int kGasVelocity = kGasVelocityX;   // + component
+  static constexpr int kPressureForce = kPressureForceX; // + component
+  // names for files and messages, in Field order
+  static constexpr const char *kNames[kCount] = {"gas_velocity_x",   "gas_velocity_y",   "gas_velocity_z",
+                                                 "pressure_force_x", "pressure_force_y", "pressure_force_z",
+                                                 "drag_c0",          "drag_c1"};
+};
+
 struct ParticleStore {
   // stable global id 0..N-1
   std::vector<int64_t> id;
@@ -23,10 +41,10 @@ struct ParticleStore {
   std::vector<double> wall_xi; // 9 per particle
   // This particle's contact-history records in ContactRecords' pool (valid during a rebuild only).
   std::vector<int32_t> rec_begin, rec_count;
-  // Fluid data held through a flow step (empty for granular scenes: they pay nothing for it).
-  // fluid[k][i]: k = 0..2 gas velocity at the particle, 3..5 pressure-gradient force -V grad p,
-  //              6..7 drag coefficients c0, c1 with V beta/(1-eps) = c0 + c1 |u - v|.
-  static constexpr int kFluidFields = 8;
+  // Gas data held through a flow step (empty for granular scenes: they pay nothing for it), one column per
+  // HeldGas field: fluid[HeldGas::kDragC0][i]. The coupling writes and reads them (coupling/coupling.hpp);
+  // the DEM only stores, moves and saves them with the particle.
+  static constexpr int kFluidFields = HeldGas::kCount;
   std::vector<std::vector<double>> fluid;
 
   size_t n_local = 0; // owned + ghosts

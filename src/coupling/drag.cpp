@@ -1,4 +1,4 @@
-#include "fluidbed/gas/drag.hpp"
+#include "fluidbed/coupling/drag.hpp"
 
 #include <cmath>
 #include <limits>

@@ -1,5 +1,6 @@
 #pragma once
-// Gas-particle drag closures: the interphase momentum-transfer coefficient beta [kg m^-3 s^-1].
+// Gas-particle drag closures (the law of all drag, which lives in coupling/ whole: the law and its
+// linearisation here, the deposit on the gas and the force on the particles in coupling.hpp): the interphase momentum-transfer coefficient beta [kg m^-3 s^-1].
 //
 // Convention (docs/design.md §2, the one the Kuipers group uses with the seed paper):
 //   gas momentum sink     S_p = beta (u - v)                     (continuum limit of paper eq. 2)
@@ -50,6 +51,22 @@ struct SlipDrag {
 };
 
 SlipDrag prepare(Law law, double eps, double d, double rho_g, double mu_g);
+
+// beta as the DEM sub-steps use it, beta(s) ~ c0 + c1 s in the slip speed s, fixed through a flow step at its
+// start: exact for the affine laws (Koch-Hill, Ergun), the tangent at the current slip for the others (Wen-Yu,
+// Beetstra), so that the drag follows the particle's own velocity change within the flow step (docs/coupling.md).
+struct Linear {
+  double c0, c1;
+};
+// (inline: the coupling's per-particle loop compiles it in place, as it did when the choice was written there)
+inline Linear linearise(const SlipDrag &sd, double slip) {
+  const bool affine = sd.law == Law::KochHill || (sd.law == Law::Gidaspow && sd.branch == 0);
+  if (affine) return {sd.c0, sd.c1};
+  // tangent of beta(slip) at the current slip, by a one-sided difference small against the slip
+  const double b0 = sd.beta(slip), ds = 1e-6 + 1e-3 * slip;
+  const double c1 = (sd.beta(slip + ds) - b0) / ds;
+  return {b0 - c1 * slip, c1};
+}
 
 // The individual published pieces, exposed for tests and for the docs' tables.
 namespace detail {
