@@ -89,22 +89,9 @@ fluidbed_module(analysis SOURCES ${src_analysis} HEADERS fluidbed/analysis/*.hpp
 fluidbed_sources(src_run ${CMAKE_CURRENT_SOURCE_DIR}/run/*.cpp)
 fluidbed_module(run SOURCES ${src_run} HEADERS fluidbed/run/*.hpp USES core h5 dem gas parallel coupling io)
 
-# Exception edges: the breaks of today that the build lets through, each as narrow as one header and documented
-# in docs/architecture.md ("Steps still to take", 3) and tools/layer-graph's KNOWN_BREAKS. Remove one when its
-# break is fixed.
-#  * dem -> parallel: DemSystem owns its ParticleExchange and BlockMap (include/fluidbed/dem/dem_system.hpp), so
-#    these two headers are on dem's PUBLIC path (every module that uses dem may use parallel anyway).
-#  * dem -> io: DemSystem::check_ids uses io's check_particle_ids (src/dem/dem_system.cpp): redistribute.hpp on
-#    dem's PRIVATE path only.
-# The libraries are linked both ways (dem <-> parallel, dem <-> io), which CMake allows for static libraries; the
-# LINK_ONLY entries add the link edge without giving dem the other module's include root.
-fluidbed_header_root(${FLUIDBED_LAYERS}/dem-exception-public fluidbed/parallel/block_map.hpp
-                     fluidbed/parallel/particle_exchange.hpp)
-fluidbed_header_root(${FLUIDBED_LAYERS}/dem-exception-private fluidbed/io/redistribute.hpp)
-target_include_directories(fluidbed_dem PUBLIC ${FLUIDBED_LAYERS}/dem-exception-public
-                           PRIVATE ${FLUIDBED_LAYERS}/dem-exception-private)
-set_property(TARGET fluidbed_dem APPEND PROPERTY INTERFACE_LINK_LIBRARIES $<LINK_ONLY:fluidbed_parallel>
-             $<LINK_ONLY:fluidbed_io>)
+# No exception edges: the last two breaks (dem -> parallel, dem -> io) were removed by moving BlockMap and the
+# redistribution by id into core and ParticleExchange into dem (docs/architecture.md). A new break fails to
+# compile; tools/layer-graph --check (KNOWN_BREAKS empty) fails on one the include paths cannot see.
 
 # Everything (the tests and the tools, which may use any module).
 add_library(fluidbed_all INTERFACE)

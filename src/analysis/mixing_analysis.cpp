@@ -5,7 +5,7 @@
 #include "fluidbed/analysis/bed_analysis.hpp" // bubbles, pressure fluctuations, pictures (docs/bubbles.md)
 
 #include "fluidbed/io/h5.hpp"
-#include "fluidbed/io/redistribute.hpp"
+#include "fluidbed/core/redistribute.hpp"
 #include "fluidbed/io/snapshot.hpp" // make_dirs
 #include "text.hpp"
 

@@ -4,7 +4,7 @@
 #include <bit>
 #include <cmath>
 
-#include "fluidbed/io/redistribute.hpp"
+#include "fluidbed/core/redistribute.hpp"
 
 namespace fb {
 
@@ -285,7 +285,7 @@ PetscErrorCode DemSystem::check_ids(const char *when) const {
   ids.reserve(P_.n_owned);
   for (size_t i = 0; i < P_.n_local; ++i)
     if (P_.owned[i]) ids.push_back(P_.id[i]);
-  PetscCall(io::check_particle_ids(comm_, n_global_, (int64_t)ids.size(), ids.data(), std::string("particle bookkeeping ") + when));
+  PetscCall(check_particle_ids(comm_, n_global_, (int64_t)ids.size(), ids.data(), std::string("particle bookkeeping ") + when));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

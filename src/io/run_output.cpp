@@ -14,7 +14,7 @@
 #include <sstream>
 
 #include "fluidbed/io/h5.hpp"
-#include "fluidbed/io/redistribute.hpp"
+#include "fluidbed/core/redistribute.hpp"
 #include "internal.hpp"
 
 namespace fb::io {

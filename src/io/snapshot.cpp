@@ -1,7 +1,7 @@
 #include "fluidbed/io/snapshot.hpp"
 
 #include "fluidbed/io/h5.hpp"
-#include "fluidbed/io/redistribute.hpp"
+#include "fluidbed/core/redistribute.hpp"
 #include "fluidbed/io/snapshot_reader.hpp"
 #include "internal.hpp"
 

@@ -6,6 +6,7 @@
 #   probe                   module    includes                            expected
 set(FLUIDBED_LAYER_PROBES
     dem_includes_io         dem       fluidbed/io/snapshot.hpp            fail
+    dem_includes_parallel   dem       fluidbed/parallel/metis_partition.hpp fail
     dem_includes_core       dem       -                                   pass
     gas_includes_dem        gas       fluidbed/dem/particles.hpp          fail
     analysis_includes_dem   analysis  fluidbed/dem/dem_system.hpp         fail

@@ -1,4 +1,4 @@
 // Layer probe (tests/layers/CMakeLists.txt): compiled as a source of the dem module, which may use core and
-// its own headers (and, by the documented exception, parallel/particle_exchange.hpp).
+// its own headers (dem_system.hpp brings the block map from core and the particle exchange from dem).
 #include "fluidbed/core/params.hpp"
 #include "fluidbed/dem/dem_system.hpp"

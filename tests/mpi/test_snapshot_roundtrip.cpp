@@ -4,7 +4,7 @@
 // duplicated and a missing id; the generic row, ragged and redistribution helpers keep their promises.
 #include "fluidbed/core/grid.hpp"
 #include "fluidbed/io/h5.hpp"
-#include "fluidbed/io/redistribute.hpp"
+#include "fluidbed/core/redistribute.hpp"
 #include "fluidbed/io/snapshot.hpp"
 #include "fluidbed/io/snapshot_reader.hpp"
 #include "test_util.hpp"
@@ -21,6 +21,7 @@
 #include <sstream>
 
 using namespace fb::io;
+using namespace fb; // IdRange, check_particle_ids (core/redistribute.hpp)
 using fb::testing::all_ranks;
 using fb::testing::comm_rank;
 using fb::testing::comm_size;

@@ -25,19 +25,19 @@ TEST(Layers, TheCheckFindsANewBreak) {
                         "/tree/include/fluidbed/parallel", "/tree/src/dem"})
     fs::create_directories(root + d);
   fs::copy_file(std::string(FLUIDBED_SOURCE_DIR) + "/tools/layer-graph", root + "/tree/tools/layer-graph");
-  // the known breaks, so that only the new one is reported
-  std::ofstream(root + "/tree/include/fluidbed/dem/dem_system.hpp") << "#include \"fluidbed/parallel/x.hpp\"\n";
-  std::ofstream(root + "/tree/src/dem/dem_system.cpp") << "#include \"fluidbed/io/redistribute.hpp\"\n";
+  // allowed edges only: the check passes
+  std::ofstream(root + "/tree/include/fluidbed/dem/dem_system.hpp") << "#include \"fluidbed/core/block_map.hpp\"\n";
+  std::ofstream(root + "/tree/src/dem/dem_system.cpp") << "#include \"fluidbed/core/redistribute.hpp\"\n";
   std::string out;
   ASSERT_EQ(fb::testing::run_shell("/usr/bin/python3 tools/layer-graph --check", &out, root + "/tree"), 0) << out;
-  // the new one: the gas reaching into the DEM
+  // a new break: the gas reaching into the DEM
   std::ofstream(root + "/tree/include/fluidbed/gas/solver.hpp") << "#include \"fluidbed/dem/particles.hpp\"\n";
   EXPECT_EQ(fb::testing::run_shell("/usr/bin/python3 tools/layer-graph --check", &out, root + "/tree"), 1) << out;
   EXPECT_NE(out.find("gas -> dem breaks the layering"), std::string::npos) << out;
   EXPECT_NE(out.find("include/fluidbed/gas/solver.hpp"), std::string::npos) << out;
-  // and a fixed break that is still listed
+  // and one of the two breaks the build used to let through, now an error like any other
   fs::remove(root + "/tree/include/fluidbed/gas/solver.hpp");
-  fs::remove(root + "/tree/src/dem/dem_system.cpp");
+  std::ofstream(root + "/tree/include/fluidbed/dem/dem_system.hpp") << "#include \"fluidbed/parallel/x.hpp\"\n";
   EXPECT_EQ(fb::testing::run_shell("/usr/bin/python3 tools/layer-graph --check", &out, root + "/tree"), 1) << out;
-  EXPECT_NE(out.find("dem -> io is fixed"), std::string::npos) << out;
+  EXPECT_NE(out.find("dem -> parallel breaks the layering"), std::string::npos) << out;
 }

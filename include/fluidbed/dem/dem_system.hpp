@@ -16,8 +16,8 @@
 #include "fluidbed/dem/contact_forces.hpp"
 #include "fluidbed/dem/contact_model.hpp"
 #include "fluidbed/dem/neighbor_list.hpp"
-#include "fluidbed/parallel/block_map.hpp"
-#include "fluidbed/parallel/particle_exchange.hpp"
+#include "fluidbed/core/block_map.hpp"
+#include "fluidbed/dem/particle_exchange.hpp"
 
 namespace fb {
 

@@ -14,7 +14,7 @@
 #include "fluidbed/coupling/coupling.hpp"
 #include "fluidbed/dem/dem_system.hpp"
 #include "fluidbed/gas/gas_solver.hpp"
-#include "fluidbed/io/redistribute.hpp"
+#include "fluidbed/core/redistribute.hpp"
 #include "fluidbed/io/snapshot.hpp"
 
 namespace fb::io {

@@ -5,7 +5,7 @@
 // optionally that the ids are 0..N-1 in order) before anything is read, and every malformed input stops with
 // a PETSc error naming the file and what is wrong. All calls are collective over the reader's communicator.
 #include "fluidbed/io/h5.hpp"
-#include "fluidbed/io/redistribute.hpp"
+#include "fluidbed/core/redistribute.hpp"
 
 #include <array>
 #include <cstdint>

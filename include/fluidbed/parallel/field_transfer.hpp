@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "fluidbed/core/grid.hpp"
-#include "fluidbed/parallel/block_map.hpp"
+#include "fluidbed/core/block_map.hpp"
 
 namespace fb {
 

@@ -20,7 +20,7 @@
 
 #include "fluidbed/core/grid.hpp"
 #include "fluidbed/dem/particles.hpp"
-#include "fluidbed/parallel/block_map.hpp"
+#include "fluidbed/core/block_map.hpp"
 
 namespace fb {
 

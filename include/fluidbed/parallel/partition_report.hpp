@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "fluidbed/parallel/block_map.hpp"
+#include "fluidbed/core/block_map.hpp"
 
 namespace fb {
 

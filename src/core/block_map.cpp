@@ -1,4 +1,4 @@
-#include "fluidbed/parallel/block_map.hpp"
+#include "fluidbed/core/block_map.hpp"
 
 #include <algorithm>
 #include <cmath>

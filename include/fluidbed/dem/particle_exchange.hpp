@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "fluidbed/dem/neighbor_list.hpp"
-#include "fluidbed/parallel/block_map.hpp"
+#include "fluidbed/core/block_map.hpp"
 
 namespace fb {
 

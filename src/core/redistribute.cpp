@@ -1,4 +1,4 @@
-#include "fluidbed/io/redistribute.hpp"
+#include "fluidbed/core/redistribute.hpp"
 
 #include "fluidbed/core/collective.hpp"
 
@@ -6,7 +6,7 @@
 #include <climits>
 #include <cstring>
 
-namespace fb::io {
+namespace fb {
 
 IdRange id_range(int64_t n_global, int rank, int size) {
   // 128-bit products: rank * n_global overflows int64 only for absurd sizes, but costs nothing to avoid.
@@ -234,4 +234,4 @@ PetscErrorCode redistribute_by_id(MPI_Comm comm, int64_t n_global, const Payload
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-} // namespace fb::io
+} // namespace fb

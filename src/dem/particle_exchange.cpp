@@ -1,4 +1,4 @@
-#include "fluidbed/parallel/particle_exchange.hpp"
+#include "fluidbed/dem/particle_exchange.hpp"
 
 #include <algorithm>
 #include <bit>

@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-namespace fb::io {
+namespace fb {
 
 // The ids [begin, end) that a rank owns in the id-range partition of n_global ids over `size` ranks.
 struct IdRange {
@@ -58,4 +58,4 @@ struct PayloadOut {
 PetscErrorCode redistribute_by_id(MPI_Comm comm, int64_t n_global, const PayloadIn &in, PayloadOut *out,
                                   const std::string &what = "redistribution by id");
 
-} // namespace fb::io
+} // namespace fb
