@@ -1,8 +1,7 @@
 // fluidbed-test: ranks=1 timeout=60 labels=architecture
 // The layering of docs/architecture.md, checked on the #include lines by tools/layer-graph --check: no module
-// includes one it may not, except the breaks listed in the script's KNOWN_BREAKS (which may only shrink: a fixed
-// break that is still listed fails too). And the check itself can fail: on a small tree of its own where the gas
-// includes the DEM, it names the edge and the file.
+// includes one it may not (the script's KNOWN_BREAKS is empty). And the check itself can fail: on a small tree of
+// its own where the gas includes the DEM, or the DEM the parallel layer, it names the edge and the file.
 #include <filesystem>
 #include <fstream>
 #include <string>
