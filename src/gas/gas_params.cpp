@@ -18,8 +18,6 @@ void GasParams::declare(Params &P) {
          "A bed hit by the full flow at once can rise as a plug in a narrow column and lock against the lid",
          0.0, Range::nonnegative());
   P.real("gas_flow_step", "s", "Flow time step", 1e-4, Range::positive());
-  P.choice("gas_drag", "Drag closure beta(eps, Re) used by the coupling", {"koch_hill", "gidaspow", "beetstra"},
-           "koch_hill");
   P.choice("gas_drag_scheme",
            "Drag in the gas momentum predictor: implicit (stable at any B dt/(eps rho_g)) or explicit (unstable "
            "for B dt/(eps rho_g) > 2; kept to demonstrate that)",
@@ -54,7 +52,6 @@ PetscErrorCode GasParams::parse(MPI_Comm, const Params &P, GasParams *out) {
   g.inflow_velocity = P.get_real("gas_inflow_velocity");
   g.inflow_ramp = P.get_real("gas_inflow_ramp");
   g.flow_step = P.get_real("gas_flow_step");
-  g.drag = drag::parse_law(P.get_choice("gas_drag"));
   g.implicit_drag = P.get_choice("gas_drag_scheme") == "implicit";
   g.allow_unstable = P.get_flag("gas_allow_unstable");
   g.wall_bc = P.get_choice("gas_wall_bc") == "no_slip" ? WallBc::NoSlip : WallBc::FreeSlip;

@@ -130,7 +130,6 @@ PetscErrorCode GasSolver::setup(const Grid &grid, const GasParams &p, double gra
   U_in_ = ramp_ > 0 ? 0.0 : U_target_; // the flow at step 0 (the ramp sets it in every step)
   dt_default_ = p.flow_step;
   g_ = gravity; // one gravity for gas and particles (domain_gravity)
-  law_ = p.drag;
   implicit_ = p.implicit_drag;
   allow_unstable_ = p.allow_unstable;
   no_slip_ = p.wall_bc == WallBc::NoSlip;

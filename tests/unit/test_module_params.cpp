@@ -83,17 +83,15 @@ TEST(ModuleParams, DemRefusesAFileBedWithoutItsFile) {
 TEST(ModuleParams, GasChoicesAreEnums) {
   gas::GasParams g;
   ASSERT_EQ(parse_with("", &g), "");
-  EXPECT_EQ(g.drag, drag::Law::KochHill);
   EXPECT_TRUE(g.implicit_drag);
   EXPECT_EQ(g.wall_bc, gas::WallBc::NoSlip);
   EXPECT_EQ(g.convection, gas::Convection::Upwind);
   EXPECT_EQ(g.flow_step, 1e-4);
   EXPECT_EQ(g.amg_rebuild_interval, 20);
-  ASSERT_EQ(parse_with("-gas_drag beetstra -gas_drag_scheme explicit -gas_wall_bc free_slip -gas_convection none "
+  ASSERT_EQ(parse_with("-gas_drag_scheme explicit -gas_wall_bc free_slip -gas_convection none "
                        "-gas_pressure 16e5 -gas_amg_rebuild_interval 5",
                        &g),
             "");
-  EXPECT_EQ(g.drag, drag::Law::Beetstra);
   EXPECT_FALSE(g.implicit_drag);
   EXPECT_EQ(g.wall_bc, gas::WallBc::FreeSlip);
   EXPECT_EQ(g.convection, gas::Convection::None);
@@ -112,6 +110,9 @@ TEST(ModuleParams, DomainCouplingOutput) {
   ASSERT_EQ(parse_with("-gas_enabled -coupling_mode one_way", &c), "");
   EXPECT_TRUE(c.gas_enabled);
   EXPECT_EQ(c.mode, CouplingMode::OneWay);
+  EXPECT_EQ(c.drag, drag::Law::KochHill); // the drag law is the coupling's (coupling/drag.hpp), key gas_drag
+  ASSERT_EQ(parse_with("-gas_drag beetstra", &c), "");
+  EXPECT_EQ(c.drag, drag::Law::Beetstra);
   io::OutputParams o;
   ASSERT_EQ(parse_with("-restart out/a -checkpoint_keep 3 -restart_accept gas_inflow_velocity", &o), "");
   EXPECT_EQ(o.restart, "out/a");

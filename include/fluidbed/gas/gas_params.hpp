@@ -3,7 +3,6 @@
 // here and handed to GasSolver::setup as a struct. Gravity and the particle diameter (for the cell-size check)
 // are not gas keys: the run passes them.
 #include "fluidbed/core/params.hpp"
-#include "fluidbed/gas/drag.hpp"
 
 namespace fb::gas {
 
@@ -18,7 +17,6 @@ struct GasParams {
   double inflow_velocity = 0.265; // gas_inflow_velocity [m/s], superficial
   double inflow_ramp = 0.0;      // gas_inflow_ramp [s]
   double flow_step = 1e-4;       // gas_flow_step [s]
-  fb::drag::Law drag = fb::drag::Law::KochHill; // gas_drag
   bool implicit_drag = true;     // gas_drag_scheme: implicit (true) or explicit
   bool allow_unstable = false;   // gas_allow_unstable
   WallBc wall_bc = WallBc::NoSlip;

@@ -27,7 +27,6 @@
 #include <vector>
 
 #include "fluidbed/core/grid.hpp"
-#include "fluidbed/gas/drag.hpp"
 #include "fluidbed/gas/gas_params.hpp"
 #include "fluidbed/gas/padded_field.hpp"
 
@@ -109,7 +108,6 @@ public:
   double inflow_ramp() const { return ramp_; }              // [s], 0: none
   double flow_step() const { return dt_default_; }
   long amg_rebuild_interval() const { return amg_rebuild_; } // gas_amg_rebuild_interval [flow steps]
-  fb::drag::Law drag_law() const { return law_; }
   bool implicit_drag() const { return implicit_; }
   Stats last_stats() const { return stats_; }
   Balance last_balance() const { return balance_; }
@@ -155,7 +153,6 @@ private:
 
   // Physical and numerical settings.
   double rho_ = 0, mu_ = 0, p_op_ = 0, U_in_ = 0, U_target_ = 0, ramp_ = 0, g_ = 9.81, dt_default_ = 1e-4, dp_warn_ = 0.01;
-  fb::drag::Law law_ = fb::drag::Law::KochHill;
   bool implicit_ = true, allow_unstable_ = false, no_slip_ = true, upwind_ = true;
   long amg_rebuild_ = 20, solves_ = 0; // GAMG interpolation rebuild schedule; solves by this object
   long amg_step_ = -1;                  // the step whose matrix built the aggregates

@@ -14,8 +14,8 @@
 #include "fluidbed/coupling/coupling.hpp"
 #include "fluidbed/dem/dem_system.hpp"
 #include "fluidbed/gas/gas_solver.hpp"
+#include "fluidbed/core/redistribute.hpp"
 #include "fluidbed/io/output_params.hpp"
-#include "fluidbed/io/redistribute.hpp"
 #include "fluidbed/io/snapshot.hpp"
 
 namespace fb::io {
