@@ -653,7 +653,8 @@ PetscErrorCode read_block(const File &f, const std::string &path, Box3 global, i
 
 // ---------------------------------------------------------------------------------------------------------------
 PetscErrorCode write_ragged(const File &f, const std::string &group, int64_t n_rows, int64_t row0, int64_t n,
-                            const int64_t *counts, int width, const double *values) {
+                            const int64_t *counts, int width, const double *values, const std::string &values_name,
+                            int64_t *first_record) {
   PetscFunctionBeginUser;
   PetscCheck(width > 0, f.comm(), PETSC_ERR_ARG_WRONG, "write_ragged(%s): record width must be positive",
              group.c_str());
@@ -671,18 +672,19 @@ PetscErrorCode write_ragged(const File &f, const std::string &group, int64_t n_r
     total += all_local[r];
     if (all_row0[r] < row0) first += all_local[r];
   }
+  if (first_record) *first_record = first;
   std::vector<int64_t> offset(n);
   int64_t o = first;
   for (int64_t i = 0; i < n; ++i) offset[i] = o, o += counts[i];
   PetscCall(create_group(f, group));
   PetscCall(write_rows(f, group + "/count", n_rows, 0, row0, n, counts));
   PetscCall(write_rows(f, group + "/offset", n_rows, 0, row0, n, offset.data()));
-  PetscCall(write_rows(f, group + "/values", total, width, first, local, values));
+  PetscCall(write_rows(f, group + "/" + values_name, total, width, first, local, values));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 PetscErrorCode read_ragged(const File &f, const std::string &group, int64_t row0, int64_t n, int width,
-                           std::vector<int64_t> *counts, std::vector<double> *values) {
+                           std::vector<int64_t> *counts, std::vector<double> *values, const std::string &values_name) {
   PetscFunctionBeginUser;
   counts->resize(n);
   std::vector<int64_t> offset(n);
@@ -698,7 +700,15 @@ PetscErrorCode read_ragged(const File &f, const std::string &group, int64_t row0
                              "HDF5 file '" + f.path() + "': ragged data " + group +
                                  " is inconsistent (count and offset disagree)"));
   values->resize(total * width);
-  PetscCall(read_rows(f, group + "/values", width, n ? offset[0] : 0, total, values->data()));
+  PetscCall(read_rows(f, group + "/" + values_name, width, n ? offset[0] : 0, total, values->data()));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode ragged_first_record(const File &f, const std::string &group, int64_t row0, int64_t n, int64_t *first) {
+  PetscFunctionBeginUser;
+  int64_t o = 0;
+  PetscCall(read_rows(f, group + "/offset", 0, row0, n > 0 ? 1 : 0, &o));
+  *first = n > 0 ? o : 0;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

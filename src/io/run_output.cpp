@@ -15,6 +15,7 @@
 
 #include "fluidbed/io/h5.hpp"
 #include "fluidbed/io/redistribute.hpp"
+#include "checkpoint_v1.hpp"
 #include "internal.hpp"
 
 namespace fb::io {
@@ -44,41 +45,6 @@ std::string checkpoint_name(long macro) {
   return b;
 }
 
-// The owned box of a DMDA in (z, y, x) order, and its global size.
-PetscErrorCode dmda_box(DM dm, h5::Box3 *global, h5::Box3 *lo, h5::Box3 *count) {
-  PetscFunctionBeginUser;
-  PetscInt M, N, P, xs, ys, zs, xm, ym, zm;
-  PetscCall(DMDAGetInfo(dm, nullptr, &M, &N, &P, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr,
-                        nullptr, nullptr));
-  PetscCall(DMDAGetCorners(dm, &xs, &ys, &zs, &xm, &ym, &zm));
-  *global = {(hsize_t)P, (hsize_t)N, (hsize_t)M};
-  *lo = {(hsize_t)zs, (hsize_t)ys, (hsize_t)xs};
-  *count = {(hsize_t)zm, (hsize_t)ym, (hsize_t)xm};
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
-PetscErrorCode write_field(const h5::File &f, const std::string &name, DM dm, int dof, Vec v) {
-  PetscFunctionBeginUser;
-  h5::Box3 g, lo, cnt;
-  PetscCall(dmda_box(dm, &g, &lo, &cnt));
-  const PetscScalar *a;
-  PetscCall(VecGetArrayRead(v, &a));
-  const PetscErrorCode ierr = h5::write_block(f, name, g, dof, lo, cnt, a);
-  PetscCall(VecRestoreArrayRead(v, &a)); // also after a failed write: the Vec stays usable
-  PetscCall(ierr);
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
-PetscErrorCode read_field(const h5::File &f, const std::string &name, DM dm, int dof, Vec v) {
-  PetscFunctionBeginUser;
-  h5::Box3 g, lo, cnt;
-  PetscCall(dmda_box(dm, &g, &lo, &cnt));
-  PetscScalar *a;
-  PetscCall(VecGetArray(v, &a));
-  PetscCall(h5::read_block(f, name, g, dof, lo, cnt, a));
-  PetscCall(VecRestoreArray(v, &a));
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
 // Nothing non-finite reaches a file: the particles' state and the gas fields are checked before every write.
 PetscErrorCode check_finite(MPI_Comm comm, const DemSystem &dem, gas::GasSolver *gas, const RunClock &clock,
                             const char *what) {
@@ -267,18 +233,21 @@ PetscErrorCode RunOutput::write_checkpoint(const RunClock &clock, std::string *o
   PetscMPIInt size, rank;
   PetscCallMPI(MPI_Comm_size(comm_, &size));
   PetscCallMPI(MPI_Comm_rank(comm_, &rank));
-  // the space it takes, claimed before anything is written: the state rows, the contacts (count, offset and the
-  // records), the gas fields and the GAMG matrix; 4 groups and 9 datasets, 8 attributes and the parameters
-  int64_t local_recs = (int64_t)out.records.size(), all_recs = 0;
+  // the space it takes, claimed before anything is written: the particles' datasets (state columns, id, contact
+  // count, offset, partner and spring), the gas fields and the GAMG matrix, the partition map and its history;
+  // about 45 groups and datasets, 60 attributes and the parameters
+  int64_t local_recs = (int64_t)out.records.size() / DemSystem::kRecordWidth, all_recs = 0;
   PetscCallMPI(MPI_Allreduce(&local_recs, &all_recs, 1, MPI_INT64_T, MPI_SUM, comm_));
-  uint64_t raw = 8 * ((uint64_t)N * W + 2 * (uint64_t)N + (uint64_t)all_recs);
+  uint64_t raw = 8 * ((uint64_t)N * W + 3 * (uint64_t)N + 4 * (uint64_t)all_recs);
   if (gas_) {
     PetscInt nc, nf;
     PetscCall(VecGetSize(gas_->porosity(), &nc));
     PetscCall(VecGetSize(gas_->velocity(), &nf));
     raw += 8 * ((uint64_t)nc * (3 + 7) + (uint64_t)nf);
   }
-  PetscErrorCode ierr = write_checkpoint_file(clock, tmp, h5::file_bytes_bound(raw, 13, 8 + P_->values_as_text().size()),
+  if (balancer_ && balancer_->is_set_up())
+    raw += 8 * ((uint64_t)dem_->map().n_blocks() + 10 * (uint64_t)(balancer_->history().size()));
+  PetscErrorCode ierr = write_checkpoint_file(clock, tmp, h5::file_bytes_bound(raw, 45, 60 + P_->values_as_text().size()),
                                               out, size);
   if (ierr) { // leave no partial file behind; the error is already every rank's
     if (rank == 0) std::remove(tmp.c_str());
@@ -305,46 +274,29 @@ PetscErrorCode RunOutput::write_checkpoint(const RunClock &clock, std::string *o
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-// The checkpoint file itself, under its temporary name: claims `reserve` bytes, then writes everything.
+// The checkpoint file itself, under its temporary name: claims `reserve` bytes, then asks each module to write its
+// group.
 PetscErrorCode RunOutput::write_checkpoint_file(const RunClock &clock, const std::string &tmp, uint64_t reserve,
                                                 const PayloadOut &out, int size) {
   PetscFunctionBeginUser;
-  const int W = dem_->state_width();
   const int64_t N = dem_->n_global();
   h5::File f;
   PetscCall(f.create(comm_, tmp, reserve, recovery_note()));
   PetscCall(h5::write_attribute(f, "/", "format", std::string(kCheckpointFormat)));
-  PetscCall(h5::write_attribute(f, "/", "time", &clock.t, 1));
-  const int64_t ints[5] = {clock.dem_steps, clock.macro, N, (int64_t)size, (int64_t)W};
-  PetscCall(h5::write_attribute(f, "/", "dem_steps", &ints[0], 1));
-  PetscCall(h5::write_attribute(f, "/", "macro_steps", &ints[1], 1));
-  PetscCall(h5::write_attribute(f, "/", "n_particles", &ints[2], 1));
-  PetscCall(h5::write_attribute(f, "/", "n_ranks", &ints[3], 1));
-  PetscCall(h5::write_attribute(f, "/", "state_width", &ints[4], 1));
+  PetscCall(h5::write_attribute(f, "/", "fluidbed_version", std::string(FLUIDBED_VERSION)));
+  const int64_t ranks = size;
+  PetscCall(h5::write_attribute(f, "/", "n_ranks", &ranks, 1));
+  PetscCall(h5::create_group(f, "/clock"));
+  const int64_t steps[2] = {clock.dem_steps, clock.macro};
+  PetscCall(h5::write_attribute(f, "/clock", "time", &clock.t, 1));
+  PetscCall(h5::write_attribute(f, "/clock", "dem_steps", &steps[0], 1));
+  PetscCall(h5::write_attribute(f, "/clock", "macro_steps", &steps[1], 1));
   PetscCall(h5::create_group(f, "/parameters"));
   for (const auto &kv : P_->values_as_text()) PetscCall(h5::write_attribute(f, "/parameters", kv.first, kv.second));
-  PetscCall(h5::create_group(f, "/particles"));
-  PetscCall(h5::write_rows(f, "/particles/state", N, W, out.range.begin, out.range.size(), out.rows.data()));
-  PetscCall(h5::write_ragged(f, "/particles/contacts", N, out.range.begin, out.range.size(), out.record_count.data(),
-                             DemSystem::kRecordWidth, out.records.data()));
-  if (gas_) {
-    PetscCall(h5::create_group(f, "/gas"));
-    const int64_t gsteps = gas_->steps_done();
-    PetscCall(h5::write_attribute(f, "/gas", "steps_done", &gsteps, 1));
-    PetscCall(write_field(f, "/gas/porosity", gas_->cell_dm(), 1, gas_->porosity()));
-    PetscCall(write_field(f, "/gas/porosity_old", gas_->cell_dm(), 1, gas_->porosity_old()));
-    PetscCall(write_field(f, "/gas/pressure", gas_->cell_dm(), 1, gas_->pressure()));
-    PetscCall(write_field(f, "/gas/face_velocity", gas_->face_dm(), 3, gas_->velocity()));
-    // the matrix the current GAMG aggregates were built from: a restart rebuilds them from it (bit for bit)
-    int64_t amg_step = gas_->amg_rebuild_step(), any_step;
-    PetscCallMPI(MPI_Allreduce(&amg_step, &any_step, 1, MPI_INT64_T, MPI_MIN, comm_));
-    if (any_step >= 0) {
-      PetscCall(h5::write_attribute(f, "/gas", "amg_rebuild_step", &amg_step, 1));
-      h5::Box3 g, lo, cnt;
-      PetscCall(dmda_box(gas_->cell_dm(), &g, &lo, &cnt));
-      PetscCall(h5::write_block(f, "/gas/amg_matrix", g, 7, lo, cnt, gas_->amg_matrix().data()));
-    }
-  }
+  PetscCall(dem_->save(f, "/particles", N, out.range.begin, out.range.size(), out.rows.data(),
+                       out.record_count.data(), out.records.data()));
+  if (gas_) PetscCall(gas_->save(f, "/gas"));
+  if (balancer_ && balancer_->is_set_up()) PetscCall(balancer_->save(f, "/partition"));
   PetscCall(f.close());
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -416,21 +368,32 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
   h5::File f;
   PetscCall(f.open_read(comm_, path));
   std::string format;
-  PetscCall(h5::read_attribute(f, "/", "format", &format));
-  PetscCheck(format == kCheckpointFormat, comm_, PETSC_ERR_FILE_UNEXPECTED,
-             "restart: %s is not a fluidbed checkpoint (format '%s', expected '%s')", path.c_str(), format.c_str(),
-             kCheckpointFormat);
-  int64_t steps, macro, N, ranks, W;
-  PetscCall(h5::read_attribute(f, "/", "time", &clock->t, 1));
-  PetscCall(h5::read_attribute(f, "/", "dem_steps", &steps, 1));
-  PetscCall(h5::read_attribute(f, "/", "macro_steps", &macro, 1));
-  PetscCall(h5::read_attribute(f, "/", "n_particles", &N, 1));
+  if (h5::has_attribute(f, "/", "format")) PetscCall(h5::read_attribute(f, "/", "format", &format));
+  const bool v1 = format == kCheckpointFormatV1;
+  if (format != kCheckpointFormat && !v1) {
+    PetscCheck(format.rfind("fluidbed-checkpoint-", 0) != 0, comm_, PETSC_ERR_FILE_UNEXPECTED,
+               "restart: %s is a checkpoint of format '%s', which fluidbed %s cannot read (it reads '%s' and converts "
+               "'%s'): a newer fluidbed wrote it; continue the run with that version",
+               path.c_str(), format.c_str(), FLUIDBED_VERSION, kCheckpointFormat, kCheckpointFormatV1);
+    SETERRQ(comm_, PETSC_ERR_FILE_UNEXPECTED,
+            "restart: %s is not a fluidbed checkpoint (format '%s'; fluidbed %s reads '%s' and converts '%s'): give a "
+            "checkpoint_*.h5 file, or the output directory that holds checkpoint.latest",
+            path.c_str(), format.empty() ? "none" : format.c_str(), FLUIDBED_VERSION, kCheckpointFormat,
+            kCheckpointFormatV1);
+  }
+  if (v1) PetscCall(PetscPrintf(comm_, "restart: %s is a %s checkpoint (rows by position): converted as it is read\n",
+                                path.c_str(), kCheckpointFormatV1));
+  int64_t steps, macro, N, ranks;
+  const char *clock_group = v1 ? "/" : "/clock";
+  PetscCall(h5::read_attribute(f, clock_group, "time", &clock->t, 1));
+  PetscCall(h5::read_attribute(f, clock_group, "dem_steps", &steps, 1));
+  PetscCall(h5::read_attribute(f, clock_group, "macro_steps", &macro, 1));
+  PetscCall(h5::read_attribute(f, v1 ? "/" : "/particles", v1 ? "n_particles" : "count", &N, 1));
   PetscCall(h5::read_attribute(f, "/", "n_ranks", &ranks, 1));
-  PetscCall(h5::read_attribute(f, "/", "state_width", &W, 1));
   // A granular checkpoint may start a coupled run (settle, then fluidize): its particles have no held gas data
-  // (zeroed here; the first flow step fills it) and the gas starts from uniform flow. The other way round the
-  // gas data is dropped.
-  const int Wrun = dem_->state_width(), Wcopy = (int)std::min<int64_t>(W, Wrun);
+  // (zeros; the first flow step fills it) and the gas starts from uniform flow. The other way round the gas data
+  // is dropped.
+  const int Wrun = dem_->state_width();
   const bool file_gas = h5::link_exists(f, "/gas");
   if (file_gas != (gas_ != nullptr))
     PetscCall(PetscPrintf(comm_, "restart: %s was written %s the gas phase, this run has gas_enabled %s: %s\n",
@@ -477,14 +440,12 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
   clock->dem_steps = steps;
   clock->macro = (file_gas == (gas_ != nullptr)) ? macro : std::lround(clock->t / macro_dt_);
   const IdRange range = id_range(N, rank, size);
-  std::vector<double> file_rows((size_t)range.size() * W);
-  PetscCall(h5::read_rows(f, "/particles/state", (int)W, range.begin, range.size(), file_rows.data()));
-  rows_.assign((size_t)range.size() * Wrun, 0.0);
-  for (int64_t k = 0; k < range.size(); ++k)
-    std::copy(file_rows.begin() + k * W, file_rows.begin() + k * W + Wcopy, rows_.begin() + k * Wrun);
   std::vector<int64_t> counts;
-  PetscCall(h5::read_ragged(f, "/particles/contacts", range.begin, range.size(), DemSystem::kRecordWidth, &counts,
-                            &recs_));
+  if (v1) PetscCall(detail::read_v1_particles(f, range.begin, range.size(), Wrun, &rows_, &counts, &recs_));
+  else {
+    bool held_gas; // absent in a granular run's checkpoint: zeros, which the first flow step replaces
+    PetscCall(dem_->load(f, "/particles", range.begin, range.size(), &rows_, &counts, &recs_, &held_gas));
+  }
   // every particle inside this run's box (a box changed with restart_accept may not hold the bed)
   {
     const Box &b = dem_->box();
@@ -512,26 +473,22 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
   for (int64_t k = 0; k < range.size(); ++k) ids_[k] = range.begin + k;
   PetscCall(dem_->load_state(N, range.size(), ids_.data(), rows_.data(), counts.data(), recs_.data()));
   bool amg_restored = false, on_schedule = true;
-  if (gas_ && file_gas) {
-    int64_t gsteps;
-    PetscCall(h5::read_attribute(f, "/gas", "steps_done", &gsteps, 1));
-    PetscCall(read_field(f, "/gas/porosity", gas_->cell_dm(), 1, gas_->porosity()));
-    PetscCall(read_field(f, "/gas/porosity_old", gas_->cell_dm(), 1, gas_->porosity_old()));
-    PetscCall(read_field(f, "/gas/pressure", gas_->cell_dm(), 1, gas_->pressure()));
-    PetscCall(read_field(f, "/gas/face_velocity", gas_->face_dm(), 3, gas_->velocity()));
-    gas_->resume(gsteps);
-    // checkpoints from before amg_matrix: the aggregates are rebuilt at the first step (exact on the schedule)
-    if (h5::link_exists(f, "/gas/amg_matrix")) {
-      int64_t amg_step;
-      PetscCall(h5::read_attribute(f, "/gas", "amg_rebuild_step", &amg_step, 1));
-      h5::Box3 g, lo, cnt;
-      PetscCall(dmda_box(gas_->cell_dm(), &g, &lo, &cnt));
-      std::vector<double> m(7 * cnt[0] * cnt[1] * cnt[2]);
-      PetscCall(h5::read_block(f, "/gas/amg_matrix", g, 7, lo, cnt, m.data()));
-      PetscCall(gas_->resume_amg(amg_step, m));
-      amg_restored = gas_->amg_rebuild_step() >= 0;
+  if (gas_ && file_gas) { // the gas group of both formats
+    gas::GasSolver::Resumed r;
+    PetscCall(gas_->load(f, "/gas", &r));
+    amg_restored = r.amg_restored, on_schedule = r.on_schedule;
+  }
+  // the map in force at the checkpoint, for the balancer's set-up (a v1 run kept it in partition_history.bin)
+  if (balancer_) {
+    if (!v1 && h5::link_exists(f, "/partition")) PetscCall(balancer_->load(f, "/partition"));
+    else if (v1) {
+      const size_t slash = path.find_last_of('/');
+      const std::string dir = slash == std::string::npos ? "." : slash == 0 ? "/" : path.substr(0, slash);
+      PartitionBalancer::Saved saved;
+      PetscCall(detail::read_v1_partition(comm_, dir, clock->macro, (int)ranks,
+                                          dem_->map().n_blocks(), &saved));
+      balancer_->resume_from(std::move(saved));
     }
-    on_schedule = gsteps % P_->get_int("gas_amg_rebuild_interval") == 0;
   }
   PetscCall(f.close());
   if (snap_every_ > 0) PetscCall(series_.open(comm_, dir_, clock->macro / snap_every_ + 1));

@@ -1,10 +1,10 @@
 #include "fluidbed/parallel/rebalance.hpp"
 
 #include <algorithm>
-#include <cerrno>
-#include <cstdio>
-#include <cstring>
-#include <filesystem>
+#include <array>
+#include <utility>
+
+#include "fluidbed/io/h5.hpp"
 
 namespace fb {
 
@@ -42,7 +42,7 @@ void PartitionBalancer::declare(Params &P) {
 }
 
 PetscErrorCode PartitionBalancer::setup(const Params &P, DemSystem &dem, std::function<PetscErrorCode()> after_remap,
-                                        long step, const std::string &output_dir) {
+                                        long step) {
   PetscFunctionBeginUser;
   dem_ = &dem;
   after_remap_ = std::move(after_remap);
@@ -66,136 +66,147 @@ PetscErrorCode PartitionBalancer::setup(const Params &P, DemSystem &dem, std::fu
                                                .c_str()
                                          : "no rebalancing",
                           cost_ ? "cost (particles + listed pairs)" : "particles"));
+  past_ = saved_.history; // the run's decisions so far stay in its checkpoints, whatever this run does
   if (size == 1 || (!metis_ && threshold_ <= 0)) PetscFunctionReturn(PETSC_SUCCESS);
-  // the history: on a restart, read the map in force at its step from the restart's directory
-  std::string restart_dir;
-  if (P.is_declared("restart") && !P.get_text("restart").empty()) {
-    namespace fs = std::filesystem;
-    const fs::path r(P.get_text("restart"));
-    restart_dir = (fs::is_directory(r) ? r : r.parent_path()).string();
-    if (restart_dir.empty()) restart_dir = ".";
-  }
-  if (!output_dir.empty()) history_ = output_dir + "/" + kHistoryFile;
   bool restored = false;
-  if (!restart_dir.empty()) PetscCall(restore(restart_dir, step, &restored));
-  if (!restored) {
-    PetscMPIInt rank;
-    PetscCallMPI(MPI_Comm_rank(comm_, &rank));
-    if (rank == 0 && !history_.empty()) std::remove(history_.c_str()); // a new history (new run, or no record)
-    if (metis_) PetscCall(rebalance(step, true));
-  }
+  if (saved_.present) PetscCall(restore(step, &restored));
+  if (!restored && metis_) PetscCall(rebalance(step, true));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 namespace {
-struct RecordHead {
-  char magic[4];
-  int32_t applied;
-  int64_t step;
-  double kept_at;
-  int32_t n_blocks;
-  int32_t pad;
+// The columns of the checkpoint's history, one dataset each ([n_decisions]).
+struct HistoryColumns {
+  std::vector<int64_t> step, applied, migrated, edgecut, max_neighbours;
+  std::vector<double> before, after, predicted, kept_at, seconds;
+  using Int = std::pair<const char *, std::vector<int64_t> *>;
+  using Real = std::pair<const char *, std::vector<double> *>;
+  std::array<Int, 5> ints() {
+    return {Int{"step", &step}, Int{"applied", &applied}, Int{"migrated", &migrated}, Int{"edgecut", &edgecut},
+            Int{"max_neighbours", &max_neighbours}};
+  }
+  std::array<Real, 5> reals() {
+    return {Real{"imbalance_before", &before}, Real{"imbalance_after", &after}, Real{"imbalance_predicted", &predicted},
+            Real{"kept_at", &kept_at}, Real{"seconds", &seconds}};
+  }
 };
 } // namespace
 
-void PartitionBalancer::record(const Event &ev, const std::vector<int> *owners) {
-  int rank;
-  MPI_Comm_rank(comm_, &rank);
-  if (rank != 0 || history_.empty()) return;
-  FILE *f = std::fopen(history_.c_str(), "ab");
-  if (!f) return; // the history only serves bitwise restarts; a run goes on without it
-  std::fseek(f, 0, SEEK_END);
-  const long before = std::ftell(f);
-  RecordHead h;
-  std::memcpy(h.magic, "FBPM", 4);
-  h.applied = ev.applied ? 1 : 0;
-  h.step = ev.step;
-  h.kept_at = kept_at_;
-  h.n_blocks = (int32_t)dem_->map().n_blocks();
-  h.pad = 0;
-  bool ok = std::fwrite(&h, sizeof h, 1, f) == 1;
-  if (ev.applied && owners) {
-    std::vector<int32_t> o(owners->begin(), owners->end());
-    ok = ok && std::fwrite(o.data(), sizeof(int32_t), o.size(), f) == o.size();
-  }
-  int e = errno;
-  if (std::fclose(f) != 0 && ok) ok = false, e = errno;
-  if (!ok) { // a full disk: no partial record (the records after one could not be read), said once
-    std::error_code ec;
-    std::filesystem::resize_file(history_, (std::uintmax_t)std::max(0L, before), ec);
-    std::fprintf(stderr,
-                 "WARNING: cannot write %s at step %ld (%s): the partition history stops here; a restart from a later "
-                 "checkpoint may not continue bit for bit\n",
-                 history_.c_str(), (long)ev.step, std::strerror(e));
-    history_.clear();
-  }
+std::vector<PartitionBalancer::Event> PartitionBalancer::history() const {
+  std::vector<Event> h = past_;
+  h.insert(h.end(), events_.begin(), events_.end());
+  return h;
 }
 
-PetscErrorCode PartitionBalancer::restore(const std::string &dir, long step, bool *restored) {
+PetscErrorCode PartitionBalancer::save(const io::h5::File &f, const std::string &group) const {
   PetscFunctionBeginUser;
+  namespace h5 = io::h5;
   PetscMPIInt rank, size;
-  PetscCallMPI(MPI_Comm_rank(comm_, &rank));
-  PetscCallMPI(MPI_Comm_size(comm_, &size));
-  const int nb = dem_->map().n_blocks();
-  std::vector<int> owners;
-  long map_step = -1;
-  double kept = 0;
-  if (rank == 0) {
-    // every record up to the restart's step: the last applied map and the last decision's state
-    std::vector<char> keep; // the records kept, rewritten as this run's history
-    if (FILE *f = std::fopen((dir + "/" + kHistoryFile).c_str(), "rb")) {
-      RecordHead h;
-      std::vector<int32_t> o(nb);
-      while (std::fread(&h, sizeof h, 1, f) == 1 && std::memcmp(h.magic, "FBPM", 4) == 0 && h.n_blocks == nb) {
-        if (h.applied && std::fread(o.data(), sizeof(int32_t), nb, f) != (size_t)nb) break;
-        if (h.step > step) break;
-        const char *hp = reinterpret_cast<const char *>(&h);
-        keep.insert(keep.end(), hp, hp + sizeof h);
-        if (h.applied) {
-          const char *op = reinterpret_cast<const char *>(o.data());
-          keep.insert(keep.end(), op, op + sizeof(int32_t) * nb);
-          if (*std::max_element(o.begin(), o.end()) < size) owners.assign(o.begin(), o.end()), map_step = h.step;
-          else owners.clear(), map_step = -1; // written on more ranks: not this run's map
-        }
-        kept = h.kept_at;
-      }
-      std::fclose(f);
-    }
-    if (map_step >= 0 && !history_.empty()) {
-      const std::string tmp = history_ + ".part";
-      if (FILE *w = std::fopen(tmp.c_str(), "wb")) {
-        const bool put = std::fwrite(keep.data(), 1, keep.size(), w) == keep.size();
-        int e = errno;
-        const bool closed = std::fclose(w) == 0;
-        if (!closed && put) e = errno;
-        if (closed && put) std::rename(tmp.c_str(), history_.c_str());
-        else { // a full disk: no history rather than one that mixes in the records after the checkpoint
-          std::remove(tmp.c_str());
-          std::remove(history_.c_str());
-          std::fprintf(stderr,
-                       "WARNING: cannot write %s (%s): this run keeps no partition history; a restart from one of its "
-                       "checkpoints may not continue bit for bit\n",
-                       tmp.c_str(), std::strerror(e));
-          history_.clear();
-        }
-      }
-    }
+  PetscCallMPI(MPI_Comm_rank(f.comm(), &rank));
+  PetscCallMPI(MPI_Comm_size(f.comm(), &size));
+  // replicated data: rank 0 writes every row
+  const BlockMap &m = dem_->map();
+  const int64_t nb = m.n_blocks(), mine = rank == 0 ? nb : 0;
+  std::vector<int64_t> owner(m.owner.begin(), m.owner.end());
+  PetscCall(h5::create_group(f, group));
+  PetscCall(h5::write_rows(f, group + "/owner", nb, 0, 0, mine, owner.data()));
+  PetscCall(h5::write_attribute(f, group + "/owner", "meaning",
+                                std::string("the rank owning the particles of each ownership block (block index i + "
+                                            "nb_x (j + nb_y k), blocks of block_cells gas cells)")));
+  const int blocks[3] = {m.nb[0], m.nb[1], m.nb[2]}, cells[3] = {m.cells[0], m.cells[1], m.cells[2]};
+  const int64_t ranks = size, ms = map_step_;
+  PetscCall(h5::write_attribute(f, group, "blocks", blocks, 3));
+  PetscCall(h5::write_attribute(f, group, "block_cells", cells, 3));
+  PetscCall(h5::write_attribute(f, group, "n_ranks", &ranks, 1));
+  PetscCall(h5::write_attribute(f, group, "map_step", &ms, 1));
+  PetscCall(h5::write_attribute(f, group, "kept_at", &kept_at_, 1));
+  PetscCall(h5::write_attribute(f, group, "map", std::string(map_step_ >= 0 ? "metis" : "dmda")));
+  const std::vector<Event> h = history();
+  HistoryColumns c;
+  for (const Event &e : h) {
+    c.step.push_back(e.step), c.applied.push_back(e.applied), c.migrated.push_back(e.migrated);
+    c.edgecut.push_back(e.edgecut), c.max_neighbours.push_back(e.max_neighbours);
+    c.before.push_back(e.before), c.after.push_back(e.after), c.predicted.push_back(e.predicted);
+    c.kept_at.push_back(e.kept_at), c.seconds.push_back(e.seconds);
   }
-  double info[2] = {(double)map_step, kept};
-  PetscCallMPI(MPI_Bcast(info, 2, MPI_DOUBLE, 0, comm_));
-  *restored = info[0] >= 0;
-  if (!*restored) PetscFunctionReturn(PETSC_SUCCESS);
-  owners.resize(nb);
-  PetscCallMPI(MPI_Bcast(owners.data(), nb, MPI_INT, 0, comm_));
-  kept_at_ = info[1];
+  const std::string hg = group + "/history";
+  const int64_t n = (int64_t)h.size(), hn = rank == 0 ? n : 0;
+  PetscCall(h5::create_group(f, hg));
+  PetscCall(h5::write_attribute(f, hg, "meaning",
+                                std::string("one row per rebalancing decision: the macro step after which it was "
+                                            "taken, whether the METIS map was applied, the imbalance (max/mean work "
+                                            "per rank) before and after it and as METIS predicted, the particles "
+                                            "migrated, the edge cut, the largest neighbour-rank count, the imbalance a "
+                                            "map was kept at after it (0: none) and its wall time [s]")));
+  for (const auto &[name, v] : c.ints()) PetscCall(h5::write_rows(f, hg + "/" + name, n, 0, 0, hn, v->data()));
+  for (const auto &[name, v] : c.reals()) PetscCall(h5::write_rows(f, hg + "/" + name, n, 0, 0, hn, v->data()));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode PartitionBalancer::load(const io::h5::File &f, const std::string &group) {
+  PetscFunctionBeginUser;
+  namespace h5 = io::h5;
+  Saved s;
+  s.present = true;
+  int64_t ranks, ms;
+  PetscCall(h5::read_attribute(f, group, "n_ranks", &ranks, 1));
+  PetscCall(h5::read_attribute(f, group, "map_step", &ms, 1));
+  PetscCall(h5::read_attribute(f, group, "kept_at", &s.kept_at, 1));
+  s.n_ranks = (int)ranks, s.map_step = (long)ms;
+  std::vector<hsize_t> dims;
+  H5T_class_t cls;
+  PetscCall(h5::dataset_shape(f, group + "/owner", &dims, &cls));
+  std::vector<int64_t> owner(dims.empty() ? 0 : dims[0]);
+  PetscCall(h5::read_rows(f, group + "/owner", 0, 0, (int64_t)owner.size(), owner.data()));
+  s.owners.assign(owner.begin(), owner.end());
+  const std::string hg = group + "/history";
+  PetscCall(h5::dataset_shape(f, hg + "/step", &dims, &cls));
+  const int64_t n = dims.empty() ? 0 : (int64_t)dims[0];
+  HistoryColumns c;
+  for (const auto &[name, v] : c.ints()) {
+    v->resize(n);
+    PetscCall(h5::read_rows(f, hg + "/" + name, 0, 0, n, v->data()));
+  }
+  for (const auto &[name, v] : c.reals()) {
+    v->resize(n);
+    PetscCall(h5::read_rows(f, hg + "/" + name, 0, 0, n, v->data()));
+  }
+  for (int64_t i = 0; i < n; ++i) {
+    Event e;
+    e.step = (long)c.step[i], e.applied = c.applied[i] != 0, e.migrated = (long)c.migrated[i];
+    e.edgecut = (long)c.edgecut[i], e.max_neighbours = (int)c.max_neighbours[i];
+    e.before = c.before[i], e.after = c.after[i], e.predicted = c.predicted[i];
+    e.kept_at = c.kept_at[i], e.seconds = c.seconds[i];
+    s.history.push_back(e);
+  }
+  saved_ = std::move(s);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// The checkpoint's map, when it was made for this run's ranks and blocks, and the state of the decisions.
+PetscErrorCode PartitionBalancer::restore(long step, bool *restored) {
+  PetscFunctionBeginUser;
+  PetscMPIInt size;
+  PetscCallMPI(MPI_Comm_size(comm_, &size));
+  *restored = false;
+  const Saved &s = saved_;
+  const int nb = dem_->map().n_blocks();
+  const bool map_fits = (int)s.owners.size() == nb && *std::max_element(s.owners.begin(), s.owners.end()) < size;
+  const bool same_ranks = s.n_ranks == size && (s.map_step < 0 || map_fits);
+  if (!same_ranks) PetscFunctionReturn(PETSC_SUCCESS); // another rank count: a new map for this one
+  kept_at_ = s.kept_at;
+  if (s.map_step < 0) PetscFunctionReturn(PETSC_SUCCESS); // the DMDA map was in force: it is this run's too
   double before, after;
   PetscCall(imbalance(&before));
-  PetscCall(dem_->remap(owners));
+  PetscCall(dem_->remap(s.owners));
   if (after_remap_) PetscCall(after_remap_());
   PetscCall(imbalance(&after));
+  map_step_ = s.map_step;
+  *restored = true;
   PetscCall(PetscPrintf(comm_,
-                        "partition: restart at step %ld with the map made at step %ld (%s/%s): imbalance %.3f -> %.3f\n",
-                        step, (long)info[0], dir.c_str(), kHistoryFile, before, after));
+                        "partition: restart at step %ld with the map made at step %ld (from the checkpoint): imbalance "
+                        "%.3f -> %.3f\n",
+                        step, s.map_step, before, after));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -294,7 +305,8 @@ PetscErrorCode PartitionBalancer::rebalance(long step, bool force) {
   PetscCallMPI(MPI_Allreduce(&nn, &ev.max_neighbours, 1, MPI_INT, MPI_MAX, comm_));
   ev.seconds = MPI_Wtime() - t0;
   kept_at_ = ev.applied ? 0.0 : ev.before;
-  record(ev, &owners);
+  ev.kept_at = kept_at_;
+  if (ev.applied) map_step_ = step;
   const char *what = cost_ ? "cost" : "particles";
   if (ev.applied)
     PetscCall(PetscPrintf(comm_,

@@ -296,6 +296,8 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
 
   io::RunOutput output;
   PetscCall(output.setup(comm, P, grid, dem, with_gas ? &gas : nullptr, macro_dt, n_macro));
+  PartitionBalancer balancer; // partition_map, partition_rebalance_*: the particles' block -> rank map
+  output.add_partition(&balancer); // saved in the checkpoints; a restart loads it for the balancer's set-up
   io::RunClock clock;
   bool restarted = false;
   PetscCall(output.restart(&clock, &restarted));
@@ -307,11 +309,10 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   io::PressureLog pressure_log; // OUT/pressure_series.csv: the bed pressure drop at every flow step
   if (with_gas) PetscCall(pressure_log.open(comm, P, grid, dem.box().lo[2], output.dir(), clock.t));
   PetscCall(P.check_unused(comm, false)); // all but the solvers' options (those are read at the first solve)
-  PartitionBalancer balancer; // partition_map, partition_rebalance_*: the particles' block -> rank map
   // a new map moves particles between ranks: the coupling's particle <-> gas transfers are rebuilt for it
   std::function<PetscErrorCode()> rebuild_transfers;
   if (with_gas) rebuild_transfers = [&coupling] { return coupling.rebuild_transfers(); };
-  PetscCall(balancer.setup(P, dem, rebuild_transfers, clock.macro, output.dir()));
+  PetscCall(balancer.setup(P, dem, rebuild_transfers, clock.macro));
   Stages stage; // -log_view splits the run by these
   PetscCall(stage.registered());
 

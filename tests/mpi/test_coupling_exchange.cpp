@@ -55,7 +55,7 @@ TEST(Coupling, SameFieldsOnAnyRankCount) {
   ASSERT_EQ(fb::testing::run_case(scene + "-output_dir " + ser, nullptr, nullptr, PETSC_COMM_SELF), 0);
   const std::string file = "/checkpoint_000000030.h5";
   auto pa = fb::testing::read_whole_dataset(par + file, "/gas/pressure", 1), pb = fb::testing::read_whole_dataset(ser + file, "/gas/pressure", 1);
-  auto xa = fb::testing::read_whole_dataset(par + file, "/particles/state", 35), xb = fb::testing::read_whole_dataset(ser + file, "/particles/state", 35);
+  auto xa = fb::testing::read_particle_state(par + file), xb = fb::testing::read_particle_state(ser + file);
   ASSERT_EQ(pa.size(), pb.size());
   double pmax = 0, dp = 0, dx = 0;
   for (size_t i = 0; i < pa.size(); ++i) pmax = std::max(pmax, std::fabs(pa[i])), dp = std::max(dp, std::fabs(pa[i] - pb[i]));

@@ -105,7 +105,7 @@ void expect_readable_checkpoint(const std::string &path) {
   ASSERT_EQ(fb::io::h5::read_attribute(f, "/", "format", &format), 0);
   EXPECT_EQ(format, fb::io::kCheckpointFormat);
   ASSERT_EQ(f.close(), 0);
-  EXPECT_EQ(fb::testing::read_whole_dataset(path, "/particles/state", kWidth).size(), 600u * kWidth);
+  EXPECT_EQ(fb::testing::read_particle_state(path).size(), 600u * kWidth);
 }
 } // namespace
 

@@ -8,6 +8,7 @@
 #include <cstring>
 #include <fstream>
 
+#include "checkpoint_read.hpp"
 #include "dem_scene.hpp"
 #include "fluidbed/core/rng.hpp"
 #include "fluidbed/coupling/coupling.hpp"
@@ -73,6 +74,17 @@ std::vector<double> read_all(const std::string &path, const std::string &name) {
   else
     PetscCallAbort(PETSC_COMM_SELF, fb::io::h5::read_block(f, name, {dims[0], dims[1], dims[2]}, 1, {0, 0, 0},
                                                            {dims[0], dims[1], dims[2]}, v.data()));
+  return v;
+}
+
+std::vector<int64_t> read_int64(const std::string &path, const std::string &name) {
+  fb::io::h5::File f;
+  PetscCallAbort(PETSC_COMM_SELF, f.open_read(PETSC_COMM_SELF, path));
+  std::vector<hsize_t> dims;
+  H5T_class_t cls;
+  PetscCallAbort(PETSC_COMM_SELF, fb::io::h5::dataset_shape(f, name, &dims, &cls));
+  std::vector<int64_t> v(dims[0]);
+  PetscCallAbort(PETSC_COMM_SELF, fb::io::h5::read_rows(f, name, 0, 0, (int64_t)dims[0], v.data()));
   return v;
 }
 
@@ -278,12 +290,12 @@ TEST(MetisMap, RunSimulationGranularBitwiseAndCoupledToSolverTolerance) {
             0);
   EXPECT_NE(fb::testing::last_error_message().find("partition_rebalance_threshold"), std::string::npos);
   if (fb::testing::comm_rank() == 0) {
-    auto a = read_all(latest(gd), "/particles/state"), b = read_all(latest(gm), "/particles/state");
+    auto a = fb::testing::read_particle_state(latest(gd)), b = fb::testing::read_particle_state(latest(gm));
     ASSERT_EQ(a.size(), 1500u * 27);
     EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(double))) << "granular: METIS map not bitwise";
     const std::string file = "/checkpoint_000000030.h5";
     auto pa = read_all(cd + file, "/gas/pressure"), pb = read_all(cm + file, "/gas/pressure");
-    auto xa = read_all(cd + file, "/particles/state"), xb = read_all(cm + file, "/particles/state");
+    auto xa = fb::testing::read_particle_state(cd + file), xb = fb::testing::read_particle_state(cm + file);
     ASSERT_EQ(pa.size(), pb.size());
     ASSERT_EQ(xa.size(), xb.size());
     double pmax = 0, dp = 0, dx = 0;
@@ -448,7 +460,7 @@ TEST(PartitionReport, TiledBedHasTheCountAndTheProfile) {
 TEST(MetisMap, CoupledRestartContinuesBitForBit) {
   // A coupled bed falling under 30 g through the ranks (stacked in z), METIS map rebalanced on a 5-step schedule:
   // 2T straight against T, a restart, T. The map in force at the checkpoint and the decisions' state come back
-  // from OUT/partition_history.bin, so particles and gas must agree bit for bit.
+  // from the checkpoint's /partition group, so particles and gas must agree bit for bit.
   using fb::testing::run_case;
   // A tall narrow column (5 x 5 x 10 mm) so that METIS cuts across it and the falling bed unbalances the cut.
   // The pressure solve uses Jacobi here: with GAMG a coupled restart on 3 or more ranks is not bitwise even on
@@ -463,27 +475,29 @@ TEST(MetisMap, CoupledRestartContinuesBitForBit) {
   ASSERT_EQ(run_case(scene + "-run_time 0.002 -output_dir " + b), 0);
   ASSERT_EQ(run_case(scene + "-run_time 0.004 -output_dir " + b + " -restart " + b), 0);
   if (fb::testing::comm_rank() == 0) {
-    // the straight run's history: the first map and rebalances after it, some past the restart's step
-    std::ifstream h(a + "/" + PartitionBalancer::kHistoryFile, std::ios::binary);
-    ASSERT_TRUE(h.good());
+    // the straight run's history (its checkpoint's /partition/history): the first map and rebalances after it
+    const std::string hist = latest(a);
+    auto steps = read_int64(hist, "/partition/history/step"), applied = read_int64(hist, "/partition/history/applied");
+    ASSERT_EQ(steps.size(), applied.size());
+    ASSERT_FALSE(steps.empty());
     int applied_after_start = 0, after_restart = 0;
-    char head[32];
-    while (h.read(head, 32)) {
-      int32_t applied, nb;
-      int64_t step;
-      std::memcpy(&applied, head + 4, 4), std::memcpy(&step, head + 8, 8), std::memcpy(&nb, head + 24, 4);
-      if (applied) h.seekg(4L * nb, std::ios::cur);
-      applied_after_start += applied && step > 0;
-      after_restart += applied && step > 20;
+    for (size_t i = 0; i < steps.size(); ++i) {
+      applied_after_start += applied[i] && steps[i] > 0;
+      after_restart += applied[i] && steps[i] > 20;
     }
     printf("  %d ranks: %d rebalances after the first map, %d of them after the restart's step\n",
            fb::testing::comm_size(), applied_after_start, after_restart);
+    // the restarted run carried the decisions before its restart into its own checkpoints: the same history
+    EXPECT_EQ(steps, read_int64(latest(b), "/partition/history/step"));
+    EXPECT_EQ(applied, read_int64(latest(b), "/partition/history/applied"));
     EXPECT_GE(applied_after_start, 2);
     EXPECT_GE(after_restart, 1);
-    for (const char *name : {"/particles/state", "/gas/pressure"}) {
-      auto x = read_all(latest(a), name), y = read_all(latest(b), name);
-      ASSERT_EQ(x.size(), y.size()) << name;
-      EXPECT_EQ(0, std::memcmp(x.data(), y.data(), x.size() * sizeof(double))) << name << " differs after the restart";
+    const std::vector<double> x[2] = {fb::testing::read_particle_state(latest(a)), read_all(latest(a), "/gas/pressure")};
+    const std::vector<double> y[2] = {fb::testing::read_particle_state(latest(b)), read_all(latest(b), "/gas/pressure")};
+    for (int k = 0; k < 2; ++k) {
+      ASSERT_EQ(x[k].size(), y[k].size()) << k;
+      EXPECT_EQ(0, std::memcmp(x[k].data(), y[k].data(), x[k].size() * sizeof(double)))
+          << (k ? "the pressure" : "the particle state") << " differs after the restart";
     }
   }
 }

@@ -49,8 +49,8 @@ Runs straight_and_restarted(const std::string &scene, double T, const std::strin
 TEST(Restart, GranularContinuesBitForBit) {
   Runs r = straight_and_restarted(kGranular, 0.004, "granular");
   if (fb::testing::comm_rank() == 0) {
-    auto a = fb::testing::read_whole_dataset(fb::testing::latest_checkpoint(r.straight), "/particles/state", 27);
-    auto b = fb::testing::read_whole_dataset(fb::testing::latest_checkpoint(r.half), "/particles/state", 27);
+    auto a = fb::testing::read_particle_state(fb::testing::latest_checkpoint(r.straight));
+    auto b = fb::testing::read_particle_state(fb::testing::latest_checkpoint(r.half));
     ASSERT_EQ(a.size(), 1500u * 27);
     EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(double))) << "max diff " << max_abs_diff(a, b);
   }
@@ -59,8 +59,8 @@ TEST(Restart, GranularContinuesBitForBit) {
 TEST(Restart, CoupledContinuesBitForBit) {
   Runs r = straight_and_restarted(kCoupled, 0.004, "coupled"); // 40 flow steps each half
   if (fb::testing::comm_rank() == 0) {
-    auto a = fb::testing::read_whole_dataset(fb::testing::latest_checkpoint(r.straight), "/particles/state", 35);
-    auto b = fb::testing::read_whole_dataset(fb::testing::latest_checkpoint(r.half), "/particles/state", 35);
+    auto a = fb::testing::read_particle_state(fb::testing::latest_checkpoint(r.straight));
+    auto b = fb::testing::read_particle_state(fb::testing::latest_checkpoint(r.half));
     ASSERT_EQ(a.size(), 1500u * 35);
     EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(double))) << "max diff " << max_abs_diff(a, b);
   }
@@ -75,8 +75,8 @@ TEST(Restart, OnAnotherRankCount) {
   ASSERT_EQ(run_case(kCoupled + "-run_time 0.004 -output_dir " + mine + " -restart " + half, nullptr, nullptr,
                      PETSC_COMM_SELF),
             0);
-  auto a = fb::testing::read_whole_dataset(fb::testing::latest_checkpoint(straight), "/particles/state", 35);
-  auto b = fb::testing::read_whole_dataset(fb::testing::latest_checkpoint(mine), "/particles/state", 35);
+  auto a = fb::testing::read_particle_state(fb::testing::latest_checkpoint(straight));
+  auto b = fb::testing::read_particle_state(fb::testing::latest_checkpoint(mine));
   // Positions after 20 flow steps: the pressure solve converges to rtol 1e-12 on any rank count, so gas fields
   // differ by ~1e-12 relative (u ~ 0.3 m/s) and positions by ~ 1e-12 x 0.3 m/s x 0.002 s = 6e-16 m; chaotic
   // growth over 1000 DEM steps with collisions multiplies that by at most ~1e4: allow 1e-11 m.
@@ -106,7 +106,7 @@ TEST(Restart, SignalWritesCheckpointAndStops) {
   ASSERT_EQ(run_case(kGranular + "-run_time 0.008 -output_dir " + dir + " -restart " + dir), 0);
   ASSERT_EQ(run_case(kGranular + "-run_time 0.008 -output_dir " + straight), 0);
   if (fb::testing::comm_rank() == 0) {
-    auto a = fb::testing::read_whole_dataset(fb::testing::latest_checkpoint(straight), "/particles/state", 27), b = fb::testing::read_whole_dataset(fb::testing::latest_checkpoint(dir), "/particles/state", 27);
+    auto a = fb::testing::read_particle_state(fb::testing::latest_checkpoint(straight)), b = fb::testing::read_particle_state(fb::testing::latest_checkpoint(dir));
     EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(double)));
   }
 }

@@ -52,7 +52,7 @@ double max_diff(const std::vector<double> &a, const std::vector<double> &b) {
 }
 
 std::vector<double> final_state(const std::string &dir) {
-  return fb::testing::read_whole_dataset(fb::testing::latest_checkpoint(dir), "/particles/state", kWidth);
+  return fb::testing::read_particle_state(fb::testing::latest_checkpoint(dir));
 }
 
 // The uninterrupted run and the stopped-and-restarted one end in the same state, to the bit (rank 0 reads both).

@@ -22,6 +22,37 @@ std::vector<double> read_whole_dataset(const std::string &path, const std::strin
   return v;
 }
 
+std::vector<double> read_particle_state(const std::string &path, int *width) {
+  struct Column {
+    const char *name;
+    int width;
+  };
+  const Column fixed[] = {{"position", 3}, {"velocity", 3},           {"angular_velocity", 3}, {"force", 3},
+                          {"torque", 3},   {"reference_position", 3}, {"wall_spring", 9}};
+  const Column held[] = {{"held_gas/velocity", 3}, {"held_gas/pressure_gradient_force", 3},
+                         {"held_gas/drag_coefficients", 2}};
+  std::vector<Column> cols(std::begin(fixed), std::end(fixed));
+  {
+    fb::io::h5::File f;
+    PetscCallAbort(PETSC_COMM_SELF, f.open_read(PETSC_COMM_SELF, path));
+    if (fb::io::h5::link_exists(f, "/particles/held_gas")) cols.insert(cols.end(), std::begin(held), std::end(held));
+  }
+  int W = 0;
+  for (const auto &c : cols) W += c.width;
+  std::vector<double> rows;
+  int c0 = 0;
+  for (const auto &c : cols) {
+    const auto v = read_whole_dataset(path, std::string("/particles/") + c.name, c.width);
+    const size_t n = v.size() / c.width;
+    rows.resize(n * W);
+    for (size_t i = 0; i < n; ++i)
+      for (int k = 0; k < c.width; ++k) rows[i * W + c0 + k] = v[i * c.width + k];
+    c0 += c.width;
+  }
+  if (width) *width = W;
+  return rows;
+}
+
 std::string latest_checkpoint(const std::string &dir) {
   std::ifstream in(dir + "/checkpoint.latest");
   std::string s;

@@ -9,6 +9,7 @@
 //   compute_forces()     adds the held fluid force (add_fluid_forces) and the walls and pair contacts
 //                        (add_contact_forces): the time loop calls the two itself, to log the first as coupling
 //   kick()               v += dt/2 (a_new - a_old): velocity Verlet's v(n+1), same for w
+#include <string>
 #include <vector>
 
 #include "fluidbed/core/grid.hpp"
@@ -18,6 +19,10 @@
 #include "fluidbed/dem/neighbor_list.hpp"
 #include "fluidbed/parallel/block_map.hpp"
 #include "fluidbed/parallel/particle_exchange.hpp"
+
+namespace fb::io::h5 {
+class File;
+}
 
 namespace fb {
 
@@ -92,6 +97,19 @@ public:
   PetscErrorCode load_state(int64_t n_global, int64_t n, const int64_t *ids, const double *rows,
                             const int64_t *rec_count, const double *recs);
   static constexpr int kRecordWidth = 4; // partner id (as a double-width integer), spring[3]
+
+  // The checkpoint's particle group (format fluidbed-checkpoint-2, docs/output.md): rows in save_state()'s layout
+  // for the ids [row0, row0 + n) of n_global (every rank its own range, in id order), written as one named
+  // dataset per quantity (position, velocity, ..., held_gas/...) and the contacts as ragged records (count,
+  // offset, partner, spring). Collective. The row layout stays the DEM's own: the file names every column.
+  PetscErrorCode save(const io::h5::File &f, const std::string &group, int64_t n_global, int64_t row0, int64_t n,
+                      const double *rows, const int64_t *rec_count, const double *recs) const;
+  // The rows [row0, row0 + n) of such a group, as rows of this run's state_width(): a file without held gas data
+  // (a granular run's, starting a coupled one) gives zeros there (*had_held_gas false), a file with it read by a
+  // granular run drops it. Refuses a group whose datasets are missing or of another shape, naming them.
+  PetscErrorCode load(const io::h5::File &f, const std::string &group, int64_t row0, int64_t n,
+                      std::vector<double> *rows, std::vector<int64_t> *rec_count, std::vector<double> *recs,
+                      bool *had_held_gas) const;
 
 private:
   MPI_Comm comm_ = MPI_COMM_NULL;

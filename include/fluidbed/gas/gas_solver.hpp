@@ -24,12 +24,17 @@
 #include <petscksp.h>
 
 #include <array>
+#include <string>
 #include <vector>
 
 #include "fluidbed/core/grid.hpp"
 #include "fluidbed/core/params.hpp"
 #include "fluidbed/gas/drag.hpp"
 #include "fluidbed/gas/padded_field.hpp"
+
+namespace fb::io::h5 {
+class File;
+}
 
 namespace fb::gas {
 
@@ -92,6 +97,19 @@ public:
   long amg_rebuild_step() const { return gamg_ ? amg_step_ : -1; }
   bool uses_gamg() const { return gamg_; }
   const std::vector<double> &amg_matrix() const { return amg_rows_; }
+  // The checkpoint's gas group (docs/output.md): porosity, porosity_old, pressure (cell fields [nz][ny][nx]),
+  // face_velocity ([nz+1][ny+1][nx+1][3], the face DM's layout), the attribute steps_done and, once GAMG has built
+  // its aggregates, amg_matrix ([nz][ny][nx][7]) with amg_rebuild_step. Collective.
+  PetscErrorCode save(const fb::io::h5::File &f, const std::string &group);
+  // What a restart from such a group continues with.
+  struct Resumed {
+    long steps_done = 0;
+    bool amg_restored = false; // the GAMG aggregates rebuilt from the checkpoint's matrix
+    bool on_schedule = true;   // steps_done on the gas_amg_rebuild_interval schedule
+  };
+  // Loads the group's fields into this solver and resumes it (resume(), resume_amg()): the next step() continues
+  // the checkpointed run. A group without amg_matrix (older checkpoints) rebuilds the aggregates at the first step.
+  PetscErrorCode load(const fb::io::h5::File &f, const std::string &group, Resumed *r);
   // Initial condition consistent with the inflow: w = U / eps_f on every z-face, u = v = 0.
   PetscErrorCode set_uniform_flow();
 

@@ -154,9 +154,16 @@ PetscErrorCode read_block(const File &f, const std::string &path, Box3 global, i
 // ---- ragged per-row records (e.g. contact history): group/count int64[n_rows], group/offset int64[n_rows] (first
 // record of each row), group/values double[total][width]. counts[i] records of `width` doubles belong to row
 // row0 + i; values holds them flattened in row order. The offsets make any row range readable on any rank count.
+// values_name names the values dataset (a checkpoint calls its contacts' springs "spring"); *first_record, when
+// given, gets this rank's first record (for a dataset of the records written beside the values).
 PetscErrorCode write_ragged(const File &f, const std::string &group, int64_t n_rows, int64_t row0, int64_t n,
-                            const int64_t *counts, int width, const double *values);
+                            const int64_t *counts, int width, const double *values,
+                            const std::string &values_name = "values", int64_t *first_record = nullptr);
 PetscErrorCode read_ragged(const File &f, const std::string &group, int64_t row0, int64_t n, int width,
-                           std::vector<int64_t> *counts, std::vector<double> *values);
+                           std::vector<int64_t> *counts, std::vector<double> *values,
+                           const std::string &values_name = "values");
+// The first record of rows [row0, row0 + n) of a ragged group (the offset of row0; 0 when n == 0), for reading
+// a dataset of the records kept beside the values.
+PetscErrorCode ragged_first_record(const File &f, const std::string &group, int64_t row0, int64_t n, int64_t *first);
 
 } // namespace fb::io::h5

@@ -3,11 +3,15 @@
 // checkpoint_interval, at the end, and when the batch system asks (SIGTERM, SIGUSR1, SIGINT), and the restart
 // from a checkpoint. The time loop calls after_step() once per macro step; nothing else here touches the loop.
 //
-// Checkpoint (format "fluidbed-checkpoint-1", docs/output.md): particles in id order with every per-particle
-// state the run needs (x, v, w, f, t, x_ref, wall springs, held gas data) and their contact history as ragged
-// records; the gas state (u on the faces, p, eps, eps of the step before); time, steps and the case. It is
-// written to a temporary name and renamed, and DIR/checkpoint.latest (also renamed into place) names the newest
-// complete one, so a kill during the write never destroys the last good checkpoint.
+// Checkpoint (format "fluidbed-checkpoint-2", docs/output.md): each module writes and reads its own group with
+// named datasets: /particles (the DEM: every per-particle state in id order and the contact history,
+// DemSystem::save/load), /gas (GasSolver::save/load), /partition (the block map and the rebalancing history,
+// PartitionBalancer::save/load), /clock (time and steps) and /parameters (the case). This class moves the
+// particles to their id-range owners and back, and decides what a restart continues. A checkpoint is written to
+// a temporary name and renamed, and DIR/checkpoint.latest (also renamed into place) names the newest complete
+// one, so a kill during the write never destroys the last good checkpoint. A "fluidbed-checkpoint-1" file (rows
+// of 27 + n doubles by position, the partition history in partition_history.bin) restarts through a converter
+// (checkpoint_v1.cpp); any other format is refused, naming it.
 #include <csignal>
 #include <string>
 
@@ -16,10 +20,12 @@
 #include "fluidbed/gas/gas_solver.hpp"
 #include "fluidbed/io/redistribute.hpp"
 #include "fluidbed/io/snapshot.hpp"
+#include "fluidbed/parallel/rebalance.hpp"
 
 namespace fb::io {
 
-inline constexpr const char *kCheckpointFormat = "fluidbed-checkpoint-1";
+inline constexpr const char *kCheckpointFormat = "fluidbed-checkpoint-2";
+inline constexpr const char *kCheckpointFormatV1 = "fluidbed-checkpoint-1"; // still restarts (converted)
 
 struct RunClock {
   double t = 0;       // simulated time [s]
@@ -33,6 +39,8 @@ public:
   // gas may be null (granular scene). Prints the output plan (sizes, disk) and installs the signal handlers.
   PetscErrorCode setup(MPI_Comm comm, const Params &P, const Grid &grid, DemSystem &dem, gas::GasSolver *gas,
                        double macro_dt, long n_macro);
+  // The partition the checkpoints save and a restart loads (before restart(); the run sets it up afterwards).
+  void add_partition(PartitionBalancer *b) { balancer_ = b; }
   // -restart PATH (a checkpoint file, or a directory holding checkpoint.latest): loads it and sets the clock.
   // Returns false in *restarted when no restart was asked for.
   PetscErrorCode restart(RunClock *clock, bool *restarted);
@@ -63,6 +71,7 @@ private:
   const Grid *grid_ = nullptr;
   DemSystem *dem_ = nullptr;
   gas::GasSolver *gas_ = nullptr;
+  PartitionBalancer *balancer_ = nullptr;
   SnapshotSeries series_;
   std::string dir_, restart_;
   long snap_every_ = 0, ckpt_every_ = 0; // in macro steps (0: never)

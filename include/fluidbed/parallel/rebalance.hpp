@@ -19,6 +19,10 @@
 #include "fluidbed/dem/dem_system.hpp"
 #include "fluidbed/parallel/metis_partition.hpp"
 
+namespace fb::io::h5 {
+class File;
+}
+
 namespace fb {
 
 class PartitionBalancer {
@@ -32,18 +36,29 @@ public:
     long edgecut = 0;
     double seconds = 0;
     bool applied = false;     // false: METIS would not have improved the balance, map kept
+    double kept_at = 0;       // the imbalance a map was kept at, after this decision (0: none)
+  };
+  // What a checkpoint holds of the partition: load() reads it, io's converter of fluidbed-checkpoint-1 makes one
+  // from the partition_history.bin of those runs.
+  struct Saved {
+    bool present = false;
+    int n_ranks = 0;         // the run's rank count
+    std::vector<int> owners; // the block -> rank map in force
+    long map_step = -1;      // the step that map was made (-1: the DMDA map of set-up)
+    double kept_at = 0;      // as Event::kept_at, now
+    std::vector<Event> history; // every decision of the run up to the checkpoint (what was not kept: NaN)
   };
 
   static void declare(Params &P); // partition_*
   // After the particles exist (new bed or restart). partition_map: metis makes the first METIS map at once.
   // after_remap: called (collectively) each time the particles moved to a new map, before the imbalance after it is
   // measured; empty in a granular scene. Collective. step: the macro step the run starts at (a restart's).
-  // output_dir: where the map history goes (OUT/partition_history.bin, see below); "" keeps none.
-  // On a restart the map in force at the checkpoint's step is read back from the restart directory's history,
-  // with the state of the rebalancing decisions, so that a METIS-mapped coupled run continues bit for bit (the
-  // deposits' summation order depends on the map); without a history a new METIS map is made.
+  // On a restart (load() or resume_from() before this) the map in force at the checkpoint, with the state of the
+  // rebalancing decisions, comes back when the checkpoint was written on this rank count, so that a METIS-mapped
+  // coupled run continues bit for bit (the deposits' summation order depends on the map); else a new METIS map is
+  // made.
   PetscErrorCode setup(const Params &P, DemSystem &dem, std::function<PetscErrorCode()> after_remap = {},
-                       long step = 0, const std::string &output_dir = "");
+                       long step = 0);
   // At the end of a macro step: the check on its schedule, a rebalance when the imbalance passed the threshold.
   PetscErrorCode after_macro_step(long step);
   // A METIS map now (force: even if it does not improve the balance). Collective.
@@ -52,19 +67,26 @@ public:
   PetscErrorCode imbalance(double *value);
 
   bool metis_map() const { return metis_; }
+  bool is_set_up() const { return dem_ != nullptr; }
   double threshold() const { return threshold_; }
   const std::vector<Event> &events() const { return events_; }
   long rebalances() const; // applied events after set-up
 
-  // The history file: one record per decision (step, kept_at, applied, the owners when applied), appended by
-  // rank 0. Records past a restart's step (a continuation that was not checkpointed) are dropped at the restart.
-  static constexpr const char *kHistoryFile = "partition_history.bin";
+  // The checkpoint's group (docs/output.md): owner (int64[n_blocks], the map in force), attributes n_ranks,
+  // map_step, kept_at, and history/ with one dataset per Event field over the decisions so far. Collective.
+  PetscErrorCode save(const io::h5::File &f, const std::string &group) const;
+  // Reads such a group, for setup() (the checkpoint is read before the balancer is set up). Collective.
+  PetscErrorCode load(const io::h5::File &f, const std::string &group);
+  void resume_from(Saved s) { saved_ = std::move(s); }
+  // The decisions of the whole run (a restart's checkpoint's, then this run's events()).
+  std::vector<Event> history() const;
 
 private:
   PetscErrorCode particle_work(std::vector<double> *w, double *mine); // per store slot (owned) and the rank's sum
-  PetscErrorCode restore(const std::string &dir, long step, bool *restored);
-  void record(const Event &ev, const std::vector<int> *owners); // rank 0: append to the history
-  std::string history_;                                         // this run's history file ("" : none)
+  PetscErrorCode restore(long step, bool *restored);
+  Saved saved_;               // a restart's checkpoint (load(), resume_from())
+  std::vector<Event> past_;   // the decisions before this run (the checkpoint's history)
+  long map_step_ = -1;        // the step the map in force was made (-1: the DMDA map)
   DemSystem *dem_ = nullptr;
   std::function<PetscErrorCode()> after_remap_;
   MPI_Comm comm_ = MPI_COMM_NULL;
