@@ -90,6 +90,7 @@ PetscErrorCode read_v1_partition(MPI_Comm comm, const std::string &dir, long ste
     e.migrated = e.edgecut = -1, e.max_neighbours = -1;
   }
   s->present = true;
+  s->source = dir + "/" + kV1History;
   s->n_ranks = n_ranks;
   s->map_step = (long)info[0];
   s->kept_at = info[1];

@@ -204,9 +204,8 @@ PetscErrorCode PartitionBalancer::restore(long step, bool *restored) {
   map_step_ = s.map_step;
   *restored = true;
   PetscCall(PetscPrintf(comm_,
-                        "partition: restart at step %ld with the map made at step %ld (from the checkpoint): imbalance "
-                        "%.3f -> %.3f\n",
-                        step, s.map_step, before, after));
+                        "partition: restart at step %ld with the map made at step %ld (from %s): imbalance %.3f -> %.3f\n",
+                        step, s.map_step, s.source.c_str(), before, after));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

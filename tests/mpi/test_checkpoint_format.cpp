@@ -109,6 +109,29 @@ void write_v1(const std::string &v2, const std::string &v1) {
   PetscCallAbort(PETSC_COMM_SELF, out.close());
 }
 
+// The partition_history.bin a fluidbed-checkpoint-1 run kept beside its checkpoints, for the state of `v2`: its
+// decisions (records of step, applied, kept_at; the owners after every applied one, the map in force being the
+// last). Rank 0.
+void write_v1_history(const std::string &v2, const std::string &path) {
+  h5::File in;
+  PetscCallAbort(PETSC_COMM_SELF, in.open_read(PETSC_COMM_SELF, v2));
+  const auto owner = read_int64(in, "/partition/owner"), step = read_int64(in, "/partition/history/step"),
+             applied = read_int64(in, "/partition/history/applied");
+  std::vector<double> kept(step.size());
+  PetscCallAbort(PETSC_COMM_SELF, h5::read_rows(in, "/partition/history/kept_at", 0, 0, (int64_t)kept.size(), kept.data()));
+  std::ofstream out(path, std::ios::binary);
+  const std::vector<int32_t> o(owner.begin(), owner.end());
+  for (size_t i = 0; i < step.size(); ++i) {
+    char head[32] = {'F', 'B', 'P', 'M'};
+    const int32_t a = (int32_t)applied[i], nb = (int32_t)o.size();
+    const int64_t st = step[i];
+    std::memcpy(head + 4, &a, 4), std::memcpy(head + 8, &st, 8), std::memcpy(head + 16, &kept[i], 8);
+    std::memcpy(head + 24, &nb, 4);
+    out.write(head, 32);
+    if (a) out.write(reinterpret_cast<const char *>(o.data()), 4 * o.size());
+  }
+}
+
 // The particle state and the pressure of DIR's newest checkpoint (rank 0).
 std::vector<double> end_state(const std::string &dir) {
   auto x = fb::testing::read_particle_state(fb::testing::latest_checkpoint(dir));
@@ -211,6 +234,39 @@ TEST(CheckpointFormat, TheFormerFormatRestartsBitForBit) {
   ASSERT_EQ(a.size(), b.size());
   ASSERT_EQ(a.size(), c.size());
   EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(double))) << "the new format's restart";
+  EXPECT_EQ(0, std::memcmp(b.data(), c.data(), b.size() * sizeof(double))) << "the former format's restart";
+}
+
+// A METIS-mapped coupled run, rebalanced on a 5-step schedule: its map comes back from the v1 run's
+// partition_history.bin as from the v2 checkpoint's /partition, and the run continues bit for bit either way.
+TEST(CheckpointFormat, TheFormerFormatsPartitionHistoryRestartsBitForBit) {
+  if (fb::testing::comm_size() == 1) GTEST_SKIP() << "one rank has no partition";
+  // tests/mpi/test_metis_partition.cpp's restart scene (Jacobi: GAMG is not bitwise on every rank count)
+  const std::string scene = "-domain_lx 0.005 -domain_ly 0.005 -domain_lz 0.01 -grid_nx 4 -grid_ny 4 -grid_nz 8 "
+                            "-bed_count 600 -bed_zmin 0.004 -bed_seed 3 -domain_gravity 300 -gas_enabled "
+                            "-gas_inflow_velocity 0.3 -pressure_ksp_rtol 1e-12 -pressure_pc_type jacobi "
+                            "-partition_map metis -partition_rebalance_threshold 1.02 -partition_check_interval 5 "
+                            "-da_processors_x 1 -da_processors_y 1 -da_processors_z " +
+                            std::to_string(fb::testing::comm_size()) + " ";
+  const std::string v2 = fb::testing::scratch_dir("metis_v2"), v1 = fb::testing::scratch_dir("metis_v1");
+  ASSERT_EQ(run_case(scene + "-run_time 0.002 -output_dir " + v2), 0);
+  const std::string v1_file = v1 + "/checkpoint_v1.h5";
+  if (rank0()) {
+    write_v1(fb::testing::latest_checkpoint(v2), v1_file);
+    write_v1_history(fb::testing::latest_checkpoint(v2), v1 + "/partition_history.bin");
+  }
+  MPI_Barrier(PETSC_COMM_WORLD);
+  ASSERT_EQ(run_case(scene + "-run_time 0.004 -output_dir " + v2 + " -restart " + v2), 0);
+  {
+    fb::testing::Capture c;
+    ASSERT_EQ(run_case(scene + "-run_time 0.004 -output_dir " + v1 + " -restart " + v1_file), 0);
+    if (rank0()) {
+      EXPECT_MENTIONS(fb::testing::Capture::text(), "(from " + v1 + "/partition_history.bin)");
+    }
+  }
+  if (!rank0()) return;
+  const auto b = end_state(v2), c = end_state(v1);
+  ASSERT_EQ(b.size(), c.size());
   EXPECT_EQ(0, std::memcmp(b.data(), c.data(), b.size() * sizeof(double))) << "the former format's restart";
 }
 

@@ -47,6 +47,7 @@ public:
     long map_step = -1;      // the step that map was made (-1: the DMDA map of set-up)
     double kept_at = 0;      // as Event::kept_at, now
     std::vector<Event> history; // every decision of the run up to the checkpoint (what was not kept: NaN)
+    std::string source = "the checkpoint"; // where it was read, for the restart's line
   };
 
   static void declare(Params &P); // partition_*
