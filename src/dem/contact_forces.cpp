@@ -1,7 +1,6 @@
 #include "fluidbed/dem/contact_forces.hpp"
 
 #include <algorithm>
-#include <bit>
 #include <cmath>
 #include <cstdint>
 
@@ -153,7 +152,9 @@ void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt
   double *__restrict FX = P.f[0].data(), *__restrict FY = P.f[1].data(), *__restrict FZ = P.f[2].data();
   double *__restrict TX = P.t[0].data(), *__restrict TY = P.t[1].data(), *__restrict TZ = P.t[2].data();
   const int32_t *off = nl.offset.data();
-  PairEntry *pe = nl.pairs.data();
+  uint32_t *__restrict nb = nl.nbr.data();
+  double *__restrict SP = nl.spring.data();
+  constexpr uint32_t kHeld = NeighborList::kHeld, kIndex = NeighborList::kIndex;
   long contacts = 0;
   double max_delta = 0;
   constexpr int kChunk = 64;
@@ -173,22 +174,25 @@ void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt
       const int32_t c_end = std::min(e1, c_begin + kChunk);
       int nc = 0;
       for (int32_t e = c_begin; e < c_end; ++e) {
-        const int32_t b = pe[e].j;
+        const uint32_t raw = nb[e];
+        const int32_t b = (int32_t)(raw & kIndex);
         const double dx = X[b] - xa, dy = Y[b] - ya, dz = Z[b] - za;
         const double r2 = dx * dx + dy * dy + dz * dz;
         const bool hit = r2 < dc2;
         cand[nc] = e, cdx[nc] = dx, cdy[nc] = dy, cdz[nc] = dz, cr2[nc] = r2;
         nc += hit;
-        if (Tangential) { // out of reach: no history. Only a pair that just separated holds one (rare, predictable)
-          double *xi = pe[e].xi;
-          const uint64_t held = std::bit_cast<uint64_t>(xi[0]) | std::bit_cast<uint64_t>(xi[1]) |
-                                std::bit_cast<uint64_t>(xi[2]);
-          if (!hit & (held != 0)) xi[0] = xi[1] = xi[2] = 0.0;
+        // out of reach: no history. Only a pair that just separated holds one (rare, predictable); the flag says
+        // so without reading the spring
+        if (Tangential && !hit && raw > kIndex) {
+          double *xi = SP + 3 * (size_t)e;
+          xi[0] = xi[1] = xi[2] = 0.0;
+          nb[e] = raw & kIndex;
         }
       }
       for (int k = 0; k < nc; ++k) {
-      PairEntry &q = pe[cand[k]];
-      const int32_t b = q.j;
+      const int32_t e = cand[k];
+      const int32_t b = (int32_t)(nb[e] & kIndex);
+      double *__restrict xi = SP + 3 * (size_t)e;
       const double dx = cdx[k], dy = cdy[k], dz = cdz[k], r2 = cr2[k];
       const double r = std::sqrt(r2), inv = 1.0 / r;
       const double nx = dx * inv, ny = dy * inv, nz = dz * inv; // from a to b
@@ -205,7 +209,7 @@ void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt
       const double vn = vrx * nx + vry * ny + vrz * nz;
       const ContactWindow W = contact_window(delta, vn, dt);
       if (W.phi <= 0.0) {
-        if (Tangential) q.xi[0] = q.xi[1] = q.xi[2] = 0.0;
+        if (Tangential) xi[0] = xi[1] = xi[2] = 0.0, nb[e] = (uint32_t)b;
         continue;
       }
       if (delta > 0.0) ++contacts, max_delta = delta > max_delta ? delta : max_delta;
@@ -213,10 +217,10 @@ void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt
       double fx = Fn * nx, fy = Fn * ny, fz = Fn * nz;
       if (Tangential) {
         const double vtx = vrx - vn * nx, vty = vry - vn * ny, vtz = vrz - vn * nz;
-        // q.xi holds s = spring + (in-contact time after the last sample) v_t: adding the in-contact time before
+        // xi holds s = spring + (in-contact time after the last sample) v_t: adding the in-contact time before
         // this sample times v_t(n+1) integrates the tangential velocity by the trapezoidal rule (second order);
         // s is kept in the current tangent plane
-        double sx = q.xi[0], sy = q.xi[1], sz = q.xi[2];
+        double sx = xi[0], sy = xi[1], sz = xi[2];
         const double sn = sx * nx + sy * ny + sz * nz, hb = W.before, ha = W.after, et = c.eta_t * W.phi;
         sx = sx - sn * nx + vtx * hb;
         sy = sy - sn * ny + vty * hb;
@@ -229,7 +233,8 @@ void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt
           const double ik = -1.0 / c.kt;
           sx = (ftx + et * vtx) * ik, sy = (fty + et * vty) * ik, sz = (ftz + et * vtz) * ik;
         }
-        q.xi[0] = sx + vtx * ha, q.xi[1] = sy + vty * ha, q.xi[2] = sz + vtz * ha;
+        xi[0] = sx + vtx * ha, xi[1] = sy + vty * ha, xi[2] = sz + vtz * ha;
+        nb[e] = (uint32_t)b | kHeld;
         fx += ftx, fy += fty, fz += ftz;
         if (Rotation) { // both spheres get (R n) x ft
           const double tx = R * (ny * ftz - nz * fty), ty = R * (nz * ftx - nx * ftz), tz = R * (nx * fty - ny * ftx);

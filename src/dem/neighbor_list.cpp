@@ -72,14 +72,14 @@ void NeighborList::build(const ParticleStore &P) {
   const double *X = P.x_ref[0].data(), *Y = P.x_ref[1].data(), *Z = P.x_ref[2].data();
   const uint8_t *own = P.owned.data();
   offset.resize(n + 1);
-  pairs.clear();
+  nbr.clear();
   auto consider = [&](size_t a, int32_t b) {
     if (!(own[a] | own[b])) return;
     double dx = X[b] - X[a], dy = Y[b] - Y[a], dz = Z[b] - Z[a];
-    if (dx * dx + dy * dy + dz * dz < c2) pairs.push_back({b, 0, {0.0, 0.0, 0.0}});
+    if (dx * dx + dy * dy + dz * dz < c2) nbr.push_back((uint32_t)b);
   };
   for (size_t a = 0; a < n; ++a) {
-    offset[a] = (int32_t)pairs.size();
+    offset[a] = (int32_t)nbr.size();
     const int32_t lb = bin_of_[a];
     for (int32_t b = (int32_t)a + 1; b < bin_start_[lb + 1]; ++b) consider(a, b);
     const int ix = lb % bn_[0], iy = (lb / bn_[0]) % bn_[1], iz = lb / (bn_[0] * bn_[1]);
@@ -90,23 +90,31 @@ void NeighborList::build(const ParticleStore &P) {
       for (int32_t b = bin_start_[nbi]; b < bin_start_[nbi + 1]; ++b) consider(a, b);
     }
   }
-  offset[n] = (int32_t)pairs.size();
+  offset[n] = (int32_t)nbr.size();
+  // the springs once the count is known (restore_history() fills them); grown without copying the old ones,
+  // with room for a later list somewhat longer (capacity never written is not resident memory)
+  const size_t ns = 3 * nbr.size();
+  if (ns > spring.capacity()) spring.clear(), spring.reserve(ns + ns / 8);
+  spring.resize(ns);
 }
 
 void NeighborList::save_history(ParticleStore &P, ContactRecords &rec) {
   const size_t n = P.n_local;
   rec.clear();
   std::fill(P.rec_count.begin(), P.rec_count.begin() + n, 0);
-  auto touching = [](const PairEntry &e) { return e.xi[0] != 0.0 || e.xi[1] != 0.0 || e.xi[2] != 0.0; };
+  auto touching = [&](int32_t e) {
+    const double *s = &spring[3 * (size_t)e];
+    return (nbr[e] & kHeld) && (s[0] != 0.0 || s[1] != 0.0 || s[2] != 0.0);
+  };
   if (offset.size() != n + 1) { // no list yet (first build)
     std::fill(P.rec_begin.begin(), P.rec_begin.begin() + n, 0);
     return;
   }
   for (size_t a = 0; a < n; ++a)
     for (int32_t e = offset[a]; e < offset[a + 1]; ++e)
-      if (touching(pairs[e])) {
+      if (touching(e)) {
         if (P.owned[a]) ++P.rec_count[a];
-        if (P.owned[pairs[e].j]) ++P.rec_count[pairs[e].j];
+        if (P.owned[partner(e)]) ++P.rec_count[partner(e)];
       }
   int32_t total = 0;
   for (size_t i = 0; i < n; ++i) P.rec_begin[i] = total, total += P.rec_count[i];
@@ -121,28 +129,33 @@ void NeighborList::save_history(ParticleStore &P, ContactRecords &rec) {
   };
   for (size_t a = 0; a < n; ++a)
     for (int32_t e = offset[a]; e < offset[a + 1]; ++e) {
-      const PairEntry &pe = pairs[e];
-      if (!touching(pe)) continue;
-      if (P.owned[a]) put(a, P.id[pe.j], pe.xi, 1.0);
-      if (P.owned[pe.j]) put(pe.j, P.id[a], pe.xi, -1.0);
+      if (!touching(e)) continue;
+      const int32_t b = partner(e);
+      const double *xi = &spring[3 * (size_t)e];
+      if (P.owned[a]) put(a, P.id[b], xi, 1.0);
+      if (P.owned[b]) put(b, P.id[a], xi, -1.0);
     }
 }
 
 void NeighborList::restore_history(const ParticleStore &P, const ContactRecords &rec) {
   const size_t n = P.n_local;
-  auto find = [&](size_t p, int64_t partner, double out[3], double sign) {
+  auto find = [&](size_t p, int64_t other, double out[3], double sign) {
     for (int32_t r = P.rec_begin[p]; r < P.rec_begin[p] + P.rec_count[p]; ++r)
-      if (rec.partner[r] == partner) {
+      if (rec.partner[r] == other) {
         for (int c = 0; c < 3; ++c) out[c] = sign * rec.xi[3 * (size_t)r + c];
-        return;
+        return true;
       }
+    return false;
   };
   for (size_t a = 0; a < n; ++a)
     for (int32_t e = offset[a]; e < offset[a + 1]; ++e) {
-      PairEntry &pe = pairs[e];
-      pe.xi[0] = pe.xi[1] = pe.xi[2] = 0.0;
-      if (P.owned[a] && P.rec_count[a]) find(a, P.id[pe.j], pe.xi, 1.0);
-      else if (P.owned[pe.j] && P.rec_count[pe.j]) find(pe.j, P.id[a], pe.xi, -1.0);
+      const int32_t b = partner(e);
+      double *xi = &spring[3 * (size_t)e];
+      xi[0] = xi[1] = xi[2] = 0.0;
+      bool held = false;
+      if (P.owned[a] && P.rec_count[a]) held = find(a, P.id[b], xi, 1.0);
+      else if (P.owned[b] && P.rec_count[b]) held = find(b, P.id[a], xi, -1.0);
+      nbr[e] = (uint32_t)b | (held ? kHeld : 0u);
     }
 }
 

@@ -219,7 +219,7 @@ PetscErrorCode PartitionBalancer::particle_work(std::vector<double> *w, double *
     c.assign(S.n_local, 0.0);
     if (nl.offset.size() == S.n_local + 1)
       for (size_t a = 0; a < S.n_local; ++a)
-        for (int32_t e = nl.offset[a]; e < nl.offset[a + 1]; ++e) c[a] += 0.5, c[nl.pairs[e].j] += 0.5;
+        for (int32_t e = nl.offset[a]; e < nl.offset[a + 1]; ++e) c[a] += 0.5, c[nl.partner(e)] += 0.5;
     for (size_t i = 0; i < S.n_local; ++i) {
       c[i] = S.owned[i] ? 1.0 + kPairCost * c[i] : 0.0;
       sum += c[i];

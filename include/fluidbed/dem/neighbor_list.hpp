@@ -15,14 +15,6 @@
 
 namespace fb {
 
-// One entry of the half list: the partner and the tangential spring of the pair, oriented as seen from the
-// list's owner a (the spring seen from b is -xi). 32 bytes, so index and history share a cache line.
-struct PairEntry {
-  int32_t j;
-  int32_t pad;
-  double xi[3];
-};
-
 // Contact history detached from the lists during a rebuild: per particle (rec_begin/rec_count in the store) a
 // run of (partner id, spring as seen from that particle). It travels with a migrating particle.
 struct ContactRecords {
@@ -51,8 +43,15 @@ public:
 
   double cutoff = 0;
   std::vector<int32_t> offset; // n_local + 1
-  std::vector<PairEntry> pairs;
-  size_t n_pairs() const { return pairs.size(); }
+  // The half list as two arrays: entry e's partner index, with kHeld set while the entry's tangential spring may
+  // be non-zero, and the spring itself (3 per entry), oriented as seen from the list's owner a (the spring seen
+  // from b is -xi). The kernel's distance filter then streams 4 bytes per entry and reads a spring only for a
+  // pair in reach or flagged; an entry is 28 bytes (a 32-byte entry held index, padding and spring together).
+  static constexpr uint32_t kHeld = 1u << 31, kIndex = kHeld - 1;
+  std::vector<uint32_t> nbr;
+  std::vector<double> spring;
+  int32_t partner(size_t e) const { return (int32_t)(nbr[e] & kIndex); }
+  size_t n_pairs() const { return nbr.size(); }
 
 private:
   Box box_;
