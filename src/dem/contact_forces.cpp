@@ -111,11 +111,12 @@ inline double wall_contact(int axis, double sign, double delta, const double v[3
 }
 
 template <bool Tangential, bool Rotation>
-void walls(ParticleStore &P, const std::vector<int32_t> &near, const Box &box, const ContactModel &cm, double dt,
-           double vmax, ForceTally &tally) {
+void walls(ParticleStore &P, const std::vector<int32_t> &near, double *wall_xi, const Box &box,
+           const ContactModel &cm, double dt, double vmax, ForceTally &tally) {
   const double R = cm.R, band = -wall_reach(vmax, dt) - 1e-15 * cm.d;
-  for (const int32_t i : near) {
-    double *xi_all = &P.wall_xi[9 * i];
+  for (size_t k = 0; k < near.size(); ++k) {
+    const int32_t i = near[k];
+    double *xi_all = wall_xi + 9 * k;
     for (int axis = 0; axis < 3; ++axis) {
       const double p = P.x[axis][i];
       const double dlo = R - (p - box.lo[axis]), dhi = R - (box.hi[axis] - p);
@@ -255,12 +256,12 @@ void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt
 
 } // namespace
 
-void add_wall_forces(ParticleStore &P, const std::vector<int32_t> &near, const Box &box, const ContactModel &cm,
-                     double dt, double vmax, ForceTally &tally) {
+void add_wall_forces(ParticleStore &P, const std::vector<int32_t> &near, double *wall_xi, const Box &box,
+                     const ContactModel &cm, double dt, double vmax, ForceTally &tally) {
   if (cm.tangential) {
-    if (cm.rotation) walls<true, true>(P, near, box, cm, dt, vmax, tally);
-    else walls<true, false>(P, near, box, cm, dt, vmax, tally);
-  } else walls<false, false>(P, near, box, cm, dt, vmax, tally);
+    if (cm.rotation) walls<true, true>(P, near, wall_xi, box, cm, dt, vmax, tally);
+    else walls<true, false>(P, near, wall_xi, box, cm, dt, vmax, tally);
+  } else walls<false, false>(P, near, wall_xi, box, cm, dt, vmax, tally);
 }
 
 void add_pair_forces(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt, double vmax,

@@ -70,7 +70,6 @@ PetscErrorCode DemSystem::add_particles(const std::vector<ParticleInit> &all) {
       P_.w[c][k] = p.w[c];
       P_.f[c][k] = P_.t[c][k] = P_.f_prev[c][k] = P_.t_prev[c][k] = 0.0;
     }
-    for (int c = 0; c < 9; ++c) P_.wall_xi[9 * k + c] = 0.0;
     P_.owned[k] = 1;
     P_.rec_begin[k] = P_.rec_count[k] = 0;
     ++k;
@@ -203,7 +202,7 @@ void DemSystem::add_fluid_forces() { fb::add_fluid_forces(P_); }
 
 void DemSystem::add_contact_forces() {
   tally_.clear();
-  if (walls_) add_wall_forces(P_, near_wall_, box_, cm_, dt_, vmax_, tally_);
+  if (walls_) add_wall_forces(P_, near_wall_, near_xi_.data(), box_, cm_, dt_, vmax_, tally_);
   add_pair_forces(P_, nl_, cm_, dt_, vmax_, tally_);
 }
 
@@ -223,7 +222,7 @@ PetscErrorCode DemSystem::step() {
 
 PetscErrorCode DemSystem::rebuild(bool reset_reference) {
   PetscFunctionBeginUser;
-  nl_.save_history(P_, records_);
+  nl_.save_history(P_, records_, &near_wall_, near_xi_.data());
   // drop the ghosts (owned particles keep their order and records)
   size_t k = 0;
   for (size_t i = 0; i < P_.n_local; ++i)
@@ -264,15 +263,24 @@ PetscErrorCode DemSystem::relist() {
   nl_.build(P_);
   nl_.restore_history(P_, records_);
   // the wall contacts possible before the next rebuild: owned particles within a radius, half a skin and the
-  // contact-window margin of a wall (the others move less than half a skin)
+  // contact-window margin of a wall (the others move less than half a skin, and their wall springs are dropped:
+  // zero); the listed ones take their wall springs back from their records
   near_wall_.clear();
+  near_xi_.clear();
   const double reach = cm_.R + 0.5 * skin_ + 0.05 * cm_.d;
   for (size_t i = 0; i < P_.n_local; ++i) {
     if (!P_.owned[i]) continue;
     bool near = false;
     for (int c = 0; c < 3; ++c) near |= P_.x_ref[c][i] - box_.lo[c] < reach || box_.hi[c] - P_.x_ref[c][i] < reach;
-    if (near) near_wall_.push_back((int32_t)i);
-    else for (int c = 0; c < 9; ++c) P_.wall_xi[9 * i + c] = 0.0;
+    if (!near) continue;
+    near_wall_.push_back((int32_t)i);
+    const size_t k = near_xi_.size();
+    near_xi_.resize(k + 9, 0.0);
+    for (int32_t r = P_.rec_begin[i]; r < P_.rec_begin[i] + P_.rec_count[i]; ++r)
+      if (records_.partner[r] < 0) {
+        const int axis = (int)(wall_record_id(0) - records_.partner[r]);
+        for (int c = 0; c < 3; ++c) near_xi_[k + 3 * axis + c] = records_.xi[3 * (size_t)r + c];
+      }
   }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -347,12 +355,15 @@ PetscErrorCode DemSystem::save_state(std::vector<int64_t> &ids, std::vector<doub
   nl_.save_history(P_, records_); // the springs of the current lists as per-particle records
   const int W = state_width(), nf = (int)P_.fluid.size();
   ids.clear(), rows.clear(), rec_count.clear(), recs.clear();
+  size_t k = 0; // walks near_wall_ (increasing) alongside i
   for (size_t i = 0; i < P_.n_local; ++i) {
     if (!P_.owned[i]) continue;
     ids.push_back(P_.id[i]);
     for (const auto *a : {&P_.x, &P_.v, &P_.w, &P_.f, &P_.t, &P_.x_ref})
       for (int c = 0; c < 3; ++c) rows.push_back((*a)[c][i]);
-    for (int c = 0; c < 9; ++c) rows.push_back(P_.wall_xi[9 * i + c]);
+    while (k < near_wall_.size() && near_wall_[k] < (int32_t)i) ++k;
+    const bool near = k < near_wall_.size() && near_wall_[k] == (int32_t)i;
+    for (int c = 0; c < 9; ++c) rows.push_back(near ? near_xi_[9 * k + c] : 0.0);
     for (int c = 0; c < nf; ++c) rows.push_back(P_.fluid[c][i]);
     rec_count.push_back(P_.rec_count[i]);
     for (int32_t r = P_.rec_begin[i]; r < P_.rec_begin[i] + P_.rec_count[i]; ++r) {
@@ -380,14 +391,20 @@ PetscErrorCode DemSystem::load_state(int64_t n_global, int64_t n, const int64_t 
     int k = 0;
     for (auto *a : {&P_.x, &P_.v, &P_.w, &P_.f, &P_.t, &P_.x_ref})
       for (int c = 0; c < 3; ++c) (*a)[c][i] = r[k++];
-    for (int c = 0; c < 9; ++c) P_.wall_xi[9 * i + c] = r[k++];
+    const double *wall = r + k; // the wall springs go to records, as at a rebuild (relist() takes them back)
+    k += 9;
     for (int c = 0; c < nf; ++c) P_.fluid[c][i] = r[k++];
     for (int c = 0; c < 3; ++c) P_.f_prev[c][i] = P_.t_prev[c][i] = 0.0;
     P_.owned[i] = 1;
     P_.rec_begin[i] = (int32_t)records_.size();
-    P_.rec_count[i] = (int32_t)rec_count[i];
     for (int64_t m = 0; m < rec_count[i]; ++m, q += kRecordWidth)
       records_.push(std::bit_cast<int64_t>(recs[q]), recs + q + 1);
+    for (int axis = 0; axis < 3; ++axis) {
+      const double *s = wall + 3 * axis;
+      if ((std::bit_cast<uint64_t>(s[0]) | std::bit_cast<uint64_t>(s[1]) | std::bit_cast<uint64_t>(s[2])) != 0)
+        records_.push(wall_record_id(axis), s);
+    }
+    P_.rec_count[i] = (int32_t)(records_.size() - P_.rec_begin[i]);
   }
   P_.n_owned = (size_t)n;
   // migrate to the owners of x_ref, ghost, sort and list as at the rebuild the state was taken after; the

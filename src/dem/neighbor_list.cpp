@@ -1,6 +1,7 @@
 #include "fluidbed/dem/neighbor_list.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
 namespace fb {
@@ -98,7 +99,8 @@ void NeighborList::build(const ParticleStore &P) {
   spring.resize(ns);
 }
 
-void NeighborList::save_history(ParticleStore &P, ContactRecords &rec) {
+void NeighborList::save_history(ParticleStore &P, ContactRecords &rec, const std::vector<int32_t> *near_wall,
+                                const double *wall_xi) {
   const size_t n = P.n_local;
   rec.clear();
   std::fill(P.rec_count.begin(), P.rec_count.begin() + n, 0);
@@ -110,6 +112,14 @@ void NeighborList::save_history(ParticleStore &P, ContactRecords &rec) {
     std::fill(P.rec_begin.begin(), P.rec_begin.begin() + n, 0);
     return;
   }
+  // a wall spring is kept when any of its bits is set (as the store kept every value before)
+  auto wall_held = [&](size_t k, int axis) {
+    const double *s = wall_xi + 9 * k + 3 * axis;
+    return (std::bit_cast<uint64_t>(s[0]) | std::bit_cast<uint64_t>(s[1]) | std::bit_cast<uint64_t>(s[2])) != 0;
+  };
+  const size_t nw = near_wall ? near_wall->size() : 0;
+  for (size_t k = 0; k < nw; ++k)
+    for (int axis = 0; axis < 3; ++axis) P.rec_count[(*near_wall)[k]] += wall_held(k, axis);
   for (size_t a = 0; a < n; ++a)
     for (int32_t e = offset[a]; e < offset[a + 1]; ++e)
       if (touching(e)) {
@@ -135,6 +145,9 @@ void NeighborList::save_history(ParticleStore &P, ContactRecords &rec) {
       if (P.owned[a]) put(a, P.id[b], xi, 1.0);
       if (P.owned[b]) put(b, P.id[a], xi, -1.0);
     }
+  for (size_t k = 0; k < nw; ++k)
+    for (int axis = 0; axis < 3; ++axis)
+      if (wall_held(k, axis)) put((*near_wall)[k], wall_record_id(axis), wall_xi + 9 * k + 3 * axis, 1.0);
 }
 
 void NeighborList::restore_history(const ParticleStore &P, const ContactRecords &rec) {

@@ -33,7 +33,6 @@ void ParticleStore::reserve(size_t n) {
   owned.reserve(n);
   rec_begin.reserve(n);
   rec_count.reserve(n);
-  wall_xi.reserve(9 * n);
   for (auto *a : {&x, &v, &w, &f, &t, &f_prev, &t_prev, &x_ref})
     for (auto &c : *a) c.reserve(n);
   for (auto &c : fluid) c.reserve(n);
@@ -45,7 +44,6 @@ void ParticleStore::resize(size_t n) {
   owned.resize(n);
   rec_begin.resize(n);
   rec_count.resize(n);
-  wall_xi.resize(9 * n, 0.0);
   for (auto *a : {&x, &v, &w, &f, &t, &f_prev, &t_prev, &x_ref})
     for (auto &c : *a) c.resize(n);
   for (auto &c : fluid) c.resize(n);
@@ -57,7 +55,6 @@ void ParticleStore::copy(size_t d, size_t s) {
   owned[d] = owned[s];
   rec_begin[d] = rec_begin[s];
   rec_count[d] = rec_count[s];
-  for (int k = 0; k < 9; ++k) wall_xi[9 * d + k] = wall_xi[9 * s + k];
   for (auto *a : {&x, &v, &w, &f, &t, &f_prev, &t_prev, &x_ref})
     for (auto &c : *a) c[d] = c[s];
   for (auto &c : fluid) c[d] = c[s];
@@ -73,7 +70,6 @@ void ParticleStore::permute(const std::vector<int32_t> &o, std::vector<uint8_t> 
   permute_in_place<1>(owned.data(), op, n, done);
   permute_in_place<1>(rec_begin.data(), op, n, done);
   permute_in_place<1>(rec_count.data(), op, n, done);
-  permute_in_place<9>(wall_xi.data(), op, n, done);
   for (auto *a : {&x, &v, &w, &f, &t, &f_prev, &t_prev, &x_ref})
     for (auto &c : *a) permute_in_place<1>(c.data(), op, n, done);
   for (auto &c : fluid) permute_in_place<1>(c.data(), op, n, done);

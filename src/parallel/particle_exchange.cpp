@@ -9,7 +9,7 @@ namespace fb {
 
 namespace {
 constexpr int kTagCount = 7101, kTagGhost = 7102, kTagForward = 7103;
-constexpr int kFixed = 1 + 3 * 8 + 9 + 1; // id, x v w f t f_prev t_prev x_ref, wall springs, record count
+constexpr int kFixed = 1 + 3 * 8 + 1; // id, x v w f t f_prev t_prev x_ref, record count (wall springs included)
 constexpr int kGhost = 13;                // id, x_ref, x, v, w
 constexpr int kForwardWidth = 9;          // x, v, w
 
@@ -64,7 +64,6 @@ PetscErrorCode ParticleExchange::migrate(ParticleStore &P, ContactRecords &rec) 
     b[k++] = as_double(P.id[i]);
     for (auto *a : {&P.x, &P.v, &P.w, &P.f, &P.t, &P.f_prev, &P.t_prev, &P.x_ref})
       for (int c = 0; c < 3; ++c) b[k++] = (*a)[c][i];
-    for (int c = 0; c < 9; ++c) b[k++] = P.wall_xi[9 * i + c];
     for (int c = 0; c < nf; ++c) b[k++] = P.fluid[c][i];
     b[k++] = as_double(P.rec_count[i]);
     for (int32_t q = P.rec_begin[i]; q < P.rec_begin[i] + P.rec_count[i]; ++q) {
@@ -91,7 +90,6 @@ PetscErrorCode ParticleExchange::migrate(ParticleStore &P, ContactRecords &rec) 
     P.id[k] = as_int(b[q++]);
     for (auto *a : {&P.x, &P.v, &P.w, &P.f, &P.t, &P.f_prev, &P.t_prev, &P.x_ref})
       for (int c = 0; c < 3; ++c) (*a)[c][k] = b[q++];
-    for (int c = 0; c < 9; ++c) P.wall_xi[9 * k + c] = b[q++];
     for (int c = 0; c < nf; ++c) P.fluid[c][k] = b[q++];
     int32_t nr = (int32_t)as_int(b[q++]);
     P.owned[k] = 1;
@@ -173,7 +171,6 @@ PetscErrorCode ParticleExchange::exchange_ghosts(ParticleStore &P) {
       for (auto *a : {&P.x_ref, &P.x, &P.v, &P.w})
         for (int c = 0; c < 3; ++c) (*a)[c][g] = b[k++];
       for (int c = 0; c < 3; ++c) P.f[c][g] = P.t[c][g] = P.f_prev[c][g] = P.t_prev[c][g] = 0.0;
-      for (int c = 0; c < 9; ++c) P.wall_xi[9 * g + c] = 0.0;
       P.owned[g] = 0;
       P.rec_begin[g] = 0;
       P.rec_count[g] = 0;

@@ -22,10 +22,11 @@ void set_body_forces(ParticleStore &P, const ContactModel &cm, const double grav
 // f += the held fluid force (-V grad p and the drag at the particle's current velocity), if any.
 void add_fluid_forces(ParticleStore &P);
 // Adds the contact forces of the walls of box on the listed particles (those near a wall) and advances their
-// wall springs by dt.
+// wall springs by dt (wall_xi: 9 per listed particle, the spring with the wall pair of each axis x, y, z; a
+// particle can touch only one wall of each pair in a box wider than a particle).
 // vmax bounds the speed of every particle the rank holds: it limits which gaps can close within the step.
-void add_wall_forces(ParticleStore &P, const std::vector<int32_t> &near_wall, const Box &box, const ContactModel &cm,
-                     double dt, double vmax, ForceTally &tally);
+void add_wall_forces(ParticleStore &P, const std::vector<int32_t> &near_wall, double *wall_xi, const Box &box,
+                     const ContactModel &cm, double dt, double vmax, ForceTally &tally);
 // Adds the pair contact forces of the list and advances the pair springs by dt.
 void add_pair_forces(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt, double vmax,
                      ForceTally &tally);

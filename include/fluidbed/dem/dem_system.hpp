@@ -105,7 +105,8 @@ private:
   ParticleStore P_;
   ForceTally tally_;
   std::vector<int32_t> new_of_old_;
-  std::vector<int32_t> near_wall_; // owned particles that can touch a wall before the next rebuild
+  std::vector<int32_t> near_wall_; // owned particles that can touch a wall before the next rebuild (increasing)
+  std::vector<double> near_xi_;    // their wall springs, 9 each (the others' are zero: 72 bytes per particle less)
   double dt_ = 0, skin_ = 0, cutoff_ = 0;
   double vmax_ = 1e300; // bound on the speed of every local particle this step (contact filter)
   double disp2_max_ = 0; // largest squared displacement from x_ref after kick_drift() (local particles)

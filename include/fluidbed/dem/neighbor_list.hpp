@@ -16,7 +16,9 @@
 namespace fb {
 
 // Contact history detached from the lists during a rebuild: per particle (rec_begin/rec_count in the store) a
-// run of (partner id, spring as seen from that particle). It travels with a migrating particle.
+// run of (partner id, spring as seen from that particle). It travels with a migrating particle. A particle's
+// wall springs travel the same way, as records with the partner id wall_record_id(axis) (particle ids are >= 0).
+constexpr int64_t wall_record_id(int axis) { return -1 - axis; }
 struct ContactRecords {
   std::vector<int64_t> partner;
   std::vector<double> xi; // 3 per record
@@ -36,8 +38,10 @@ public:
   void sort(ParticleStore &P, std::vector<int32_t> &new_of_old);
   // Builds the half list (after sort()): pairs closer than the cut-off with at least one owned particle.
   void build(const ParticleStore &P);
-  // Moves the springs of touching pairs into per-particle records of owned particles (before migration).
-  void save_history(ParticleStore &P, ContactRecords &rec);
+  // Moves the springs of touching pairs into per-particle records of owned particles (before migration), and
+  // with near_wall the non-zero wall springs of those owned particles (wall_xi: 9 per listed particle).
+  void save_history(ParticleStore &P, ContactRecords &rec, const std::vector<int32_t> *near_wall = nullptr,
+                    const double *wall_xi = nullptr);
   // Gives every new pair the spring it had (from the records of its owned particle), zero otherwise.
   void restore_history(const ParticleStore &P, const ContactRecords &rec);
 

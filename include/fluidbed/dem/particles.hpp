@@ -18,9 +18,8 @@ struct ParticleStore {
   Vec3Array f_prev, t_prev; // the evaluation before (the second kick needs both, see DemSystem::kick)
   Vec3Array x_ref;     // position at the last neighbour rebuild (ordering, ownership and the skin check use it)
   std::vector<uint8_t> owned; // 1 owned by this rank, 0 ghost
-  // Tangential spring of the particle's contact with each wall pair (x, y, z): 3 components per axis.
-  // A particle can touch only one wall of each pair in a box wider than a particle.
-  std::vector<double> wall_xi; // 9 per particle
+  // (The wall springs are not here: DemSystem keeps them for the particles near a wall only, and they cross a
+  // rebuild as contact records.)
   // This particle's contact-history records in ContactRecords' pool (valid during a rebuild only).
   std::vector<int32_t> rec_begin, rec_count;
   // Fluid data held through a flow step (empty for granular scenes: they pay nothing for it).
