@@ -92,9 +92,10 @@ void NeighborList::build(const ParticleStore &P) {
     }
   }
   offset[n] = (int32_t)nbr.size();
+  nbr.insert(nbr.end(), kPad, 0u);
   // the springs once the count is known (restore_history() fills them); grown without copying the old ones,
   // with room for a later list somewhat longer (capacity never written is not resident memory)
-  const size_t ns = 3 * nbr.size();
+  const size_t ns = 3 * (size_t)offset[n];
   if (ns > spring.capacity()) spring.clear(), spring.reserve(ns + ns / 8);
   spring.resize(ns);
 }
