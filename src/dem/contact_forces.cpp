@@ -4,6 +4,9 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#if defined(__AVX2__) && defined(__FMA__)
+#include <immintrin.h>
+#endif
 
 namespace fb {
 
@@ -83,11 +86,12 @@ inline double wall_contact(int axis, double sign, double delta, const double v[3
 }
 
 template <bool Tangential, bool Rotation>
-void walls(ParticleStore &P, const std::vector<int32_t> &near, const Box &box, const ContactModel &cm, double dt,
-           double vmax, ForceTally &tally) {
+void walls(ParticleStore &P, const std::vector<int32_t> &near, double *wall_xi, const Box &box,
+           const ContactModel &cm, double dt, double vmax, ForceTally &tally) {
   const double R = cm.R, band = -wall_reach(vmax, dt) - 1e-15 * cm.d;
-  for (const int32_t i : near) {
-    double *xi_all = &P.wall_xi[9 * i];
+  for (size_t k = 0; k < near.size(); ++k) {
+    const int32_t i = near[k];
+    double *xi_all = wall_xi + 9 * k;
     for (int axis = 0; axis < 3; ++axis) {
       const double p = P.x[axis][i];
       const double dlo = R - (p - box.lo[axis]), dhi = R - (box.hi[axis] - p);
@@ -111,6 +115,54 @@ void walls(ParticleStore &P, const std::vector<int32_t> &near, const Box &box, c
   }
 }
 
+// The distance filter of one chunk of a half list (m <= 64 entries from nb): every entry's dx, dy, dz and r2 go
+// to the buffers at the entry's position in the chunk; returned is the mask of the entries within reach
+// (r2 < dc2, bit k for entry k), and in *zap the mask of those out of reach whose spring is flagged as held.
+// Branch-free: in the agitated bed 70 % of the entries are gaps, and a branch on the filter mispredicted 40 % of
+// the time. With AVX2 four entries at a time (gathers of the partners' positions; the list is padded so that a
+// group may read past its end); r2 is formed as fma(dz, dz, fma(dx, dx, dy dy)), which is how GCC contracts the
+// scalar dx dx + dy dy + dz dz, so a candidate's r2, and everything computed from it, is the same bit for bit
+// as the scalar path's in an FMA build. Without AVX2 and FMA the scalar loop is the path.
+inline uint64_t filter_chunk(const double *__restrict X, const double *__restrict Y, const double *__restrict Z,
+                             const uint32_t *__restrict nb, int m, double xa, double ya, double za, double dc2,
+                             double *__restrict cdx, double *__restrict cdy, double *__restrict cdz,
+                             double *__restrict cr2, uint64_t *zap) {
+  uint64_t hits = 0, held = 0;
+#if defined(__AVX2__) && defined(__FMA__)
+  const __m256d vxa = _mm256_set1_pd(xa), vya = _mm256_set1_pd(ya), vza = _mm256_set1_pd(za);
+  const __m256d vdc2 = _mm256_set1_pd(dc2);
+  const __m128i vidx = _mm_set1_epi32((int)NeighborList::kIndex);
+  // the masked gather (all lanes on) has a defined source; GCC 12 warns about the unmasked one's
+  const __m256d all = _mm256_castsi256_pd(_mm256_set1_epi64x(-1)), zero = _mm256_setzero_pd();
+  auto gather = [&](const double *base, __m128i b) { return _mm256_mask_i32gather_pd(zero, base, b, all, 8); };
+  for (int k = 0; k < m; k += 4) {
+    const __m128i raw = _mm_loadu_si128((const __m128i *)(nb + k));
+    const __m128i b = _mm_and_si128(raw, vidx);
+    const __m256d dx = _mm256_sub_pd(gather(X, b), vxa);
+    const __m256d dy = _mm256_sub_pd(gather(Y, b), vya);
+    const __m256d dz = _mm256_sub_pd(gather(Z, b), vza);
+    const __m256d r2 = _mm256_fmadd_pd(dz, dz, _mm256_fmadd_pd(dx, dx, _mm256_mul_pd(dy, dy)));
+    _mm256_storeu_pd(cdx + k, dx), _mm256_storeu_pd(cdy + k, dy), _mm256_storeu_pd(cdz + k, dz);
+    _mm256_storeu_pd(cr2 + k, r2);
+    hits |= (uint64_t)_mm256_movemask_pd(_mm256_cmp_pd(r2, vdc2, _CMP_LT_OQ)) << k;
+    held |= (uint64_t)_mm_movemask_ps(_mm_castsi128_ps(raw)) << k; // the sign bit is kHeld
+  }
+#else
+  for (int k = 0; k < m; ++k) {
+    const uint32_t raw = nb[k];
+    const int32_t b = (int32_t)(raw & NeighborList::kIndex);
+    const double dx = X[b] - xa, dy = Y[b] - ya, dz = Z[b] - za;
+    const double r2 = dx * dx + dy * dy + dz * dz;
+    cdx[k] = dx, cdy[k] = dy, cdz[k] = dz, cr2[k] = r2;
+    hits |= (uint64_t)(r2 < dc2) << k;
+    held |= (uint64_t)(raw >> 31) << k;
+  }
+#endif
+  const uint64_t valid = m >= 64 ? ~0ull : (1ull << m) - 1;
+  *zap = held & ~hits & valid;
+  return hits & valid;
+}
+
 // The pair kernel. Forces on a from its own list are summed in registers in list order, the reaction on each
 // partner b is added when a is visited; both orders are the global (bin, id) order (see neighbor_list.hpp).
 template <bool Tangential, bool Rotation>
@@ -124,11 +176,13 @@ void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt
   double *__restrict FX = P.f[0].data(), *__restrict FY = P.f[1].data(), *__restrict FZ = P.f[2].data();
   double *__restrict TX = P.t[0].data(), *__restrict TY = P.t[1].data(), *__restrict TZ = P.t[2].data();
   const int32_t *off = nl.offset.data();
-  PairEntry *pe = nl.pairs.data();
+  uint32_t *__restrict nb = nl.nbr.data();
+  double *__restrict SP = nl.spring.data();
+  constexpr uint32_t kHeld = NeighborList::kHeld, kIndex = NeighborList::kIndex;
   long contacts = 0;
   double max_delta = 0;
   constexpr int kChunk = 64;
-  int32_t cand[kChunk];
+  static_assert(kChunk % NeighborList::kPad == 0 && NeighborList::kPad >= 4, "a vector group stays in the chunk");
   double cdx[kChunk], cdy[kChunk], cdz[kChunk], cr2[kChunk];
   for (size_t a = 0; a < n; ++a) {
     const int32_t e0 = off[a], e1 = off[a + 1];
@@ -137,29 +191,26 @@ void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt
     const double vxa = VX[a], vya = VY[a], vza = VZ[a];
     const double wxa = WX[a], wya = WY[a], wza = WZ[a];
     double fxa = 0, fya = 0, fza = 0, txa = 0, tya = 0, tza = 0;
-    // Two passes over each chunk of a's list: the first computes every distance and compacts the candidates
-    // (branch-free: in the agitated bed 70 % of the entries are gaps and the filter's branch mispredicted 40 %
-    // of the time), the second evaluates them in list order, so the sums are the same as one pass's, bit for bit.
+    // Two passes over each chunk of a's list: the filter (filter_chunk) computes every distance and marks the
+    // candidates, then they are evaluated in list order, so the sums are the same as one pass's, bit for bit.
     for (int32_t c_begin = e0; c_begin < e1; c_begin += kChunk) {
-      const int32_t c_end = std::min(e1, c_begin + kChunk);
-      int nc = 0;
-      for (int32_t e = c_begin; e < c_end; ++e) {
-        const int32_t b = pe[e].j;
-        const double dx = X[b] - xa, dy = Y[b] - ya, dz = Z[b] - za;
-        const double r2 = dx * dx + dy * dy + dz * dz;
-        const bool hit = r2 < dc2;
-        cand[nc] = e, cdx[nc] = dx, cdy[nc] = dy, cdz[nc] = dz, cr2[nc] = r2;
-        nc += hit;
-        if (Tangential) { // out of reach: no history. Only a pair that just separated holds one (rare, predictable)
-          double *xi = pe[e].xi;
-          const uint64_t held = std::bit_cast<uint64_t>(xi[0]) | std::bit_cast<uint64_t>(xi[1]) |
-                                std::bit_cast<uint64_t>(xi[2]);
-          if (!hit & (held != 0)) xi[0] = xi[1] = xi[2] = 0.0;
+      uint64_t zap;
+      const uint64_t hits = filter_chunk(X, Y, Z, nb + c_begin, std::min(e1 - c_begin, kChunk), xa, ya, za, dc2, cdx,
+                                         cdy, cdz, cr2, &zap);
+      // out of reach: no history. Only a pair that just separated holds one (rare); the flag says so without
+      // reading the spring
+      if (Tangential)
+        for (uint64_t z = zap; z; z &= z - 1) {
+          const int32_t e = c_begin + std::countr_zero(z);
+          double *xi = SP + 3 * (size_t)e;
+          xi[0] = xi[1] = xi[2] = 0.0;
+          nb[e] &= kIndex;
         }
-      }
-      for (int k = 0; k < nc; ++k) {
-      PairEntry &q = pe[cand[k]];
-      const int32_t b = q.j;
+      for (uint64_t h = hits; h; h &= h - 1) {
+      const int k = std::countr_zero(h);
+      const int32_t e = c_begin + k;
+      const int32_t b = (int32_t)(nb[e] & kIndex);
+      double *__restrict xi = SP + 3 * (size_t)e;
       const double dx = cdx[k], dy = cdy[k], dz = cdz[k], r2 = cr2[k];
       const double r = std::sqrt(r2), inv = 1.0 / r;
       const double nx = dx * inv, ny = dy * inv, nz = dz * inv; // from a to b
@@ -176,7 +227,7 @@ void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt
       const double vn = vrx * nx + vry * ny + vrz * nz;
       const ContactWindow W = contact_window(delta, vn, dt);
       if (W.phi <= 0.0) {
-        if (Tangential) q.xi[0] = q.xi[1] = q.xi[2] = 0.0;
+        if (Tangential) xi[0] = xi[1] = xi[2] = 0.0, nb[e] = (uint32_t)b;
         continue;
       }
       if (delta > 0.0) ++contacts, max_delta = delta > max_delta ? delta : max_delta;
@@ -184,10 +235,10 @@ void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt
       double fx = Fn * nx, fy = Fn * ny, fz = Fn * nz;
       if (Tangential) {
         const double vtx = vrx - vn * nx, vty = vry - vn * ny, vtz = vrz - vn * nz;
-        // q.xi holds s = spring + (in-contact time after the last sample) v_t: adding the in-contact time before
+        // xi holds s = spring + (in-contact time after the last sample) v_t: adding the in-contact time before
         // this sample times v_t(n+1) integrates the tangential velocity by the trapezoidal rule (second order);
         // s is kept in the current tangent plane
-        double sx = q.xi[0], sy = q.xi[1], sz = q.xi[2];
+        double sx = xi[0], sy = xi[1], sz = xi[2];
         const double sn = sx * nx + sy * ny + sz * nz, hb = W.before, ha = W.after, et = c.eta_t * W.phi;
         sx = sx - sn * nx + vtx * hb;
         sy = sy - sn * ny + vty * hb;
@@ -200,7 +251,8 @@ void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt
           const double ik = -1.0 / c.kt;
           sx = (ftx + et * vtx) * ik, sy = (fty + et * vty) * ik, sz = (ftz + et * vtz) * ik;
         }
-        q.xi[0] = sx + vtx * ha, q.xi[1] = sy + vty * ha, q.xi[2] = sz + vtz * ha;
+        xi[0] = sx + vtx * ha, xi[1] = sy + vty * ha, xi[2] = sz + vtz * ha;
+        nb[e] = (uint32_t)b | kHeld;
         fx += ftx, fy += fty, fz += ftz;
         if (Rotation) { // both spheres get (R n) x ft
           const double tx = R * (ny * ftz - nz * fty), ty = R * (nz * ftx - nx * ftz), tz = R * (nx * fty - ny * ftx);
@@ -221,12 +273,12 @@ void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt
 
 } // namespace
 
-void add_wall_forces(ParticleStore &P, const std::vector<int32_t> &near, const Box &box, const ContactModel &cm,
-                     double dt, double vmax, ForceTally &tally) {
+void add_wall_forces(ParticleStore &P, const std::vector<int32_t> &near, double *wall_xi, const Box &box,
+                     const ContactModel &cm, double dt, double vmax, ForceTally &tally) {
   if (cm.tangential) {
-    if (cm.rotation) walls<true, true>(P, near, box, cm, dt, vmax, tally);
-    else walls<true, false>(P, near, box, cm, dt, vmax, tally);
-  } else walls<false, false>(P, near, box, cm, dt, vmax, tally);
+    if (cm.rotation) walls<true, true>(P, near, wall_xi, box, cm, dt, vmax, tally);
+    else walls<true, false>(P, near, wall_xi, box, cm, dt, vmax, tally);
+  } else walls<false, false>(P, near, wall_xi, box, cm, dt, vmax, tally);
 }
 
 void add_pair_forces(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt, double vmax,

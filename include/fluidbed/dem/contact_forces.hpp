@@ -20,10 +20,11 @@ struct ForceTally {
 };
 
 // Adds the contact forces of the walls of box on the listed particles (those near a wall) and advances their
-// wall springs by dt.
+// wall springs by dt (wall_xi: 9 per listed particle, the spring with the wall pair of each axis x, y, z; a
+// particle can touch only one wall of each pair in a box wider than a particle).
 // vmax bounds the speed of every particle the rank holds: it limits which gaps can close within the step.
-void add_wall_forces(ParticleStore &P, const std::vector<int32_t> &near_wall, const Box &box, const ContactModel &cm,
-                     double dt, double vmax, ForceTally &tally);
+void add_wall_forces(ParticleStore &P, const std::vector<int32_t> &near_wall, double *wall_xi, const Box &box,
+                     const ContactModel &cm, double dt, double vmax, ForceTally &tally);
 // Adds the pair contact forces of the list and advances the pair springs by dt.
 void add_pair_forces(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt, double vmax,
                      ForceTally &tally);

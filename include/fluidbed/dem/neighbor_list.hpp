@@ -15,16 +15,10 @@
 
 namespace fb {
 
-// One entry of the half list: the partner and the tangential spring of the pair, oriented as seen from the
-// list's owner a (the spring seen from b is -xi). 32 bytes, so index and history share a cache line.
-struct PairEntry {
-  int32_t j;
-  int32_t pad;
-  double xi[3];
-};
-
 // Contact history detached from the lists during a rebuild: per particle (rec_begin/rec_count in the store) a
-// run of (partner id, spring as seen from that particle). It travels with a migrating particle.
+// run of (partner id, spring as seen from that particle). It travels with a migrating particle. A particle's
+// wall springs travel the same way, as records with the partner id wall_record_id(axis) (particle ids are >= 0).
+constexpr int64_t wall_record_id(int axis) { return -1 - axis; }
 struct ContactRecords {
   std::vector<int64_t> partner;
   std::vector<double> xi; // 3 per record
@@ -44,15 +38,27 @@ public:
   void sort(ParticleStore &P, std::vector<int32_t> &new_of_old);
   // Builds the half list (after sort()): pairs closer than the cut-off with at least one owned particle.
   void build(const ParticleStore &P);
-  // Moves the springs of touching pairs into per-particle records of owned particles (before migration).
-  void save_history(ParticleStore &P, ContactRecords &rec);
+  // Moves the springs of touching pairs into per-particle records of owned particles (before migration), and
+  // with near_wall the non-zero wall springs of those owned particles (wall_xi: 9 per listed particle).
+  void save_history(ParticleStore &P, ContactRecords &rec, const std::vector<int32_t> *near_wall = nullptr,
+                    const double *wall_xi = nullptr);
   // Gives every new pair the spring it had (from the records of its owned particle), zero otherwise.
   void restore_history(const ParticleStore &P, const ContactRecords &rec);
 
   double cutoff = 0;
   std::vector<int32_t> offset; // n_local + 1
-  std::vector<PairEntry> pairs;
-  size_t n_pairs() const { return pairs.size(); }
+  // The half list as two arrays: entry e's partner index, with kHeld set while the entry's tangential spring may
+  // be non-zero, and the spring itself (3 per entry), oriented as seen from the list's owner a (the spring seen
+  // from b is -xi). The kernel's distance filter then streams 4 bytes per entry and reads a spring only for a
+  // pair in reach or flagged; an entry is 28 bytes (a 32-byte entry held index, padding and spring together).
+  static constexpr uint32_t kHeld = 1u << 31, kIndex = kHeld - 1;
+  // nbr holds kPad entries (partner 0) after the last list, so that the kernel's vector filter may read a group
+  // of entries past a list's end.
+  static constexpr int kPad = 8;
+  std::vector<uint32_t> nbr;
+  std::vector<double> spring;
+  int32_t partner(size_t e) const { return (int32_t)(nbr[e] & kIndex); }
+  size_t n_pairs() const { return offset.empty() ? 0 : (size_t)offset.back(); }
 
 private:
   Box box_;
