@@ -4,8 +4,9 @@
 
 #include "fluidbed/analysis/bed_analysis.hpp" // bubbles, pressure fluctuations, pictures (docs/bubbles.md)
 
-#include "fluidbed/io/h5.hpp"
+#include "fluidbed/core/collective.hpp"
 #include "fluidbed/core/redistribute.hpp"
+#include "fluidbed/io/h5.hpp"
 #include "fluidbed/io/snapshot.hpp" // make_dirs
 #include "text.hpp"
 
@@ -135,12 +136,8 @@ PetscErrorCode list_run(MPI_Comm comm, const std::string &dir, std::vector<Snaps
     m.file = (int64_t)i;
     mine.push_back(m);
   }
-  int64_t bad_all = INT64_MAX;
-  PetscCallMPI(MPI_Allreduce(&first_bad, &bad_all, 1, MPI_INT64_T, MPI_MIN, comm));
-  if (bad_all != INT64_MAX) {
-    PetscCall(bcast_string(comm, &first_err, (int)(bad_all % size)));
-    SETERRQ(comm, PETSC_ERR_FILE_UNEXPECTED, "%s", first_err.c_str());
-  }
+  // the first bad file in the series' order names the error, whichever rank inspected it
+  PetscCall(collective_check(comm, first_bad == INT64_MAX, first_bad, first_err, PETSC_ERR_FILE_UNEXPECTED));
   std::vector<Meta> metas(files.size());
   {
     std::vector<int> counts(size), displs(size + 1, 0);
@@ -281,18 +278,19 @@ PetscErrorCode check_positions(MPI_Comm comm, const SnapshotInfo &s, int64_t beg
         break;
       }
     }
-  int64_t first = INT64_MAX;
-  PetscCallMPI(MPI_Allreduce(&bad, &first, 1, MPI_INT64_T, MPI_MIN, comm));
-  if (first == INT64_MAX) PetscFunctionReturn(PETSC_SUCCESS);
-  double p[3] = {0, 0, 0}, q[3];
-  if (bad == first)
-    for (int d = 0; d < 3; ++d) p[d] = xyz[3 * (bad - begin) + d];
-  PetscCallMPI(MPI_Allreduce(p, q, 3, MPI_DOUBLE, MPI_SUM, comm));
-  SETERRQ(comm, PETSC_ERR_FILE_UNEXPECTED,
-          "snapshot '%s': particle %lld has position (%g, %g, %g), not finite or far outside the domain "
-          "[%g, %g] x [%g, %g] x [%g, %g]",
-          s.path.c_str(), (long long)first, q[0], q[1], q[2], s.domain_lo[0], s.domain_hi[0], s.domain_lo[1],
-          s.domain_hi[1], s.domain_lo[2], s.domain_hi[2]);
+  std::string msg;
+  if (bad != INT64_MAX) {
+    const double *q = &xyz[3 * (bad - begin)];
+    char b[512];
+    std::snprintf(b, sizeof b,
+                  "snapshot '%s': particle %lld has position (%g, %g, %g), not finite or far outside the domain "
+                  "[%g, %g] x [%g, %g] x [%g, %g]",
+                  s.path.c_str(), (long long)bad, q[0], q[1], q[2], s.domain_lo[0], s.domain_hi[0], s.domain_lo[1],
+                  s.domain_hi[1], s.domain_lo[2], s.domain_hi[2]);
+    msg = b;
+  }
+  PetscCall(collective_check(comm, bad == INT64_MAX, bad, msg, PETSC_ERR_FILE_UNEXPECTED)); // the lowest id
+  PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 struct WindowState {

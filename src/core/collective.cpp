@@ -1,5 +1,8 @@
 #include "fluidbed/core/collective.hpp"
 
+#include <algorithm>
+#include <cstdint>
+
 namespace fb {
 
 PetscErrorCode collective_check(MPI_Comm comm, bool ok, const std::string &message, PetscErrorCode code) {
@@ -17,6 +20,18 @@ PetscErrorCode collective_check(MPI_Comm comm, bool ok, const std::string &messa
   if (rank == first) text = message;
   if (len) PetscCallMPI(MPI_Bcast(text.data(), len, MPI_CHAR, first, comm));
   SETERRQ(comm, code, "%s", text.c_str());
+}
+
+PetscErrorCode collective_check(MPI_Comm comm, bool ok, int64_t key, const std::string &message, PetscErrorCode code) {
+  PetscFunctionBeginUser;
+  // the smallest key among the failing ranks (INT64_MAX: nobody failed), then the lowest failing rank holding it
+  const int64_t k = ok ? INT64_MAX : std::min<int64_t>(key, INT64_MAX - 1);
+  int64_t first = INT64_MAX;
+  PetscCallMPI(MPI_Allreduce(&k, &first, 1, MPI_INT64_T, MPI_MIN, comm));
+  if (first == INT64_MAX) PetscFunctionReturn(PETSC_SUCCESS);
+  // that rank's text to everyone, and the same error on every rank (the unkeyed check picks the lowest rank)
+  PetscCall(collective_check(comm, k != first, message, code));
+  PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 } // namespace fb

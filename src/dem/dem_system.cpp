@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstdio>
 
+#include "fluidbed/core/collective.hpp"
 #include "fluidbed/core/redistribute.hpp"
 
 namespace fb {
@@ -224,15 +226,25 @@ PetscErrorCode DemSystem::relist() {
   PetscFunctionBeginUser;
   // A particle outside the box (by more than a radius: the walls keep it in otherwise) means the step is
   // unstable; checked here, at every rebuild, because between rebuilds a particle moves less than half a skin.
-  int out = 0;
-  for (size_t i = 0; i < P_.n_owned; ++i)
-    for (int c = 0; c < 3; ++c) out |= !(P_.x_ref[c][i] > box_.lo[c] - cm_.R && P_.x_ref[c][i] < box_.hi[c] + cm_.R);
-  int any = 0;
-  PetscCallMPI(MPI_Allreduce(&out, &any, 1, MPI_INT, MPI_MAX, comm_));
-  PetscCheck(!any, comm_, PETSC_ERR_NOT_CONVERGED,
-             "a particle left the box: the DEM is unstable. Lower the DEM step (raise dem_steps_per_collision, now "
-             "%.3g steps per collision) or check the initial state and forces",
-             cm_.pp.t_contact / dt_);
+  int64_t out_id = INT64_MAX;
+  size_t out_i = 0;
+  for (size_t i = 0; i < P_.n_owned; ++i) {
+    bool inside = true;
+    for (int c = 0; c < 3; ++c) inside &= P_.x_ref[c][i] > box_.lo[c] - cm_.R && P_.x_ref[c][i] < box_.hi[c] + cm_.R;
+    if (!inside && P_.id[i] < out_id) out_id = P_.id[i], out_i = i;
+  }
+  std::string msg;
+  if (out_id != INT64_MAX) {
+    char b[512];
+    std::snprintf(b, sizeof b,
+                  "particle %lld left the box (at (%g, %g, %g) m): the DEM is unstable. Lower the DEM step (raise "
+                  "dem_steps_per_collision, now %.3g steps per collision) or check the initial state and forces",
+                  (long long)out_id, P_.x_ref[0][out_i], P_.x_ref[1][out_i], P_.x_ref[2][out_i],
+                  cm_.pp.t_contact / dt_);
+    msg = b;
+  }
+  // the lowest id that left, named the same on every rank
+  PetscCall(collective_check(comm_, out_id == INT64_MAX, out_id, msg, PETSC_ERR_NOT_CONVERGED));
   PetscCall(exchange_.migrate(P_, records_));
   PetscCall(exchange_.exchange_ghosts(P_));
   nl_.sort(P_, new_of_old_);

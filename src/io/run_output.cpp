@@ -13,6 +13,7 @@
 #include <set>
 #include <sstream>
 
+#include "fluidbed/core/collective.hpp"
 #include "fluidbed/io/h5.hpp"
 #include "fluidbed/core/redistribute.hpp"
 #include "checkpoint_v1.hpp"
@@ -121,10 +122,9 @@ PetscErrorCode RunOutput::setup(MPI_Comm comm, const OutputParams &p, const Para
   PetscMPIInt rank;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
   PetscErrorCode mk = rank == 0 ? make_directories(dir_) : PETSC_SUCCESS;
-  int ok = mk == PETSC_SUCCESS, all_ok;
-  PetscCallMPI(MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, comm));
-  PetscCheck(all_ok, comm, PETSC_ERR_FILE_OPEN, "cannot create the output directory '%s': choose another with -output_dir",
-             dir_.c_str());
+  PetscCall(collective_check(comm, mk == PETSC_SUCCESS,
+                             "cannot create the output directory '" + dir_ + "': choose another with -output_dir",
+                             PETSC_ERR_FILE_OPEN));
   n_macro_ = n_macro;
   if (snap_every_ > 0) PetscCall(series_.open(comm, dir_));
   // the snapshots' disk estimate waits for the particles (a restart loads them): print_plan()

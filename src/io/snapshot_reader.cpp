@@ -1,8 +1,10 @@
 #include "fluidbed/io/snapshot_reader.hpp"
 
+#include "fluidbed/core/collective.hpp"
 #include "fluidbed/io/snapshot.hpp"
 
 #include <cmath>
+#include <cstdio>
 
 namespace fb::io {
 
@@ -149,15 +151,17 @@ PetscErrorCode SnapshotReader::validate_ids() {
       bad_row = r.begin + i, bad_id = ids[i];
       break;
     }
-  int64_t first = INT64_MAX;
-  PetscCallMPI(MPI_Allreduce(&bad_row, &first, 1, MPI_INT64_T, MPI_MIN, comm()));
-  if (first == INT64_MAX) PetscFunctionReturn(PETSC_SUCCESS);
-  int64_t mine = bad_row == first ? bad_id : INT64_MIN, id_there = 0;
-  PetscCallMPI(MPI_Allreduce(&mine, &id_there, 1, MPI_INT64_T, MPI_MAX, comm()));
-  SETERRQ(comm(), PETSC_ERR_FILE_UNEXPECTED,
-          "snapshot '%s': row %lld of /particles/id holds id %lld; the format requires ids 0..%lld in order (row i "
-          "holds id i), so a particle is missing, duplicated or out of order",
-          info_.path.c_str(), (long long)first, (long long)id_there, (long long)info_.n_particles - 1);
+  std::string msg;
+  if (bad_row != INT64_MAX) {
+    char b[512];
+    std::snprintf(b, sizeof b,
+                  "snapshot '%s': row %lld of /particles/id holds id %lld; the format requires ids 0..%lld in order "
+                  "(row i holds id i), so a particle is missing, duplicated or out of order",
+                  info_.path.c_str(), (long long)bad_row, (long long)bad_id, (long long)info_.n_particles - 1);
+    msg = b;
+  }
+  PetscCall(collective_check(comm(), bad_row == INT64_MAX, bad_row, msg, PETSC_ERR_FILE_UNEXPECTED)); // first row
+  PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 PetscErrorCode SnapshotReader::read_particles(const std::string &name, int64_t begin, int64_t end, double *out) {

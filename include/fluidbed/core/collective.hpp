@@ -4,6 +4,7 @@
 // return with the same message and a run never hangs in a collective that a failing rank skipped.
 #include <petscsys.h>
 
+#include <cstdint>
 #include <string>
 
 #include "fluidbed/core/petsc_compat.hpp"
@@ -14,5 +15,8 @@ namespace fb {
 // lowest failing rank (so the text is the same wherever it is read); otherwise returns PETSC_SUCCESS. Only the
 // failing ranks' messages matter: the others may pass "".
 PetscErrorCode collective_check(MPI_Comm comm, bool ok, const std::string &message, PetscErrorCode code);
+// The same, where "first" means something other than the lowest rank: of the failing ranks, the one with the
+// smallest key (the first bad file, row or particle it found; ties to the lower rank) gives the message.
+PetscErrorCode collective_check(MPI_Comm comm, bool ok, int64_t key, const std::string &message, PetscErrorCode code);
 
 } // namespace fb
