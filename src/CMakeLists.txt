@@ -60,9 +60,9 @@ target_link_libraries(fluidbed_core PUBLIC fluidbed::petsc fluidbed::hdf5 MPI::M
 target_compile_definitions(fluidbed_core PUBLIC FLUIDBED_VERSION="${PROJECT_VERSION}"
   FLUIDBED_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-# h5: the checked parallel-HDF5 layer. Its files are still in io/ (src/io/h5.cpp, include/fluidbed/io/h5.hpp),
-# but it is a library of its own below dem and gas, so that the modules can save themselves with it.
-fluidbed_module(h5 SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/io/h5.cpp HEADERS fluidbed/io/h5.hpp USES core)
+# h5: the checked parallel-HDF5 layer, below dem and gas so that the modules can save themselves with it.
+fluidbed_sources(src_h5 ${CMAKE_CURRENT_SOURCE_DIR}/h5/*.cpp)
+fluidbed_module(h5 SOURCES ${src_h5} HEADERS fluidbed/h5/*.hpp USES core)
 
 fluidbed_sources(src_dem ${CMAKE_CURRENT_SOURCE_DIR}/dem/*.cpp)
 fluidbed_module(dem SOURCES ${src_dem} HEADERS fluidbed/dem/*.hpp USES core h5)
@@ -77,10 +77,7 @@ fluidbed_sources(src_coupling ${CMAKE_CURRENT_SOURCE_DIR}/coupling/*.cpp)
 fluidbed_module(coupling SOURCES ${src_coupling} HEADERS fluidbed/coupling/*.hpp USES core h5 dem gas parallel)
 
 fluidbed_sources(src_io ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp)
-list(REMOVE_ITEM src_io ${CMAKE_CURRENT_SOURCE_DIR}/io/h5.cpp)
-file(GLOB hdr_io RELATIVE ${PROJECT_SOURCE_DIR}/include CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/include/fluidbed/io/*.hpp)
-list(REMOVE_ITEM hdr_io fluidbed/io/h5.hpp)
-fluidbed_module(io SOURCES ${src_io} HEADERS ${hdr_io} USES core h5 dem gas parallel coupling)
+fluidbed_module(io SOURCES ${src_io} HEADERS fluidbed/io/*.hpp USES core h5 dem gas parallel coupling)
 
 # analysis: what fluidbed-mixing computes from finished runs; it reads snapshots through io, never the solver.
 fluidbed_sources(src_analysis ${CMAKE_CURRENT_SOURCE_DIR}/analysis/*.cpp)

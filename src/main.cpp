@@ -62,7 +62,7 @@ int main(int argc, char **argv) {
     PetscFunctionBeginUser;
     std::string case_file;
     PetscCall(command_line(comm, argc, argv, &case_file));
-    PetscCall(fb::run_simulation(comm, case_file));
+    PetscCall(fb::run::run_simulation(comm, case_file));
     PetscFunctionReturn(PETSC_SUCCESS);
   });
 }

@@ -3,7 +3,7 @@
 #include "fluidbed/analysis/bubbles.hpp"
 
 #include "text.hpp"
-#include "fluidbed/io/h5.hpp"
+#include "fluidbed/h5/h5.hpp"
 #include "fluidbed/analysis/mixing.hpp"
 #include "fluidbed/io/snapshot.hpp" // make_dirs
 

@@ -6,7 +6,7 @@
 
 #include "fluidbed/core/collective.hpp"
 #include "fluidbed/core/redistribute.hpp"
-#include "fluidbed/io/h5.hpp"
+#include "fluidbed/h5/h5.hpp"
 #include "fluidbed/io/snapshot.hpp" // make_dirs
 #include "text.hpp"
 

@@ -4,7 +4,7 @@
 
 #include "text.hpp"
 #include "fluidbed/analysis/bubbles.hpp"
-#include "fluidbed/io/h5.hpp"
+#include "fluidbed/h5/h5.hpp"
 #include "fluidbed/analysis/mixing.hpp"
 #include "fluidbed/io/snapshot.hpp" // make_dirs
 

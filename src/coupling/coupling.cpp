@@ -5,13 +5,13 @@
 
 #include "fluidbed/coupling/particle_kernel.hpp"
 
-namespace fb {
+namespace fb::coupling {
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
 
 // Sum of w * field over the 8 nodes of a kernel stencil in a box array with `dof` values per point.
-inline double gather(const KernelWeights &k, const GridBox &b, const std::vector<double> &a, int dof, int c) {
+inline double gather(const KernelWeights &k, const parallel::GridBox &b, const std::vector<double> &a, int dof, int c) {
   double s = 0;
   for (int z = 0; z < 2; ++z)
     for (int y = 0; y < 2; ++y)
@@ -21,7 +21,7 @@ inline double gather(const KernelWeights &k, const GridBox &b, const std::vector
       }
   return s;
 }
-inline void scatter(const KernelWeights &k, const GridBox &b, std::vector<double> &a, int dof, int c, double v) {
+inline void scatter(const KernelWeights &k, const parallel::GridBox &b, std::vector<double> &a, int dof, int c, double v) {
   for (int z = 0; z < 2; ++z)
     for (int y = 0; y < 2; ++y)
       for (int x = 0; x < 2; ++x) {
@@ -32,7 +32,7 @@ inline void scatter(const KernelWeights &k, const GridBox &b, std::vector<double
 
 // Porosity on a face of component c as the gas solver has it: the mean of the two cells sharing the face, the
 // adjacent cell's value on the boundary, the bed cell's on the distributor face kfloor.
-inline double face_porosity(const Grid &g, const GridBox &b, const std::vector<double> &eps, int c, int i, int j,
+inline double face_porosity(const Grid &g, const parallel::GridBox &b, const std::vector<double> &eps, int c, int i, int j,
                             int k, int kfloor) {
   int lo[3] = {i, j, k}, hi[3] = {i, j, k};
   lo[c] = (c == 2 && kfloor > 0 && k == kfloor) ? k : std::max(0, lo[c] - 1);
@@ -43,7 +43,7 @@ inline double face_porosity(const Grid &g, const GridBox &b, const std::vector<d
 // sum over the stencil of w * eps_f * u_f: the superficial gas velocity at the particle. Divided by the
 // particle's own porosity it is the interstitial velocity the particle sees, right also where the porosity
 // jumps (above the distributor, at a bubble's edge), where the mean of two cells' faces would not be.
-inline double gather_superficial(const Grid &g, const KernelWeights &k, const GridBox &fb_, const GridBox &cb,
+inline double gather_superficial(const Grid &g, const KernelWeights &k, const parallel::GridBox &fb_, const parallel::GridBox &cb,
                                  const std::vector<double> &u, const std::vector<double> &eps, int c, int kfloor) {
   double s = 0;
   for (int z = 0; z < 2; ++z)
@@ -61,7 +61,7 @@ PetscLogEvent ev_deposit = -1, ev_interp;
 } // namespace
 
 PetscErrorCode GasParticleCoupling::setup(const CouplingParams &p, double gravity, const Grid &grid,
-                                          gas::GasSolver &gas, DemSystem &dem) {
+                                          gas::GasSolver &gas, dem::DemSystem &dem) {
   PetscFunctionBeginUser;
   if (ev_deposit < 0) {
     PetscClassId cid;
@@ -93,16 +93,16 @@ PetscErrorCode GasParticleCoupling::rebuild_transfers() {
   PetscFunctionBeginUser;
   // margin: particles may sit half a skin outside their blocks, the kernel reaches one node further and the
   // pressure gradient on a face needs the cell behind it: 3 cells cover all (blocks are >= 1 cell)
-  PetscCall(cells_.build(*grid_, dem_->map(), FieldTransfer::Kind::Cells, 3));
-  PetscCall(faces_.build(*grid_, dem_->map(), FieldTransfer::Kind::Faces, 3));
+  PetscCall(cells_.build(*grid_, dem_->map(), parallel::FieldTransfer::Kind::Cells, 3));
+  PetscCall(faces_.build(*grid_, dem_->map(), parallel::FieldTransfer::Kind::Faces, 3));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 PetscErrorCode GasParticleCoupling::deposit() {
   PetscFunctionBeginUser;
   PetscCall(PetscLogEventBegin(ev_deposit, 0, 0, 0, 0));
-  const ParticleStore &S = dem_->particles();
-  const GridBox &cb = cells_.box();
+  const dem::ParticleStore &S = dem_->particles();
+  const parallel::GridBox &cb = cells_.box();
   // 1. solid volume on the cells -> porosity on the gas partition
   solid_.assign(cells_.leaf_size(), 0.0);
   if (two_way_)
@@ -152,11 +152,11 @@ PetscErrorCode GasParticleCoupling::deposit() {
 // also B and Bv for the gas (these use the velocities at the start of the flow step).
 PetscErrorCode GasParticleCoupling::particle_drag(bool deposit_to_faces) {
   PetscFunctionBeginUser;
-  ParticleStore &S = dem_->particles();
-  const GridBox &cb = cells_.box(), &fb_ = faces_.box();
+  dem::ParticleStore &S = dem_->particles();
+  const parallel::GridBox &cb = cells_.box(), &fb_ = faces_.box();
   const double d = dem_->model().d, rho = gas_->density(), mu = gas_->viscosity();
   const auto law = law_;
-  constexpr int U = HeldGas::kGasVelocity;
+  constexpr int U = dem::HeldGas::kGasVelocity;
   const bool dep = deposit_to_faces && two_way_;
   if (dep) B_.assign(faces_.leaf_size(), 0.0), Bv_.assign(faces_.leaf_size(), 0.0);
   double drag[3] = {0, 0, 0};
@@ -170,8 +170,8 @@ PetscErrorCode GasParticleCoupling::particle_drag(bool deposit_to_faces) {
     const double slip = std::sqrt(sx * sx + sy * sy + sz * sz);
     const drag::Linear lin = drag::linearise(drag::prepare(law, eps, d, rho, mu), slip);
     const double k = vp_ / (1.0 - eps);
-    S.fluid[HeldGas::kDragC0][i] = k * lin.c0;
-    S.fluid[HeldGas::kDragC1][i] = k * lin.c1;
+    S.fluid[dem::HeldGas::kDragC0][i] = k * lin.c0;
+    S.fluid[dem::HeldGas::kDragC1][i] = k * lin.c1;
     const double c = k * (lin.c0 + lin.c1 * slip); // V beta / (1 - eps) [kg/s]
     drag[0] += c * sx, drag[1] += c * sy, drag[2] += c * sz;
     // The particle sees u_p = sum w eps_f u_f / eps_p (gather_superficial), so the gas's implicit coefficient
@@ -210,8 +210,8 @@ PetscErrorCode GasParticleCoupling::interpolate() {
   PetscCall(faces_.bcast(gas_->velocity(), u_));
   PetscCall(cells_.bcast(gas_->pressure(), p_));
   PetscCall(cells_.bcast(gas_->porosity(), eps_));
-  ParticleStore &S = dem_->particles();
-  const GridBox &cb = cells_.box(), &fb_ = faces_.box();
+  dem::ParticleStore &S = dem_->particles();
+  const parallel::GridBox &cb = cells_.box(), &fb_ = faces_.box();
   const auto &n = grid_->n;
   const auto &h = grid_->h;
   // pressure gradient on the faces around a particle, from the cell pressures of the box. Side walls carry no
@@ -235,7 +235,7 @@ PetscErrorCode GasParticleCoupling::interpolate() {
     const double eps_p = std::min(gather(cell_kernel(*grid_, x, kfloor_), cb, eps_, 1, 0), 1.0 - 1e-9);
     for (int comp = 0; comp < 3; ++comp) {
       const KernelWeights kw = face_kernel(*grid_, x, comp, kfloor_);
-      S.fluid[HeldGas::kGasVelocity + comp][i] = gather_superficial(*grid_, kw, fb_, cb, u_, eps_, comp, kfloor_) / eps_p;
+      S.fluid[dem::HeldGas::kGasVelocity + comp][i] = gather_superficial(*grid_, kw, fb_, cb, u_, eps_, comp, kfloor_) / eps_p;
       double g = 0;
       for (int z = 0; z < 2; ++z)
         for (int y = 0; y < 2; ++y)
@@ -243,13 +243,13 @@ PetscErrorCode GasParticleCoupling::interpolate() {
             const double w = kw.w(xx, y, z);
             if (w != 0.0) g += w * grad_p(comp, kw.i0[0] + xx, kw.i0[1] + y, kw.i0[2] + z);
           }
-      S.fluid[HeldGas::kPressureForce + comp][i] = -vp_ * g;
+      S.fluid[dem::HeldGas::kPressureForce + comp][i] = -vp_ * g;
     }
   }
   double pf[3] = {0, 0, 0};
   for (size_t i = 0; i < S.n_local; ++i)
     if (S.owned[i])
-      for (int c = 0; c < 3; ++c) pf[c] += S.fluid[HeldGas::kPressureForce + c][i];
+      for (int c = 0; c < 3; ++c) pf[c] += S.fluid[dem::HeldGas::kPressureForce + c][i];
   PetscCallMPI(MPI_Allreduce(pf, stats_.pressure_on_particles, 3, MPI_DOUBLE, MPI_SUM, grid_->comm()));
   PetscCall(particle_drag(false));
   PetscCall(PetscLogEventEnd(ev_interp, 0, 0, 0, 0));
@@ -257,15 +257,15 @@ PetscErrorCode GasParticleCoupling::interpolate() {
 }
 
 void GasParticleCoupling::add_particle_forces() {
-  ParticleStore &P = dem_->particles();
+  dem::ParticleStore &P = dem_->particles();
   const size_t n = P.n_local;
   // F = -V grad p + (c0 + c1 |u - v|)(u - v) with the particle's current v: the held data of this flow step.
   // Every local particle, owned and ghost alike, as the integration passes of the DEM do.
-  const double *ux = P.fluid[HeldGas::kGasVelocityX].data(), *uy = P.fluid[HeldGas::kGasVelocityY].data(),
-               *uz = P.fluid[HeldGas::kGasVelocityZ].data();
-  const double *gx = P.fluid[HeldGas::kPressureForceX].data(), *gy = P.fluid[HeldGas::kPressureForceY].data(),
-               *gz = P.fluid[HeldGas::kPressureForceZ].data();
-  const double *c0 = P.fluid[HeldGas::kDragC0].data(), *c1 = P.fluid[HeldGas::kDragC1].data();
+  const double *ux = P.fluid[dem::HeldGas::kGasVelocityX].data(), *uy = P.fluid[dem::HeldGas::kGasVelocityY].data(),
+               *uz = P.fluid[dem::HeldGas::kGasVelocityZ].data();
+  const double *gx = P.fluid[dem::HeldGas::kPressureForceX].data(), *gy = P.fluid[dem::HeldGas::kPressureForceY].data(),
+               *gz = P.fluid[dem::HeldGas::kPressureForceZ].data();
+  const double *c0 = P.fluid[dem::HeldGas::kDragC0].data(), *c1 = P.fluid[dem::HeldGas::kDragC1].data();
   const double *vx = P.v[0].data(), *vy = P.v[1].data(), *vz = P.v[2].data();
   double *fx = P.f[0].data(), *fy = P.f[1].data(), *fz = P.f[2].data();
   for (size_t i = 0; i < n; ++i) {
@@ -282,7 +282,7 @@ PetscErrorCode GasParticleCoupling::momentum_balance(double particles[3], double
   // drag on the particles with the held coefficients and the current u at the particles
   PetscCall(faces_.bcast(gas_->velocity(), u_));
   PetscCall(cells_.bcast(gas_->porosity(), eps_));
-  const ParticleStore &S = dem_->particles();
+  const dem::ParticleStore &S = dem_->particles();
   double loc[3] = {0, 0, 0};
   for (size_t i = 0; i < S.n_local; ++i) {
     if (!S.owned[i]) continue;
@@ -294,7 +294,7 @@ PetscErrorCode GasParticleCoupling::momentum_balance(double particles[3], double
                  eps_p -
              S.v[c][i];
     const double slip = std::sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
-    const double k = S.fluid[HeldGas::kDragC0][i] + S.fluid[HeldGas::kDragC1][i] * slip;
+    const double k = S.fluid[dem::HeldGas::kDragC0][i] + S.fluid[dem::HeldGas::kDragC1][i] * slip;
     for (int c = 0; c < 3; ++c) loc[c] += k * s[c];
   }
   PetscCallMPI(MPI_Allreduce(loc, particles, 3, MPI_DOUBLE, MPI_SUM, grid_->comm()));
@@ -334,4 +334,4 @@ double GasParticleCoupling::bed_pressure_drop() const {
   return glob[1] > 0 ? glob[0] / glob[1] - head : 0.0;
 }
 
-} // namespace fb
+} // namespace fb::coupling

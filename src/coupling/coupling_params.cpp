@@ -1,6 +1,6 @@
 #include "fluidbed/coupling/coupling_params.hpp"
 
-namespace fb {
+namespace fb::coupling {
 
 void CouplingParams::declare(Params &P) {
   P.flag("gas_enabled", "Solve the gas phase and couple it to the particles (false: a granular scene, no gas work)",
@@ -27,4 +27,4 @@ PetscErrorCode CouplingParams::parse(MPI_Comm, const Params &P, CouplingParams *
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-} // namespace fb
+} // namespace fb::coupling

@@ -4,7 +4,7 @@
 #include <limits>
 #include <stdexcept>
 
-namespace fb::drag {
+namespace fb::coupling::drag {
 
 namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -162,4 +162,4 @@ double SlipDrag::beta(double slip) const {
   return kNaN;
 }
 
-} // namespace fb::drag
+} // namespace fb::coupling::drag

@@ -9,7 +9,7 @@
 
 #include "fluidbed/core/rng.hpp"
 
-namespace fb {
+namespace fb::dem {
 
 PetscErrorCode BedInsertion::create(MPI_Comm comm, const BedParams &p, const ContactModel &cm, const Box &box,
                                     std::vector<ParticleInit> &out) {
@@ -299,4 +299,4 @@ PetscErrorCode BedInsertion::read_lammps_data(MPI_Comm comm, const std::string &
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-} // namespace fb
+} // namespace fb::dem

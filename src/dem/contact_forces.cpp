@@ -8,7 +8,7 @@
 #include <immintrin.h>
 #endif
 
-namespace fb {
+namespace fb::dem {
 
 namespace {
 
@@ -289,4 +289,4 @@ void add_pair_forces(ParticleStore &P, NeighborList &nl, const ContactModel &cm,
   } else pairs<false, false>(P, nl, cm, dt, vmax, tally);
 }
 
-} // namespace fb
+} // namespace fb::dem

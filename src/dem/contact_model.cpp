@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-namespace fb {
+namespace fb::dem {
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
@@ -84,4 +84,4 @@ PetscErrorCode DemTimeStep::choose(MPI_Comm comm, const TimeStepParams &p, const
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-} // namespace fb
+} // namespace fb::dem

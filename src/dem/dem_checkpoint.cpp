@@ -3,12 +3,11 @@
 #include <bit>
 
 #include "fluidbed/dem/dem_system.hpp"
-#include "fluidbed/io/h5.hpp"
+#include "fluidbed/h5/h5.hpp"
 
-namespace fb {
+namespace fb::dem {
 
 namespace {
-namespace h5 = io::h5;
 
 // The columns of a state row, in save_state()'s order, each a dataset [N][width] of the group.
 struct Column {
@@ -74,7 +73,7 @@ PetscErrorCode read_columns(const h5::File &f, const std::string &group, const C
 }
 } // namespace
 
-PetscErrorCode DemSystem::save(const io::h5::File &f, const std::string &group, int64_t n_global, int64_t row0,
+PetscErrorCode DemSystem::save(const h5::File &f, const std::string &group, int64_t n_global, int64_t row0,
                                int64_t n, const double *rows, const int64_t *rec_count, const double *recs) const {
   PetscFunctionBeginUser;
   const int W = state_width();
@@ -110,7 +109,7 @@ PetscErrorCode DemSystem::save(const io::h5::File &f, const std::string &group, 
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode DemSystem::load(const io::h5::File &f, const std::string &group, int64_t row0, int64_t n,
+PetscErrorCode DemSystem::load(const h5::File &f, const std::string &group, int64_t row0, int64_t n,
                                std::vector<double> *rows, std::vector<int64_t> *rec_count, std::vector<double> *recs,
                                bool *had_held_gas) const {
   PetscFunctionBeginUser;
@@ -144,4 +143,4 @@ PetscErrorCode DemSystem::load(const io::h5::File &f, const std::string &group, 
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-} // namespace fb
+} // namespace fb::dem

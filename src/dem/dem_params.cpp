@@ -1,6 +1,6 @@
 #include "fluidbed/dem/dem_params.hpp"
 
-namespace fb {
+namespace fb::dem {
 
 void DemParams::declare(Params &P) {
   // the contact law
@@ -101,4 +101,4 @@ PetscErrorCode DemParams::parse(MPI_Comm comm, const Params &P, DemParams *out) 
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-} // namespace fb
+} // namespace fb::dem

@@ -8,7 +8,7 @@
 #include "fluidbed/core/collective.hpp"
 #include "fluidbed/core/redistribute.hpp"
 
-namespace fb {
+namespace fb::dem {
 
 PetscErrorCode DemSystem::setup(MPI_Comm comm, const DemParams &p, const Grid &grid, double gravity, double floor,
                                 double flow_step) {
@@ -411,4 +411,4 @@ PetscErrorCode DemSystem::load_state(int64_t n_global, int64_t n, const int64_t 
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-} // namespace fb
+} // namespace fb::dem

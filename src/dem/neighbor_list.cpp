@@ -4,7 +4,7 @@
 #include <bit>
 #include <cmath>
 
-namespace fb {
+namespace fb::dem {
 
 namespace {
 // The 13 bins after (0,0,0) in (dz, dy, dx) lexicographic order: with the same bin they form the half stencil,
@@ -173,4 +173,4 @@ void NeighborList::restore_history(const ParticleStore &P, const ContactRecords 
     }
 }
 
-} // namespace fb
+} // namespace fb::dem

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <cstring>
 
-namespace fb {
+namespace fb::dem {
 
 namespace {
 constexpr int kTagCount = 7101, kTagGhost = 7102, kTagForward = 7103;
@@ -227,4 +227,4 @@ PetscErrorCode ParticleExchange::forward(ParticleStore &P) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-} // namespace fb
+} // namespace fb::dem

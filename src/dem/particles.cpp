@@ -1,6 +1,6 @@
 #include "fluidbed/dem/particles.hpp"
 
-namespace fb {
+namespace fb::dem {
 
 namespace {
 // a[W k .. W k + W) = old a[W o[k] ..), in place, by following the permutation's cycles.
@@ -60,9 +60,6 @@ void ParticleStore::copy(size_t d, size_t s) {
   for (auto &c : fluid) c[d] = c[s];
 }
 
-} // namespace fb
-
-namespace fb {
 void ParticleStore::permute(const std::vector<int32_t> &o, std::vector<uint8_t> &done) {
   const size_t n = n_local;
   const int32_t *op = o.data();
@@ -74,4 +71,4 @@ void ParticleStore::permute(const std::vector<int32_t> &o, std::vector<uint8_t> 
     for (auto &c : *a) permute_in_place<1>(c.data(), op, n, done);
   for (auto &c : fluid) permute_in_place<1>(c.data(), op, n, done);
 }
-} // namespace fb
+} // namespace fb::dem

@@ -7,12 +7,11 @@
 #include <vector>
 
 #include "fluidbed/gas/gas_solver.hpp"
-#include "fluidbed/io/h5.hpp"
+#include "fluidbed/h5/h5.hpp"
 
 namespace fb::gas {
 
 namespace {
-namespace h5 = fb::io::h5;
 
 // The owned box of a DMDA in (z, y, x) order, and its global size.
 PetscErrorCode dmda_box(DM dm, h5::Box3 *global, h5::Box3 *lo, h5::Box3 *count) {
@@ -53,7 +52,7 @@ PetscErrorCode read_field(const h5::File &f, const std::string &name, DM dm, int
 }
 } // namespace
 
-PetscErrorCode GasSolver::save(const fb::io::h5::File &f, const std::string &group) {
+PetscErrorCode GasSolver::save(const fb::h5::File &f, const std::string &group) {
   PetscFunctionBeginUser;
   PetscCall(h5::create_group(f, group));
   const int64_t gsteps = nsteps_;
@@ -74,7 +73,7 @@ PetscErrorCode GasSolver::save(const fb::io::h5::File &f, const std::string &gro
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode GasSolver::load(const fb::io::h5::File &f, const std::string &group, Resumed *r) {
+PetscErrorCode GasSolver::load(const fb::h5::File &f, const std::string &group, Resumed *r) {
   PetscFunctionBeginUser;
   int64_t gsteps;
   PetscCall(h5::read_attribute(f, group, "steps_done", &gsteps, 1));

@@ -30,10 +30,10 @@ PetscErrorCode read_v1_particles(const h5::File &f, int64_t row0, int64_t n, int
                                  std::vector<int64_t> *rec_count, std::vector<double> *recs) {
   PetscFunctionBeginUser;
   // the converter maps v1's columns onto save_state()'s row: the same today, column for column
-  static_assert(DemSystem::kRecordWidth == kV1RecordWidth, "map the v1 contact records onto save_state()'s");
+  static_assert(dem::DemSystem::kRecordWidth == kV1RecordWidth, "map the v1 contact records onto save_state()'s");
   int64_t W;
   PetscCall(h5::read_attribute(f, "/", "state_width", &W, 1));
-  PetscCall(h5::collective_check(f.comm(), W == kV1Fixed || W == kV1Fixed + ParticleStore::kFluidFields,
+  PetscCall(h5::collective_check(f.comm(), W == kV1Fixed || W == kV1Fixed + dem::ParticleStore::kFluidFields,
                                  "HDF5 file '" + f.path() + "': state_width " + std::to_string(W) +
                                      " is neither a granular (27) nor a coupled (35) fluidbed-checkpoint-1 row"));
   std::vector<double> file_rows((size_t)n * W);
@@ -47,11 +47,11 @@ PetscErrorCode read_v1_particles(const h5::File &f, int64_t row0, int64_t n, int
 }
 
 PetscErrorCode read_v1_partition(MPI_Comm comm, const std::string &dir, long step, int n_ranks, int n_blocks,
-                                 PartitionBalancer::Saved *s) {
+                                 parallel::PartitionBalancer::Saved *s) {
   PetscFunctionBeginUser;
   PetscMPIInt rank;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
-  *s = PartitionBalancer::Saved{};
+  *s = parallel::PartitionBalancer::Saved{};
   std::vector<int> owners;
   long map_step = -1;
   double kept = 0;
@@ -81,7 +81,7 @@ PetscErrorCode read_v1_partition(MPI_Comm comm, const std::string &dir, long ste
   PetscCallMPI(MPI_Bcast(&nh, 1, MPI_INT, 0, comm));
   ev.resize(3 * (size_t)nh);
   PetscCallMPI(MPI_Bcast(ev.data(), 3 * nh, MPI_DOUBLE, 0, comm));
-  std::vector<PartitionBalancer::Event> history(nh);
+  std::vector<parallel::PartitionBalancer::Event> history(nh);
   const double unknown = std::numeric_limits<double>::quiet_NaN();
   for (int i = 0; i < nh; ++i) {
     auto &e = history[i];

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "fluidbed/io/h5.hpp"
+#include "fluidbed/h5/h5.hpp"
 #include "fluidbed/parallel/rebalance.hpp"
 
 namespace fb::io::detail {
@@ -25,6 +25,6 @@ PetscErrorCode read_v1_particles(const h5::File &f, int64_t row0, int64_t n, int
 // decisions up to it, the map last applied and the decisions' state (rank 0 reads, all get it). No file, or none
 // of this block count: *s stays empty (not present), and the balancer makes a new map as it did then.
 PetscErrorCode read_v1_partition(MPI_Comm comm, const std::string &dir, long step, int n_ranks, int n_blocks,
-                                 PartitionBalancer::Saved *s);
+                                 parallel::PartitionBalancer::Saved *s);
 
 } // namespace fb::io::detail

@@ -14,7 +14,7 @@
 #include <sstream>
 
 #include "fluidbed/core/collective.hpp"
-#include "fluidbed/io/h5.hpp"
+#include "fluidbed/h5/h5.hpp"
 #include "fluidbed/core/redistribute.hpp"
 #include "checkpoint_v1.hpp"
 #include "internal.hpp"
@@ -47,10 +47,10 @@ std::string checkpoint_name(long macro) {
 }
 
 // Nothing non-finite reaches a file: the particles' state and the gas fields are checked before every write.
-PetscErrorCode check_finite(MPI_Comm comm, const DemSystem &dem, gas::GasSolver *gas, const RunClock &clock,
+PetscErrorCode check_finite(MPI_Comm comm, const dem::DemSystem &dem, gas::GasSolver *gas, const RunClock &clock,
                             const char *what) {
   PetscFunctionBeginUser;
-  const ParticleStore &S = dem.particles();
+  const dem::ParticleStore &S = dem.particles();
   int64_t bad = -1;
   for (size_t i = 0; i < S.n_local && bad < 0; ++i) {
     if (!S.owned[i]) continue;
@@ -100,7 +100,7 @@ bool same_value(const std::string &a, const std::string &b) {
 } // namespace
 
 PetscErrorCode RunOutput::setup(MPI_Comm comm, const OutputParams &p, const Params &P, const std::string &case_name,
-                                const Grid &grid, DemSystem &dem, gas::GasSolver *gas, double macro_dt, long n_macro) {
+                                const Grid &grid, dem::DemSystem &dem, gas::GasSolver *gas, double macro_dt, long n_macro) {
   PetscFunctionBeginUser;
   comm_ = comm, P_ = &P, grid_ = &grid, dem_ = &dem, gas_ = gas, macro_dt_ = macro_dt;
   out_ = p;
@@ -175,7 +175,7 @@ PetscErrorCode RunOutput::gas_view(GasView *v) {
 PetscErrorCode RunOutput::write_snapshot(const RunClock &clock) {
   PetscFunctionBeginUser;
   PetscCall(check_finite(comm_, *dem_, gas_, clock, "snapshot"));
-  const ParticleStore &S = dem_->particles();
+  const dem::ParticleStore &S = dem_->particles();
   ids_.clear();
   for (int c = 0; c < 3; ++c) xs_[c].clear(), vs_[c].clear(), ws_[c].clear();
   for (size_t i = 0; i < S.n_local; ++i) {
@@ -210,7 +210,7 @@ PetscErrorCode RunOutput::write_checkpoint(const RunClock &clock, std::string *o
   in.id = ids_.data();
   in.width = W;
   in.rows = rows_.data();
-  in.record_width = DemSystem::kRecordWidth;
+  in.record_width = dem::DemSystem::kRecordWidth;
   in.record_count = rec_count_.data();
   in.records = recs_.data();
   PayloadOut out;
@@ -222,7 +222,7 @@ PetscErrorCode RunOutput::write_checkpoint(const RunClock &clock, std::string *o
   // the space it takes, claimed before anything is written: the particles' datasets (state columns, id, contact
   // count, offset, partner and spring), the gas fields and the GAMG matrix, the partition map and its history;
   // about 45 groups and datasets, 60 attributes and the parameters
-  int64_t local_recs = (int64_t)out.records.size() / DemSystem::kRecordWidth, all_recs = 0;
+  int64_t local_recs = (int64_t)out.records.size() / dem::DemSystem::kRecordWidth, all_recs = 0;
   PetscCallMPI(MPI_Allreduce(&local_recs, &all_recs, 1, MPI_INT64_T, MPI_SUM, comm_));
   uint64_t raw = 8 * ((uint64_t)N * W + 3 * (uint64_t)N + 4 * (uint64_t)all_recs);
   if (gas_) {
@@ -470,7 +470,7 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
     else if (v1) {
       const size_t slash = path.find_last_of('/');
       const std::string dir = slash == std::string::npos ? "." : slash == 0 ? "/" : path.substr(0, slash);
-      PartitionBalancer::Saved saved;
+      parallel::PartitionBalancer::Saved saved;
       PetscCall(detail::read_v1_partition(comm_, dir, clock->macro, (int)ranks,
                                           dem_->map().n_blocks(), &saved));
       balancer_->resume_from(std::move(saved));

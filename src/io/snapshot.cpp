@@ -1,6 +1,6 @@
 #include "fluidbed/io/snapshot.hpp"
 
-#include "fluidbed/io/h5.hpp"
+#include "fluidbed/h5/h5.hpp"
 #include "fluidbed/core/redistribute.hpp"
 #include "fluidbed/io/snapshot_reader.hpp"
 #include "internal.hpp"

@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-namespace fb {
+namespace fb::parallel {
 
 FieldTransfer::~FieldTransfer() {
   if (sf_) PetscSFDestroy(&sf_);
@@ -96,4 +96,4 @@ PetscErrorCode FieldTransfer::reduce(const std::vector<double> &leaf, Vec root) 
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-} // namespace fb
+} // namespace fb::parallel

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <tuple>
 
-namespace fb {
+namespace fb::parallel {
 
 void BlockLoads::reset(const BlockMap &map) {
   nb = map.nb;
@@ -173,7 +173,7 @@ std::vector<int> dmda_block_owners(const BlockMap &g, std::array<int, 3> n, int 
   return owner;
 }
 
-PetscErrorCode metis_block_owners(MPI_Comm comm, const BlockMap &map, double cutoff, const ParticleStore &S,
+PetscErrorCode metis_block_owners(MPI_Comm comm, const BlockMap &map, double cutoff, const dem::ParticleStore &S,
                                   const std::vector<double> *wpp, std::vector<int> &owners, MetisResult *result) {
   PetscFunctionBeginUser;
   PetscMPIInt rank, size;
@@ -212,4 +212,4 @@ PetscErrorCode metis_block_owners(MPI_Comm comm, const BlockMap &map, double cut
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-} // namespace fb
+} // namespace fb::parallel

@@ -1,6 +1,6 @@
 #include "fluidbed/parallel/partition_params.hpp"
 
-namespace fb {
+namespace fb::parallel {
 
 void PartitionParams::declare(Params &P) {
   P.choice("partition_map",
@@ -36,4 +36,4 @@ PetscErrorCode PartitionParams::parse(MPI_Comm comm, const Params &P, PartitionP
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-} // namespace fb
+} // namespace fb::parallel

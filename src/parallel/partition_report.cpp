@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-namespace fb {
+namespace fb::parallel {
 
 double PartitionStats::owned_mean() const {
   double s = 0;
@@ -107,4 +107,4 @@ std::vector<std::array<double, 3>> tile_bed(const std::vector<std::array<double,
   return out;
 }
 
-} // namespace fb
+} // namespace fb::parallel

@@ -4,9 +4,9 @@
 #include <array>
 #include <utility>
 
-#include "fluidbed/io/h5.hpp"
+#include "fluidbed/h5/h5.hpp"
 
-namespace fb {
+namespace fb::parallel {
 
 namespace {
 // Relative cost of one listed pair against one particle update in the cost model (partition_weight: cost).
@@ -23,7 +23,7 @@ PetscErrorCode partition_stage(PetscLogStage *stage) {
 }
 } // namespace
 
-PetscErrorCode PartitionBalancer::setup(const PartitionParams &p, DemSystem &dem,
+PetscErrorCode PartitionBalancer::setup(const PartitionParams &p, dem::DemSystem &dem,
                                         std::function<PetscErrorCode()> after_remap, long step) {
   PetscFunctionBeginUser;
   dem_ = &dem;
@@ -76,9 +76,8 @@ std::vector<PartitionBalancer::Event> PartitionBalancer::history() const {
   return h;
 }
 
-PetscErrorCode PartitionBalancer::save(const io::h5::File &f, const std::string &group) const {
+PetscErrorCode PartitionBalancer::save(const h5::File &f, const std::string &group) const {
   PetscFunctionBeginUser;
-  namespace h5 = io::h5;
   PetscMPIInt rank, size;
   PetscCallMPI(MPI_Comm_rank(f.comm(), &rank));
   PetscCallMPI(MPI_Comm_size(f.comm(), &size));
@@ -121,9 +120,8 @@ PetscErrorCode PartitionBalancer::save(const io::h5::File &f, const std::string 
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode PartitionBalancer::load(const io::h5::File &f, const std::string &group) {
+PetscErrorCode PartitionBalancer::load(const h5::File &f, const std::string &group) {
   PetscFunctionBeginUser;
-  namespace h5 = io::h5;
   Saved s;
   s.present = true;
   int64_t ranks, ms;
@@ -189,7 +187,7 @@ PetscErrorCode PartitionBalancer::restore(long step, bool *restored) {
 
 PetscErrorCode PartitionBalancer::particle_work(std::vector<double> *w, double *mine) {
   PetscFunctionBeginUser;
-  const ParticleStore &S = dem_->particles();
+  const dem::ParticleStore &S = dem_->particles();
   double sum = 0;
   if (!cost_) {
     sum = (double)S.n_owned;
@@ -202,7 +200,7 @@ PetscErrorCode PartitionBalancer::particle_work(std::vector<double> *w, double *
     // the cut-off) / 2, the same on any map (an owned particle's partners are all listed, owned or ghost), so the
     // loads METIS sees do not change with the map it makes. The pairs a cut makes two ranks compute are the
     // ghost traffic, which the edge weights carry.
-    const NeighborList &nl = dem_->neighbor_list();
+    const dem::NeighborList &nl = dem_->neighbor_list();
     std::vector<double> &c = work_;
     c.assign(S.n_local, 0.0);
     if (nl.offset.size() == S.n_local + 1)
@@ -266,7 +264,7 @@ PetscErrorCode PartitionBalancer::rebalance(long step, bool force) {
   ev.applied = force || res.imbalance < ev.before * (1.0 - kMinGain);
   if (ev.applied) {
     // particles that change rank: owned ones whose reference position lies in a block with a new owner
-    const ParticleStore &S = dem_->particles();
+    const dem::ParticleStore &S = dem_->particles();
     const BlockMap &m = dem_->map();
     long leaving = 0;
     for (size_t i = 0; i < S.n_local; ++i)
@@ -306,4 +304,4 @@ long PartitionBalancer::rebalances() const {
   return n;
 }
 
-} // namespace fb
+} // namespace fb::parallel

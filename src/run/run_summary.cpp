@@ -9,7 +9,7 @@
 
 #include "fluidbed/core/collective.hpp"
 
-namespace fb {
+namespace fb::run {
 
 namespace {
 
@@ -89,7 +89,7 @@ PetscErrorCode log_stage_times(MPI_Comm comm, std::vector<StageTime> *stages, do
 json::Value run_summary_json(const RunSummary &s, const std::vector<StageTime> &stages, double stages_total,
                              bool log_view) {
   using json::Value;
-  const DemStats &st = s.dem;
+  const dem::DemStats &st = s.dem;
   const double n = (double)st.n_global;
   Value doc = Value::object();
   doc.set("format", kRunSummaryFormat);
@@ -200,4 +200,4 @@ PetscErrorCode write_run_summary(MPI_Comm comm, const RunSummary &s, std::string
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-} // namespace fb
+} // namespace fb::run

@@ -26,7 +26,7 @@
 #include "fluidbed/parallel/rebalance.hpp"
 #include "fluidbed/run/run_summary.hpp"
 
-namespace fb {
+namespace fb::run {
 
 namespace {
 // The run's own keys (case_name, run_*).
@@ -71,12 +71,12 @@ PetscErrorCode RunParams::parse(const Params &P, RunParams *out) {
 struct Case {
   RunParams run;
   DomainParams domain;
-  DemParams dem;
+  dem::DemParams dem;
   gas::GasParams gas;
-  CouplingParams coupling;
+  coupling::CouplingParams coupling;
   io::OutputParams output;
   io::PressureLogParams pressure_log;
-  PartitionParams partition;
+  parallel::PartitionParams partition;
 };
 
 // Keys that do nothing in this configuration (gas keys with the gas off, bed keys on a restart, ...): a warning at
@@ -84,7 +84,7 @@ struct Case {
 PetscErrorCode warn_idle_keys(MPI_Comm comm, const Params &P, const Case &C, bool with_gas, bool restarting) {
   PetscFunctionBeginUser;
   std::vector<std::pair<std::string, std::string>> idle; // key, why
-  const bool from_file = C.dem.bed.source == BedSource::File;
+  const bool from_file = C.dem.bed.source == dem::BedSource::File;
   for (const auto &[k, spec] : P.specs()) {
     if (!P.is_set(k)) continue;
     if (!with_gas && (spec.section == "gas" || spec.section == "coupling") && k != "gas_enabled")
@@ -117,12 +117,12 @@ PetscErrorCode read_case(MPI_Comm comm, const std::string &case_file, Params &P,
   PetscFunctionBeginUser;
   RunParams::declare(P);
   DomainParams::declare(P);
-  DemParams::declare(P);
+  dem::DemParams::declare(P);
   gas::GasParams::declare(P);
-  CouplingParams::declare(P);
+  coupling::CouplingParams::declare(P);
   io::OutputParams::declare(P);
   io::PressureLogParams::declare(P);
-  PartitionParams::declare(P);
+  parallel::PartitionParams::declare(P);
   P.passthrough("case", "the case file itself (-case PATH)");
   if (!case_file.empty()) PetscCall(P.load_case_file(comm, case_file));
   PetscBool h = PETSC_FALSE;
@@ -135,12 +135,12 @@ PetscErrorCode read_case(MPI_Comm comm, const std::string &case_file, Params &P,
              "no case given: run 'fluidbed -case cases/demo.yaml' (or give the keys as options; -help lists them)");
   PetscCall(RunParams::parse(P, &C->run));
   PetscCall(DomainParams::parse(comm, P, &C->domain));
-  PetscCall(DemParams::parse(comm, P, &C->dem));
+  PetscCall(dem::DemParams::parse(comm, P, &C->dem));
   PetscCall(gas::GasParams::parse(comm, P, &C->gas));
-  PetscCall(CouplingParams::parse(comm, P, &C->coupling));
+  PetscCall(coupling::CouplingParams::parse(comm, P, &C->coupling));
   PetscCall(io::OutputParams::parse(comm, P, &C->output));
   PetscCall(io::PressureLogParams::parse(comm, P, &C->pressure_log));
-  PetscCall(PartitionParams::parse(comm, P, &C->partition));
+  PetscCall(parallel::PartitionParams::parse(comm, P, &C->partition));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -167,7 +167,7 @@ PetscErrorCode count_macro_steps(MPI_Comm comm, const Params &P, double t_end, b
 }
 
 PetscErrorCode print_banner(MPI_Comm comm, const RunParams &R, const std::string &case_file, const Grid &grid,
-                            const DemSystem &dem, const gas::GasSolver *gas, const GasParticleCoupling &coupling,
+                            const dem::DemSystem &dem, const gas::GasSolver *gas, const coupling::GasParticleCoupling &coupling,
                             bool restarting, long n_dem_steps, double flow_dt) {
   PetscFunctionBeginUser;
   PetscMPIInt size;
@@ -191,7 +191,7 @@ PetscErrorCode print_banner(MPI_Comm comm, const RunParams &R, const std::string
                           gas->operating_pressure(), gas->density(), gas->viscosity(), gas->inflow_velocity(),
                           gas->inflow_ramp() > 0 ? (" (reached after a " + std::to_string(gas->inflow_ramp()).substr(0, 5) +
                                                     " s ramp)").c_str() : "",
-                          drag::law_name(coupling.drag_law()), gas->implicit_drag() ? "implicit" : "explicit", flow_dt,
+                          coupling::drag::law_name(coupling.drag_law()), gas->implicit_drag() ? "implicit" : "explicit", flow_dt,
                           dem.substeps(), coupling.two_way() ? "two-way" : "one-way"));
   else PetscCall(PetscPrintf(comm, "  granular scene: no gas phase (gas_enabled: false)\n"));
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -214,7 +214,7 @@ struct Stages {
 // coefficients on the grid -> the gas flow step -> interpolate the new gas field back to the particles), then
 // the DEM sub-steps feel that field through the held drag. Granular: one DEM step.
 PetscErrorCode advance_macro_step(bool with_gas, int n_sub, double flow_dt, const Stages &stage,
-                                  GasParticleCoupling &coupling, gas::GasSolver &gas, DemSystem &dem) {
+                                  coupling::GasParticleCoupling &coupling, gas::GasSolver &gas, dem::DemSystem &dem) {
   PetscFunctionBeginUser;
   if (with_gas) {
     PetscCall(PetscLogStagePush(stage.coupling));
@@ -254,9 +254,9 @@ struct BedAverages {
 
   BedAverages(double start_, double block) : start(start_), block_len(block), block_t0(start_) {}
   // collective: the wall forces are summed over the ranks
-  PetscErrorCode add(MPI_Comm comm, double t, double dp_bed, const DemSystem &dem) {
+  PetscErrorCode add(MPI_Comm comm, double t, double dp_bed, const dem::DemSystem &dem) {
     PetscFunctionBeginUser;
-    const double local[2] = {dem.tally().wall_normal[ForceTally::kFloor], dem.tally().side_wall_z};
+    const double local[2] = {dem.tally().wall_normal[dem::ForceTally::kFloor], dem.tally().side_wall_z};
     double walls[2];
     PetscCallMPI(MPI_Allreduce(local, walls, 2, MPI_DOUBLE, MPI_SUM, comm));
     dp_sum += dp_bed, floor_sum += walls[0], side_sum += walls[1], ++n;
@@ -278,8 +278,8 @@ struct BedAverages {
 
 // step, simulated time, particle-steps/s, contacts, energy, the gas' state, ETA
 PetscErrorCode print_progress(MPI_Comm comm, const io::RunClock &clock, double t_run0, double t_end, double rate,
-                              double area, DemSystem &dem, const GasParticleCoupling *coupling, const gas::GasSolver *gas,
-                              const Progress &progress, DemStats *st) {
+                              double area, dem::DemSystem &dem, const coupling::GasParticleCoupling *coupling, const gas::GasSolver *gas,
+                              const Progress &progress, dem::DemStats *st) {
   PetscFunctionBeginUser;
   PetscMPIInt size;
   PetscCallMPI(MPI_Comm_size(comm, &size));
@@ -320,19 +320,19 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   const double gravity = C.domain.gravity;      // one gravity for the particles, the gas and the coupling
   Grid grid;
   PetscCall(grid.create(comm, C.domain));
-  DemSystem dem;
+  dem::DemSystem dem;
   const double flow_dt = with_gas ? C.gas.flow_step : 0.0;
   PetscCall(dem.setup(comm, C.dem, grid, gravity, C.dem.floor(with_gas, grid.h[2]), flow_dt));
   const bool restarting = !C.output.restart.empty();
   PetscCall(warn_idle_keys(comm, P, C, with_gas, restarting));
   if (!restarting) { // a new bed; a restart reads its particles from the checkpoint instead
-    std::vector<ParticleInit> initial;
-    PetscCall(BedInsertion::create(comm, C.dem.bed, dem.model(), dem.box(), initial)); // above the particles' floor
+    std::vector<dem::ParticleInit> initial;
+    PetscCall(dem::BedInsertion::create(comm, C.dem.bed, dem.model(), dem.box(), initial)); // above the particles' floor
     PetscCall(dem.add_particles(initial));
     PetscCall(dem.initialize());
   }
   gas::GasSolver gas;
-  GasParticleCoupling coupling;
+  coupling::GasParticleCoupling coupling;
   if (with_gas) {
     PetscCall(gas.setup(grid, C.gas, gravity, dem.model().d)); // the cells are checked against the particles
     PetscCall(coupling.setup(C.coupling, gravity, grid, gas, dem));
@@ -348,7 +348,7 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
 
   io::RunOutput output;
   PetscCall(output.setup(comm, C.output, P, C.run.case_name, grid, dem, with_gas ? &gas : nullptr, macro_dt, n_macro));
-  PartitionBalancer balancer; // partition_map, partition_rebalance_*: the particles' block -> rank map
+  parallel::PartitionBalancer balancer; // partition_map, partition_rebalance_*: the particles' block -> rank map
   output.add_partition(&balancer); // saved in the checkpoints; a restart loads it for the balancer's set-up
   io::RunClock clock;
   bool restarted = false;
@@ -376,7 +376,7 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   BedAverages averages(C.run.average_start > 0 ? C.run.average_start : 0.5 * t_end, C.run.average_block);
   long last_steps = steps0;
   double last_wall = 0;
-  DemStats st;
+  dem::DemStats st;
   for (long macro = macro0 + 1; macro <= n_macro; ++macro) {
     PetscCall(advance_macro_step(with_gas, n_sub, flow_dt, stage, coupling, gas, dem));
     PetscCall(balancer.after_macro_step(macro)); // a METIS rebalance when the particle imbalance passed the threshold
@@ -483,4 +483,4 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
 }
 
 
-} // namespace fb
+} // namespace fb::run

@@ -12,13 +12,13 @@
 #include <fstream>
 
 #include "checkpoint_read.hpp"
-#include "fluidbed/io/h5.hpp"
+#include "fluidbed/h5/h5.hpp"
 #include "fluidbed/io/run_output.hpp"
 #include "run_case.hpp"
 
 using namespace fb;
 using fb::testing::run_case;
-namespace h5 = fb::io::h5;
+namespace h5 = fb::h5;
 namespace fs = std::filesystem;
 
 namespace {

@@ -18,14 +18,14 @@ TEST(Coupling, DragMomentumBalancesToRoundOff) {
   fb::testing::DemScene S("-domain_lx 0.01 -domain_ly 0.01 -domain_lz 0.02 -grid_nx 8 -grid_ny 8 -grid_nz 16 "
                           "-bed_count 3000 -bed_seed 11 -bed_velocity_rms 0.2 -gas_enabled");
   gas::GasParams::declare(S.P);
-  CouplingParams::declare(S.P);
+  coupling::CouplingParams::declare(S.P);
   ASSERT_EQ(S.create_from_case(), 0);
   gas::GasSolver gas;
-  GasParticleCoupling coupling;
+  coupling::GasParticleCoupling coupling;
   gas::GasParams gp;
-  CouplingParams cp;
+  coupling::CouplingParams cp;
   ASSERT_EQ(gas::GasParams::parse(S.comm, S.P, &gp), 0);
-  ASSERT_EQ(CouplingParams::parse(S.comm, S.P, &cp), 0);
+  ASSERT_EQ(coupling::CouplingParams::parse(S.comm, S.P, &cp), 0);
   ASSERT_EQ(gas.setup(S.grid, gp, S.domain.gravity, S.dem.model().d), 0);
   ASSERT_EQ(coupling.setup(cp, S.domain.gravity, S.grid, gas, S.dem), 0);
   PetscRandom rnd;

@@ -49,14 +49,14 @@ PetscErrorCode measure(int warm_steps, int warm, int n, Exchange *e) {
   PetscFunctionBeginUser;
   fb::testing::DemScene S(kScene);
   gas::GasParams::declare(S.P);
-  CouplingParams::declare(S.P);
+  coupling::CouplingParams::declare(S.P);
   PetscCall(S.create_from_case());
   gas::GasSolver gas;
-  GasParticleCoupling coupling;
+  coupling::GasParticleCoupling coupling;
   gas::GasParams gp;
-  CouplingParams cp;
+  coupling::CouplingParams cp;
   PetscCall(gas::GasParams::parse(S.comm, S.P, &gp));
-  PetscCall(CouplingParams::parse(S.comm, S.P, &cp));
+  PetscCall(coupling::CouplingParams::parse(S.comm, S.P, &cp));
   PetscCall(gas.setup(S.grid, gp, S.domain.gravity, S.dem.model().d));
   PetscCall(coupling.setup(cp, S.domain.gravity, S.grid, gas, S.dem));
   const double dt = S.dem.dt();
@@ -77,7 +77,7 @@ PetscErrorCode measure(int warm_steps, int warm, int n, Exchange *e) {
   for (int s = 0; s < warm_steps; ++s) PetscCall(flow_step(warm));
 
   // The measured step, by hand. Per particle at the start: |s_old| (the slip deposit() uses), v^n.
-  ParticleStore &P = S.dem.particles();
+  dem::ParticleStore &P = S.dem.particles();
   e->dt_f = n * dt;
   PetscCall(coupling.deposit());
   PetscCall(gas.step(e->dt_f));
@@ -86,7 +86,7 @@ PetscErrorCode measure(int warm_steps, int warm, int n, Exchange *e) {
   for (size_t i = 0; i < P.n_local; ++i) {
     if (!P.owned[i]) continue;
     double s2 = 0;
-    for (int c = 0; c < 3; ++c) s2 += (P.fluid[HeldGas::kGasVelocity + c][i] - P.v[c][i]) * (P.fluid[HeldGas::kGasVelocity + c][i] - P.v[c][i]);
+    for (int c = 0; c < 3; ++c) s2 += (P.fluid[dem::HeldGas::kGasVelocity + c][i] - P.v[c][i]) * (P.fluid[dem::HeldGas::kGasVelocity + c][i] - P.v[c][i]);
     ids.push_back(P.id[i]), s_old.push_back(std::sqrt(s2));
     for (int c = 0; c < 3; ++c) v0.push_back(P.v[c][i]);
   }
@@ -102,10 +102,10 @@ PetscErrorCode measure(int warm_steps, int warm, int n, Exchange *e) {
     for (size_t i = 0; i < P.n_local; ++i) {
       if (!P.owned[i]) continue;
       double s2 = 0;
-      for (int c = 0; c < 3; ++c) s2 += (P.fluid[HeldGas::kGasVelocity + c][i] - P.v[c][i]) * (P.fluid[HeldGas::kGasVelocity + c][i] - P.v[c][i]);
+      for (int c = 0; c < 3; ++c) s2 += (P.fluid[dem::HeldGas::kGasVelocity + c][i] - P.v[c][i]) * (P.fluid[dem::HeldGas::kGasVelocity + c][i] - P.v[c][i]);
       const double s = std::sqrt(s2);
-      lag += P.fluid[HeldGas::kDragC1][i] * std::fabs(s - s_old[q]) * s;
-      cprime_mine.push_back(P.fluid[HeldGas::kDragC0][i] + 2.0 * P.fluid[HeldGas::kDragC1][i] * s);
+      lag += P.fluid[dem::HeldGas::kDragC1][i] * std::fabs(s - s_old[q]) * s;
+      cprime_mine.push_back(P.fluid[dem::HeldGas::kDragC0][i] + 2.0 * P.fluid[dem::HeldGas::kDragC1][i] * s);
       ++q;
     }
   }
@@ -130,8 +130,8 @@ PetscErrorCode measure(int warm_steps, int warm, int n, Exchange *e) {
     for (size_t i = 0; i < P.n_local; ++i) {
       if (!P.owned[i]) continue;
       double s[3], s2 = 0;
-      for (int c = 0; c < 3; ++c) s[c] = P.fluid[HeldGas::kGasVelocity + c][i] - P.v[c][i], s2 += s[c] * s[c];
-      const double kk = P.fluid[HeldGas::kDragC0][i] + P.fluid[HeldGas::kDragC1][i] * std::sqrt(s2);
+      for (int c = 0; c < 3; ++c) s[c] = P.fluid[dem::HeldGas::kGasVelocity + c][i] - P.v[c][i], s2 += s[c] * s[c];
+      const double kk = P.fluid[dem::HeldGas::kDragC0][i] + P.fluid[dem::HeldGas::kDragC1][i] * std::sqrt(s2);
       for (int c = 0; c < 3; ++c) imp[c] += dt * kk * s[c];
     }
     S.dem.kick();

@@ -13,7 +13,7 @@
 #include <unistd.h>
 
 #include "checkpoint_read.hpp"
-#include "fluidbed/io/h5.hpp"
+#include "fluidbed/h5/h5.hpp"
 #include "fluidbed/io/run_output.hpp"
 #include "run_case.hpp"
 
@@ -99,10 +99,10 @@ protected:
 
 // the checkpoint checkpoint.latest names is complete: the format attribute and every particle's state
 void expect_readable_checkpoint(const std::string &path) {
-  fb::io::h5::File f;
+  fb::h5::File f;
   ASSERT_EQ(f.open_read(PETSC_COMM_SELF, path), 0) << path;
   std::string format;
-  ASSERT_EQ(fb::io::h5::read_attribute(f, "/", "format", &format), 0);
+  ASSERT_EQ(fb::h5::read_attribute(f, "/", "format", &format), 0);
   EXPECT_EQ(format, fb::io::kCheckpointFormat);
   ASSERT_EQ(f.close(), 0);
   EXPECT_EQ(fb::testing::read_particle_state(path).size(), 600u * kWidth);

@@ -13,7 +13,7 @@
 #include "fluidbed/core/rng.hpp"
 #include "fluidbed/coupling/coupling.hpp"
 #include "fluidbed/gas/gas_solver.hpp"
-#include "fluidbed/io/h5.hpp"
+#include "fluidbed/h5/h5.hpp"
 #include "fluidbed/parallel/metis_partition.hpp"
 #include "fluidbed/parallel/partition_report.hpp"
 #include "fluidbed/parallel/rebalance.hpp"
@@ -46,45 +46,45 @@ bool identical(const std::vector<fb::testing::ParticleState> &a, const std::vect
 }
 
 // A bed-like load: particles in the lower half of an 8 x 8 x 16 block grid, random counts.
-BlockLoads bed_loads(uint64_t seed) {
+parallel::BlockLoads bed_loads(uint64_t seed) {
   Box box;
   box.hi = {0.01, 0.01, 0.02};
-  BlockMap g = block_geometry(box, {8, 8, 16}, 6e-4);
-  BlockLoads L;
+  BlockMap g = parallel::block_geometry(box, {8, 8, 16}, 6e-4);
+  parallel::BlockLoads L;
   L.reset(g);
   fb::Rng rng(seed);
   for (int n = 0; n < 6000; ++n) {
     const double p[3] = {0.01 * rng.uniform(), 0.01 * rng.uniform(), 0.01 * rng.uniform() * rng.uniform() + 1e-4};
-    add_particle_load(g, 6e-4, p, 1.0, L);
+    parallel::add_particle_load(g, 6e-4, p, 1.0, L);
   }
   return L;
 }
 
 std::vector<double> read_all(const std::string &path, const std::string &name) {
-  fb::io::h5::File f;
+  fb::h5::File f;
   PetscCallAbort(PETSC_COMM_SELF, f.open_read(PETSC_COMM_SELF, path));
   std::vector<hsize_t> dims;
   H5T_class_t cls;
-  PetscCallAbort(PETSC_COMM_SELF, fb::io::h5::dataset_shape(f, name, &dims, &cls));
+  PetscCallAbort(PETSC_COMM_SELF, fb::h5::dataset_shape(f, name, &dims, &cls));
   size_t n = 1;
   for (auto d : dims) n *= d;
   std::vector<double> v(n);
   if (dims.size() == 2)
-    PetscCallAbort(PETSC_COMM_SELF, fb::io::h5::read_rows(f, name, (int)dims[1], 0, (int64_t)dims[0], v.data()));
+    PetscCallAbort(PETSC_COMM_SELF, fb::h5::read_rows(f, name, (int)dims[1], 0, (int64_t)dims[0], v.data()));
   else
-    PetscCallAbort(PETSC_COMM_SELF, fb::io::h5::read_block(f, name, {dims[0], dims[1], dims[2]}, 1, {0, 0, 0},
+    PetscCallAbort(PETSC_COMM_SELF, fb::h5::read_block(f, name, {dims[0], dims[1], dims[2]}, 1, {0, 0, 0},
                                                            {dims[0], dims[1], dims[2]}, v.data()));
   return v;
 }
 
 std::vector<int64_t> read_int64(const std::string &path, const std::string &name) {
-  fb::io::h5::File f;
+  fb::h5::File f;
   PetscCallAbort(PETSC_COMM_SELF, f.open_read(PETSC_COMM_SELF, path));
   std::vector<hsize_t> dims;
   H5T_class_t cls;
-  PetscCallAbort(PETSC_COMM_SELF, fb::io::h5::dataset_shape(f, name, &dims, &cls));
+  PetscCallAbort(PETSC_COMM_SELF, fb::h5::dataset_shape(f, name, &dims, &cls));
   std::vector<int64_t> v(dims[0]);
-  PetscCallAbort(PETSC_COMM_SELF, fb::io::h5::read_rows(f, name, 0, 0, (int64_t)dims[0], v.data()));
+  PetscCallAbort(PETSC_COMM_SELF, fb::h5::read_rows(f, name, 0, 0, (int64_t)dims[0], v.data()));
   return v;
 }
 
@@ -103,21 +103,21 @@ TEST(MetisPartition, GeometryAndDmdaMapAreTheSolvers) {
     DemScene S(std::string("-domain_lx 0.01 -domain_ly 0.01 -domain_lz 0.01 ") + grid + "-bed_count 10");
     ASSERT_EQ(S.create_from_case(), 0);
     const BlockMap &m = S.dem.map();
-    BlockMap g = block_geometry(S.grid.box(), S.grid.n, S.dem.cutoff());
+    BlockMap g = parallel::block_geometry(S.grid.box(), S.grid.n, S.dem.cutoff());
     EXPECT_EQ(g.nb, m.nb) << grid;
     EXPECT_EQ(g.cells, m.cells) << grid;
     for (int d = 0; d < 3; ++d) EXPECT_DOUBLE_EQ(g.bsize[d], m.bsize[d]);
-    EXPECT_EQ(dmda_block_owners(g, S.grid.n, fb::testing::comm_size()), m.owner) << grid;
+    EXPECT_EQ(parallel::dmda_block_owners(g, S.grid.n, fb::testing::comm_size()), m.owner) << grid;
   }
 }
 
 TEST(MetisPartition, DeterministicBalancedAndRelabelled) {
-  const BlockLoads L = bed_loads(7);
+  const parallel::BlockLoads L = bed_loads(7);
   for (int P : {2, 3, 4, 8, 16, 64}) {
     std::vector<int> a, b;
-    MetisResult ra, rb;
-    ASSERT_EQ(metis_partition_blocks(L, P, a, nullptr, &ra), 0);
-    ASSERT_EQ(metis_partition_blocks(L, P, b, nullptr, &rb), 0);
+    parallel::MetisResult ra, rb;
+    ASSERT_EQ(parallel::metis_partition_blocks(L, P, a, nullptr, &ra), 0);
+    ASSERT_EQ(parallel::metis_partition_blocks(L, P, b, nullptr, &rb), 0);
     EXPECT_EQ(a, b) << "METIS must be reproducible (fixed seed), " << P << " parts";
     EXPECT_EQ(ra.parts_used, P);
     // METIS allows 3 %; beyond that only the granularity of the blocks (the bottom blocks hold ~1/3 of a part's
@@ -129,21 +129,21 @@ TEST(MetisPartition, DeterministicBalancedAndRelabelled) {
     if (P <= 8) {
       EXPECT_LT(ra.imbalance, 1.05) << P << " parts";
     }
-    EXPECT_DOUBLE_EQ(partition_imbalance(L, a, P), ra.imbalance);
+    EXPECT_DOUBLE_EQ(parallel::partition_imbalance(L, a, P), ra.imbalance);
     // relabelled against itself the map is unchanged; against a permutation of itself it returns the permutation
     std::vector<int> c, perm(a.size());
-    ASSERT_EQ(metis_partition_blocks(L, P, c, &a), 0);
+    ASSERT_EQ(parallel::metis_partition_blocks(L, P, c, &a), 0);
     EXPECT_EQ(c, a);
     for (size_t i = 0; i < a.size(); ++i) perm[i] = (a[i] + 1) % P;
-    ASSERT_EQ(metis_partition_blocks(L, P, c, &perm), 0);
+    ASSERT_EQ(parallel::metis_partition_blocks(L, P, c, &perm), 0);
     EXPECT_EQ(c, perm);
   }
   std::vector<int> one;
-  ASSERT_EQ(metis_partition_blocks(L, 1, one), 0);
+  ASSERT_EQ(parallel::metis_partition_blocks(L, 1, one), 0);
   EXPECT_EQ(one, std::vector<int>(L.n_blocks(), 0));
   // more ranks than blocks: an error that says what to change
   std::vector<int> too_many;
-  EXPECT_NE(fb::testing::expect_petsc_error([&] { return metis_partition_blocks(L, L.n_blocks() + 1, too_many); }), 0);
+  EXPECT_NE(fb::testing::expect_petsc_error([&] { return parallel::metis_partition_blocks(L, L.n_blocks() + 1, too_many); }), 0);
   EXPECT_NE(fb::testing::last_error_message().find("grid_nx"), std::string::npos) << fb::testing::last_error_message();
 }
 
@@ -153,8 +153,8 @@ TEST(MetisPartition, SameMapOnEveryRankAndBalancesTheBed) {
              "-bed_zmax 0.008 -bed_seed 2 " + vertical());
   ASSERT_EQ(S.create_from_case(), 0);
   std::vector<int> owners;
-  MetisResult r;
-  ASSERT_EQ(metis_block_owners(S.comm, S.dem.map(), S.dem.cutoff(), S.dem.particles(), nullptr, owners, &r), 0);
+  parallel::MetisResult r;
+  ASSERT_EQ(parallel::metis_block_owners(S.comm, S.dem.map(), S.dem.cutoff(), S.dem.particles(), nullptr, owners, &r), 0);
   std::vector<int> root = owners;
   MPI_Bcast(root.data(), (int)root.size(), MPI_INT, 0, S.comm);
   EXPECT_TRUE(fb::testing::all_ranks(root == owners));
@@ -183,11 +183,11 @@ TEST(MetisMap, DemTrajectoriesBitwiseSerialAndDmdaThroughRebalances) {
   DemScene metis(kScene + vertical() + "-partition_map metis -partition_rebalance_threshold 1.01 "
                                        "-partition_check_interval 100",
                  PETSC_COMM_WORLD);
-  PartitionParams::declare(metis.P);
+  parallel::PartitionParams::declare(metis.P);
   ASSERT_EQ(metis.create_from_case(), 0);
-  PartitionBalancer bal;
-  PartitionParams pp;
-  ASSERT_EQ(PartitionParams::parse(metis.comm, metis.P, &pp), 0);
+  parallel::PartitionBalancer bal;
+  parallel::PartitionParams pp;
+  ASSERT_EQ(parallel::PartitionParams::parse(metis.comm, metis.P, &pp), 0);
   ASSERT_EQ(bal.setup(pp, metis.dem), 0);
   ASSERT_EQ(bal.events().size(), 1u); // the first METIS map
   EXPECT_TRUE(bal.events()[0].applied);
@@ -230,11 +230,11 @@ TEST(MetisMap, CountIdsConservedAcrossRebalancingAFallingBed) {
   ASSERT_EQ(serial.create_from_case(), 0);
   DemScene S(scene + vertical() + "-partition_rebalance_threshold 1.03 -partition_check_interval 50 "
                                   "-partition_weight cost");
-  PartitionParams::declare(S.P);
+  parallel::PartitionParams::declare(S.P);
   ASSERT_EQ(S.create_from_case(), 0);
-  PartitionBalancer bal;
-  PartitionParams pp;
-  ASSERT_EQ(PartitionParams::parse(S.comm, S.P, &pp), 0);
+  parallel::PartitionBalancer bal;
+  parallel::PartitionParams pp;
+  ASSERT_EQ(parallel::PartitionParams::parse(S.comm, S.P, &pp), 0);
   ASSERT_EQ(bal.setup(pp, S.dem), 0);
   EXPECT_TRUE(bal.events().empty()); // partition_map dmda: nothing at set-up
   for (long s = 1; s <= 3000; ++s) {
@@ -326,26 +326,26 @@ CoupledRun coupled_run(const std::string &options, int steps, int every) {
   CoupledRun out;
   DemScene S(options + (every ? "-partition_map metis -partition_weight cost " : ""));
   gas::GasParams::declare(S.P);
-  CouplingParams::declare(S.P);
-  PartitionParams::declare(S.P);
+  coupling::CouplingParams::declare(S.P);
+  parallel::PartitionParams::declare(S.P);
   PetscCallAbort(S.comm, S.read());
   gas::GasParams gp;
-  CouplingParams cp;
-  PartitionParams pp;
+  coupling::CouplingParams cp;
+  parallel::PartitionParams pp;
   PetscCallAbort(S.comm, gas::GasParams::parse(S.comm, S.P, &gp));
-  PetscCallAbort(S.comm, CouplingParams::parse(S.comm, S.P, &cp));
-  PetscCallAbort(S.comm, PartitionParams::parse(S.comm, S.P, &pp));
+  PetscCallAbort(S.comm, coupling::CouplingParams::parse(S.comm, S.P, &cp));
+  PetscCallAbort(S.comm, parallel::PartitionParams::parse(S.comm, S.P, &pp));
   const double flow_dt = gp.flow_step;
   PetscCallAbort(S.comm, S.setup_dem(flow_dt));
-  std::vector<ParticleInit> all;
-  PetscCallAbort(S.comm, BedInsertion::create(S.comm, S.dem_params.bed, S.dem.model(), S.dem.box(), all));
+  std::vector<dem::ParticleInit> all;
+  PetscCallAbort(S.comm, dem::BedInsertion::create(S.comm, S.dem_params.bed, S.dem.model(), S.dem.box(), all));
   PetscCallAbort(S.comm, S.dem.add_particles(all));
   PetscCallAbort(S.comm, S.dem.initialize());
   gas::GasSolver gas;
-  GasParticleCoupling coupling;
+  coupling::GasParticleCoupling coupling;
   PetscCallAbort(S.comm, gas.setup(S.grid, gp, S.domain.gravity, S.dem.model().d));
   PetscCallAbort(S.comm, coupling.setup(cp, S.domain.gravity, S.grid, gas, S.dem));
-  PartitionBalancer bal;
+  parallel::PartitionBalancer bal;
   PetscCallAbort(S.comm, bal.setup(pp, S.dem, [&coupling] { return coupling.rebuild_transfers(); }));
   for (int m = 1; m <= steps; ++m) {
     PetscCallAbort(S.comm, coupling.deposit());
@@ -423,13 +423,13 @@ TEST(PartitionReport, OwnedGhostsAndNeighboursAreTheSolvers) {
     for (int pass = 0; pass < 2; ++pass) {
       if (pass == 1) { // the METIS map (a rebuild that keeps x_ref: positions are still those of the rebuild)
         std::vector<int> owners;
-        ASSERT_EQ(metis_block_owners(S.comm, S.dem.map(), S.dem.cutoff(), S.dem.particles(), nullptr, owners), 0);
+        ASSERT_EQ(parallel::metis_block_owners(S.comm, S.dem.map(), S.dem.cutoff(), S.dem.particles(), nullptr, owners), 0);
         ASSERT_EQ(S.dem.remap(owners), 0);
       }
       std::vector<std::array<double, 3>> x;
       for (const auto &p : S.gather()) x.push_back({p.x[0], p.x[1], p.x[2]});
       const int P = fb::testing::comm_size(), r = fb::testing::comm_rank();
-      const PartitionStats st = partition_stats(S.dem.map(), S.dem.map().owner, P, S.dem.cutoff(), x);
+      const parallel::PartitionStats st = parallel::partition_stats(S.dem.map(), S.dem.map().owner, P, S.dem.cutoff(), x);
       const auto &ps = S.dem.particles();
       EXPECT_TRUE(fb::testing::all_ranks(st.owned[r] == (long)ps.n_owned)) << layout << " pass " << pass;
       EXPECT_TRUE(fb::testing::all_ranks(st.ghosts[r] == (long)(ps.n_local - ps.n_owned)))
@@ -452,7 +452,7 @@ TEST(PartitionReport, TiledBedHasTheCountAndTheProfile) {
     p = {0.0075 * rng.uniform(), 0.0075 * rng.uniform(), floor + R + 0.013 * rng.uniform() * rng.uniform()};
   const double stretch = (db.hi[2] - floor) / (sb.hi[2] - floor);
   const long n = std::lround(src.size() * (625.0 / 56.25) * stretch);
-  auto t = tile_bed(src, sb, floor, db, floor, n, 2 * R);
+  auto t = parallel::tile_bed(src, sb, floor, db, floor, n, 2 * R);
   ASSERT_EQ((long)t.size(), n);
   double hs = 0, ht = 0;
   for (const auto &p : src) hs += (p[2] - floor) / (sb.hi[2] - floor);

@@ -51,7 +51,7 @@ void run_and_compare(const std::string &layout, long steps) {
           << "step " << s + 1 << ": " << where;
     }
   }
-  fb::DemStats st;
+  fb::dem::DemStats st;
   PetscCallAbort(PETSC_COMM_WORLD, parallel.dem.stats(&st));
   if (fb::testing::comm_rank() == 0)
     printf("  %d ranks %s: %ld steps bitwise identical to 1 rank; %ld rebuilds, %ld contact-steps, %ld ghosts\n",

@@ -51,7 +51,7 @@ Series read_series(const std::string &dir) {
 
 TEST(PressureSeries, OneRowPerFlowStepMatchingTheSummary) {
   const std::string dir = fb::testing::scratch_dir("pseries");
-  RunSummary sum;
+  run::RunSummary sum;
   // 40 flow steps of 1e-4 s; the summary averages dp_bed over t > 0.002 s (its default: the second half)
   ASSERT_EQ(run_case(kCoupled + "-run_time 0.004 -output_pressure_probes 3 -output_dir " + dir, &sum), 0);
   if (fb::testing::comm_rank() != 0) return;

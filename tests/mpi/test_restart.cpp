@@ -91,11 +91,11 @@ TEST(Restart, OnAnotherRankCount) {
 
 TEST(Restart, SignalWritesCheckpointAndStops) {
   const std::string dir = fb::testing::scratch_dir("signal"), straight = fb::testing::scratch_dir("signal_straight");
-  RunHooks hooks;
-  hooks.after_macro_step = [](const fb::io::RunClock &c, DemSystem &) {
+  run::RunHooks hooks;
+  hooks.after_macro_step = [](const fb::io::RunClock &c, dem::DemSystem &) {
     if (c.macro == 1000) std::raise(SIGUSR1); // what a batch system sends before the wall-time limit
   };
-  RunSummary s;
+  run::RunSummary s;
   ASSERT_EQ(run_case(kGranular + "-run_time 0.008 -output_dir " + dir, &s, &hooks), 0);
   fb::io::RunOutput::signal_received = 0;
   EXPECT_GE(s.clock.macro, 1000);
@@ -124,7 +124,7 @@ TEST(Restart, InterruptedWriteNeverReplacesTheLastGoodCheckpoint) {
   }
   MPI_Barrier(PETSC_COMM_WORLD);
   EXPECT_EQ(fb::testing::latest_checkpoint(dir), good);
-  RunSummary s;
+  run::RunSummary s;
   ASSERT_EQ(run_case(kGranular + "-run_time 0.002 -output_dir " + dir + " -restart " + dir, &s), 0);
   EXPECT_GT(s.clock.macro, 0);
 }

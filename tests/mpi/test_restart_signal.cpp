@@ -68,16 +68,16 @@ void expect_same_end(const std::string &straight, const std::string &stopped) {
 TEST(RestartSignal, SignalOffTheScheduleContinuesBitForBit) {
   const std::string straight = fb::testing::scratch_dir("sig_straight"), dir = fb::testing::scratch_dir("sig_stopped");
   ASSERT_EQ(run_case(scene() + "-run_time 0.006 -output_dir " + straight), 0);
-  RunHooks hooks;
-  hooks.after_macro_step = [](const fb::io::RunClock &c, DemSystem &) {
+  run::RunHooks hooks;
+  hooks.after_macro_step = [](const fb::io::RunClock &c, dem::DemSystem &) {
     if (c.macro == 13) std::raise(SIGTERM); // 13: neither a rebuild step (20) nor an agreement step (8)
   };
-  RunSummary s;
+  run::RunSummary s;
   ASSERT_EQ(run_case(scene() + "-run_time 0.006 -output_dir " + dir, &s, &hooks), 0);
   fb::io::RunOutput::signal_received = 0;
   EXPECT_GT(s.clock.macro, 13);
   EXPECT_LT(s.clock.macro, 60) << "the signal did not stop the run";
-  RunSummary r;
+  run::RunSummary r;
   ASSERT_EQ(run_case(scene() + "-run_time 0.006 -output_dir " + dir + " -restart " + dir, &r), 0);
   EXPECT_EQ(r.clock.macro, 60);
   expect_same_end(straight, dir);
@@ -133,7 +133,11 @@ TEST(RestartSignal, SignalToMpiexecCheckpointsAndStops) {
     SCOPED_TRACE(sig);
     const std::string out = dir + "/" + sig, log = out + ".log";
     // wait for the first progress line (the handlers are installed by then), signal mpiexec, wait for it
-    const std::string cmd = std::string(FLUIDBED_MPIEXEC) + " -n 2 " + FLUIDBED_BIN_DIR +
+    // Open MPI kills the ranks odls_base_sigkill_timeout seconds (1 by default) after it forwarded SIGTERM: on a
+    // loaded machine the checkpoint can take longer than that, so the test gives the time docs/install.md tells
+    // users to give (USR1 is forwarded without a kill and needs none)
+    const std::string cmd = "OMPI_MCA_odls_base_sigkill_timeout=60 " + std::string(FLUIDBED_MPIEXEC) + " -n 2 " +
+                            FLUIDBED_BIN_DIR +
                             "/fluidbed -domain_lx 0.01 -domain_ly 0.01 -domain_lz 0.01 -grid_nx 8 -grid_ny 8 "
                             "-grid_nz 8 -bed_count 300 -run_time 10 -run_progress_interval 0.2 -output_dir " +
                             out + " > " + log + " 2>&1 & pid=$!; for i in $(seq 600); do grep -q '^step' " + log +

@@ -3,7 +3,7 @@
 // back in id order, bitwise; gas fields on a DMDA come back in C order [nz][ny][nx]; the id check names a
 // duplicated and a missing id; the generic row, ragged and redistribution helpers keep their promises.
 #include "fluidbed/core/grid.hpp"
-#include "fluidbed/io/h5.hpp"
+#include "fluidbed/h5/h5.hpp"
 #include "fluidbed/core/redistribute.hpp"
 #include "fluidbed/io/snapshot.hpp"
 #include "fluidbed/io/snapshot_reader.hpp"

@@ -6,14 +6,14 @@ namespace fb::testing {
 
 DemScene::DemScene(const std::string &options, MPI_Comm c) : comm(c), opts_(options) {
   DomainParams::declare(P);
-  DemParams::declare(P);
+  dem::DemParams::declare(P);
 }
 
 PetscErrorCode DemScene::read() {
   PetscFunctionBeginUser;
   PetscCall(P.read(comm));
   PetscCall(DomainParams::parse(comm, P, &domain));
-  PetscCall(DemParams::parse(comm, P, &dem_params));
+  PetscCall(dem::DemParams::parse(comm, P, &dem_params));
   gas_enabled = P.is_declared("gas_enabled") && P.get_flag("gas_enabled");
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -26,7 +26,7 @@ PetscErrorCode DemScene::setup_dem(double flow_step) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode DemScene::create(const std::vector<ParticleInit> &particles) {
+PetscErrorCode DemScene::create(const std::vector<dem::ParticleInit> &particles) {
   PetscFunctionBeginUser;
   PetscCall(setup_dem());
   PetscCall(dem.add_particles(particles));
@@ -37,8 +37,8 @@ PetscErrorCode DemScene::create(const std::vector<ParticleInit> &particles) {
 PetscErrorCode DemScene::create_from_case() {
   PetscFunctionBeginUser;
   PetscCall(setup_dem());
-  std::vector<ParticleInit> all;
-  PetscCall(BedInsertion::create(comm, dem_params.bed, dem.model(), dem.box(), all));
+  std::vector<dem::ParticleInit> all;
+  PetscCall(dem::BedInsertion::create(comm, dem_params.bed, dem.model(), dem.box(), all));
   PetscCall(dem.add_particles(all));
   PetscCall(dem.initialize());
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -51,7 +51,7 @@ PetscErrorCode DemScene::run(long steps) {
 }
 
 std::vector<ParticleState> DemScene::gather() const {
-  const ParticleStore &S = dem.particles();
+  const dem::ParticleStore &S = dem.particles();
   std::vector<double> mine;
   for (size_t i = 0; i < S.n_local; ++i) {
     if (!S.owned[i]) continue;

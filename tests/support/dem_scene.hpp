@@ -27,7 +27,7 @@ public:
   // shared values, as the run gives them: gravity from domain, the floor from dem_params with the gas on when
   // gas_enabled is declared (CouplingParams::declare) and true.
   PetscErrorCode read();
-  PetscErrorCode create(const std::vector<ParticleInit> &particles); // grid, dem, add, initialize
+  PetscErrorCode create(const std::vector<dem::ParticleInit> &particles); // grid, dem, add, initialize
   PetscErrorCode create_from_case();                                  // BedInsertion from the bed_* options
   PetscErrorCode setup_dem(double flow_step = 0.0);                  // read(), grid and dem (no particles)
   PetscErrorCode run(long steps);
@@ -35,10 +35,10 @@ public:
   MPI_Comm comm;
   Params P;
   DomainParams domain;  // after read()
-  DemParams dem_params; // after read()
+  dem::DemParams dem_params; // after read()
   bool gas_enabled = false;
   Grid grid;
-  DemSystem dem;
+  dem::DemSystem dem;
 
 private:
   ScopedOptions opts_;

@@ -75,7 +75,7 @@
 
 #include "fluidbed/coupling/drag.hpp"
 
-using fb::drag::Law;
+using fb::coupling::drag::Law;
 
 namespace {
 constexpr double kMu = 1.8e-5, kRho = 1.2, kD = 5e-4;
@@ -169,8 +169,8 @@ double rel(double a, double b) { return b == 0.0 ? std::fabs(a) : std::fabs(a - 
 
 TEST(Drag, MatchesIndependentReference) {
   for (const Row &r : kTable) {
-    double b = fb::drag::beta(r.law, r.eps, r.slip, kD, kRho, kMu);
-    EXPECT_LE(rel(b, r.beta), kRelTol) << fb::drag::law_name(r.law) << " eps=" << r.eps << " slip=" << r.slip
+    double b = fb::coupling::drag::beta(r.law, r.eps, r.slip, kD, kRho, kMu);
+    EXPECT_LE(rel(b, r.beta), kRelTol) << fb::coupling::drag::law_name(r.law) << " eps=" << r.eps << " slip=" << r.slip
                                        << " beta=" << b << " ref=" << r.beta;
   }
 }
@@ -179,21 +179,21 @@ TEST(Drag, MatchesIndependentReference) {
 // slip-independent pieces hoisted; only the order of a few multiplications differs).
 TEST(Drag, PreparedFormEqualsFullEvaluation) {
   for (const Row &r : kTable) {
-    auto s = fb::drag::prepare(r.law, r.eps, kD, kRho, kMu);
+    auto s = fb::coupling::drag::prepare(r.law, r.eps, kD, kRho, kMu);
     for (double slip : {r.slip, 0.5 * r.slip, 2.0 * r.slip + 1e-3}) {
-      double full = fb::drag::beta(r.law, r.eps, slip, kD, kRho, kMu);
-      EXPECT_LE(rel(s.beta(slip), full), 1e-13) << fb::drag::law_name(r.law) << " eps=" << r.eps << " slip=" << slip;
+      double full = fb::coupling::drag::beta(r.law, r.eps, slip, kD, kRho, kMu);
+      EXPECT_LE(rel(s.beta(slip), full), 1e-13) << fb::coupling::drag::law_name(r.law) << " eps=" << r.eps << " slip=" << slip;
     }
   }
   // Koch-Hill and Ergun are affine in |u - v|: c0 + c1 s exactly.
-  auto kh = fb::drag::prepare(Law::KochHill, 0.4, kD, kRho, kMu);
+  auto kh = fb::coupling::drag::prepare(Law::KochHill, 0.4, kD, kRho, kMu);
   EXPECT_LE(rel(kh.beta(0.0), 11663.999999999998), kRelTol);
   EXPECT_LE(rel(kh.beta(1.5) - kh.beta(0.0), 14724.789119999998 - 11663.999999999998), 1e-11);
 }
 
 // Branch points: which side each law takes, and the size of the jump the published law has there.
 TEST(Drag, BranchPointsAndContinuity) {
-  auto B = [](Law l, double eps, double slip) { return fb::drag::beta(l, eps, slip, kD, kRho, kMu); };
+  auto B = [](Law l, double eps, double slip) { return fb::coupling::drag::beta(l, eps, slip, kD, kRho, kMu); };
   // Koch-Hill at phi = 0.4: the Pade fit (below) and 10 phi/eps^3 (at and above) differ by 1.04 % in the
   // Stokes limit: F0(0.4-) = 18.327518000824629, F0(0.4) = 18.518518518518519 (mpmath, 30 digits).
   double below = B(Law::KochHill, 0.6 + 1e-12, 0.0), at = B(Law::KochHill, 0.6, 0.0);
@@ -216,25 +216,25 @@ TEST(Drag, BranchPointsAndContinuity) {
 // -dp/dz = 180 mu U phi^2 / (eps^3 d^2) = beta U / eps^2 (Koch-Hill at phi >= 0.4 is exactly that; Beetstra's
 // Stokes part is 10 phi/eps^2 + eps^2 (1 + 1.5 sqrt(phi)), i.e. Carman-Kozeny times 1 + eps^4 (1 + 1.5 sqrt phi)/(10 phi)).
 TEST(Drag, PhysicalLimits) {
-  for (Law l : {Law::KochHill, Law::Gidaspow, Law::Beetstra}) EXPECT_EQ(fb::drag::beta(l, 1.0, 0.3, kD, kRho, kMu), 0.0);
+  for (Law l : {Law::KochHill, Law::Gidaspow, Law::Beetstra}) EXPECT_EQ(fb::coupling::drag::beta(l, 1.0, 0.3, kD, kRho, kMu), 0.0);
   double eps = 0.4, phi = 0.6;
   double ck = 180.0 * kMu * phi * phi / (eps * kD * kD); // beta of Carman-Kozeny in this convention
-  EXPECT_LE(rel(fb::drag::beta(Law::KochHill, eps, 0.0, kD, kRho, kMu), ck), 1e-14);
+  EXPECT_LE(rel(fb::coupling::drag::beta(Law::KochHill, eps, 0.0, kD, kRho, kMu), ck), 1e-14);
   double bvk_excess = eps * eps * eps * eps * (1.0 + 1.5 * std::sqrt(phi)) / (10.0 * phi);
-  EXPECT_LE(rel(fb::drag::beta(Law::Beetstra, eps, 0.0, kD, kRho, kMu), ck * (1.0 + bvk_excess)), 1e-14);
+  EXPECT_LE(rel(fb::coupling::drag::beta(Law::Beetstra, eps, 0.0, kD, kRho, kMu), ck * (1.0 + bvk_excess)), 1e-14);
   // Invalid states give NaN (caught by the solvers' guards), never a number.
-  EXPECT_TRUE(std::isnan(fb::drag::beta(Law::KochHill, 0.0, 0.1, kD, kRho, kMu)));
-  EXPECT_TRUE(std::isnan(fb::drag::beta(Law::Beetstra, 1.2, 0.1, kD, kRho, kMu)));
-  EXPECT_TRUE(std::isnan(fb::drag::beta(Law::Gidaspow, 0.5, -1.0, kD, kRho, kMu)));
-  EXPECT_TRUE(std::isnan(fb::drag::prepare(Law::KochHill, -0.1, kD, kRho, kMu).beta(0.1)));
+  EXPECT_TRUE(std::isnan(fb::coupling::drag::beta(Law::KochHill, 0.0, 0.1, kD, kRho, kMu)));
+  EXPECT_TRUE(std::isnan(fb::coupling::drag::beta(Law::Beetstra, 1.2, 0.1, kD, kRho, kMu)));
+  EXPECT_TRUE(std::isnan(fb::coupling::drag::beta(Law::Gidaspow, 0.5, -1.0, kD, kRho, kMu)));
+  EXPECT_TRUE(std::isnan(fb::coupling::drag::prepare(Law::KochHill, -0.1, kD, kRho, kMu).beta(0.1)));
 }
 
 TEST(Drag, ParseLaw) {
-  EXPECT_EQ(fb::drag::parse_law("koch_hill"), Law::KochHill);
-  EXPECT_EQ(fb::drag::parse_law("gidaspow"), Law::Gidaspow);
-  EXPECT_EQ(fb::drag::parse_law("beetstra"), Law::Beetstra);
+  EXPECT_EQ(fb::coupling::drag::parse_law("koch_hill"), Law::KochHill);
+  EXPECT_EQ(fb::coupling::drag::parse_law("gidaspow"), Law::Gidaspow);
+  EXPECT_EQ(fb::coupling::drag::parse_law("beetstra"), Law::Beetstra);
   try {
-    fb::drag::parse_law("ergun");
+    fb::coupling::drag::parse_law("ergun");
     FAIL() << "unknown law accepted";
   } catch (const std::invalid_argument &e) {
     EXPECT_NE(std::string(e.what()).find("gas_drag"), std::string::npos);

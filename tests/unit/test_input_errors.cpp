@@ -132,7 +132,7 @@ TEST(InputErrors, RunTimeLimits) {
   m = error_of(kOk + "-gas_enabled -run_time 5e-5"); // half a flow step
   EXPECT_MENTIONS(m, "shorter than one flow step (gas_flow_step)");
   // a run time that is no whole number of flow steps ends at the last step before it, never one after
-  RunSummary s;
+  run::RunSummary s;
   const std::string dir = fb::testing::scratch_dir("runtime");
   Capture c;
   ASSERT_EQ(run_case(kOk + "-gas_enabled -run_time 1.5e-4 -output_dir " + dir, &s), 0);

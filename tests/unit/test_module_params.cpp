@@ -39,42 +39,42 @@ template <class T> std::string parse_with(const std::string &options, T *out) {
 } // namespace
 
 TEST(ModuleParams, DemDefaultsAndValues) {
-  DemParams d;
+  dem::DemParams d;
   ASSERT_EQ(parse_with("", &d), "");
   EXPECT_EQ(d.contact.diameter, 0.5e-3);
   EXPECT_EQ(d.contact.density, 925.0);
-  EXPECT_EQ(d.contact.tangential, TangentialModel::Restitution);
+  EXPECT_EQ(d.contact.tangential, dem::TangentialModel::Restitution);
   EXPECT_TRUE(d.contact.rotation);
   EXPECT_EQ(d.time_step.steps_per_collision, 20.0);
-  EXPECT_EQ(d.bed.source, BedSource::Random);
-  EXPECT_EQ(d.bed.placement, BedPlacement::Random);
+  EXPECT_EQ(d.bed.source, dem::BedSource::Random);
+  EXPECT_EQ(d.bed.placement, dem::BedPlacement::Random);
   EXPECT_EQ(d.bed.seed, 1u);
   EXPECT_EQ(d.floor_height, -1.0);
   // the floor's default: one gas cell with the gas on, else the bottom of the box
   EXPECT_EQ(d.floor(true, 1.25e-3), 1.25e-3);
   EXPECT_EQ(d.floor(false, 1.25e-3), 0.0);
 
-  DemParams e;
+  dem::DemParams e;
   ASSERT_EQ(parse_with("-dem_diameter 1e-3 -dem_tangential_model ratio -dem_kt_ratio 0.5 -dem_rotation false "
                        "-dem_dt 2e-6 -bed_source file -bed_file bed.data -bed_insertion lattice -bed_seed 7 "
                        "-dem_floor_height 0.002 -dem_frozen",
                        &e),
             "");
   EXPECT_EQ(e.contact.diameter, 1e-3);
-  EXPECT_EQ(e.contact.tangential, TangentialModel::Ratio);
+  EXPECT_EQ(e.contact.tangential, dem::TangentialModel::Ratio);
   EXPECT_EQ(e.contact.kt_ratio, 0.5);
   EXPECT_FALSE(e.contact.rotation);
   EXPECT_EQ(e.time_step.dt, 2e-6);
-  EXPECT_EQ(e.bed.source, BedSource::File);
+  EXPECT_EQ(e.bed.source, dem::BedSource::File);
   EXPECT_EQ(e.bed.file, "bed.data");
-  EXPECT_EQ(e.bed.placement, BedPlacement::Lattice);
+  EXPECT_EQ(e.bed.placement, dem::BedPlacement::Lattice);
   EXPECT_EQ(e.bed.seed, 7u);
   EXPECT_EQ(e.floor(true, 1.25e-3), 0.002); // given: the gas does not move it
   EXPECT_TRUE(e.frozen);
 }
 
 TEST(ModuleParams, DemRefusesAFileBedWithoutItsFile) {
-  DemParams d;
+  dem::DemParams d;
   const std::string m = parse_with("-bed_source file", &d);
   EXPECT_MENTIONS(m, "bed_source is 'file' but bed_file is empty");
   EXPECT_MENTIONS(m, "-bed_file PATH");
@@ -106,13 +106,13 @@ TEST(ModuleParams, DomainCouplingOutput) {
   EXPECT_EQ(D.length[2], 0.1);
   EXPECT_EQ(D.cells[2], 40);
   EXPECT_EQ(D.gravity, 0.0);
-  CouplingParams c;
+  coupling::CouplingParams c;
   ASSERT_EQ(parse_with("-gas_enabled -coupling_mode one_way", &c), "");
   EXPECT_TRUE(c.gas_enabled);
-  EXPECT_EQ(c.mode, CouplingMode::OneWay);
-  EXPECT_EQ(c.drag, drag::Law::KochHill); // the drag law is the coupling's (coupling/drag.hpp), key gas_drag
+  EXPECT_EQ(c.mode, coupling::CouplingMode::OneWay);
+  EXPECT_EQ(c.drag, coupling::drag::Law::KochHill); // the drag law is the coupling's (coupling/drag.hpp), key gas_drag
   ASSERT_EQ(parse_with("-gas_drag beetstra", &c), "");
-  EXPECT_EQ(c.drag, drag::Law::Beetstra);
+  EXPECT_EQ(c.drag, coupling::drag::Law::Beetstra);
   io::OutputParams o;
   ASSERT_EQ(parse_with("-restart out/a -checkpoint_keep 3 -restart_accept gas_inflow_velocity", &o), "");
   EXPECT_EQ(o.restart, "out/a");
@@ -122,10 +122,10 @@ TEST(ModuleParams, DomainCouplingOutput) {
 }
 
 TEST(ModuleParams, PartitionThresholdBelowOneIsRefusedNamingTheKey) {
-  PartitionParams p;
+  parallel::PartitionParams p;
   ASSERT_EQ(parse_with("-partition_map metis -partition_weight cost -partition_rebalance_threshold 1.1", &p), "");
-  EXPECT_EQ(p.map, PartitionMap::Metis);
-  EXPECT_EQ(p.weight, PartitionWeight::Cost);
+  EXPECT_EQ(p.map, parallel::PartitionMap::Metis);
+  EXPECT_EQ(p.weight, parallel::PartitionWeight::Cost);
   EXPECT_EQ(p.rebalance_threshold, 1.1);
   const std::string m = parse_with("-partition_rebalance_threshold 0.5", &p);
   EXPECT_MENTIONS(m, "partition_rebalance_threshold = 0.5: the imbalance max/mean is at least 1");

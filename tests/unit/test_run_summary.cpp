@@ -75,14 +75,14 @@ std::string text(const std::map<std::string, std::string> &m, const std::string 
 TEST(RunSummary, GranularRunWritesItsSummary) {
   const std::string dir = fb::testing::scratch_dir("summary_granular");
   fs::remove(dir + "/summary.json");
-  RunSummary s;
+  run::RunSummary s;
   ASSERT_EQ(run_case(kScene + "-case_name granular_summary -run_time 0.002 -output_interval 0 -output_dir " + dir, &s), 0);
   EXPECT_EQ(s.summary_path, dir + "/summary.json");
   ASSERT_TRUE(all_ranks(fs::exists(s.summary_path)));
   EXPECT_FALSE(fs::exists(s.summary_path + ".part")) << "the temporary file must be renamed into place";
   const auto m = read_summary(s.summary_path);
   ASSERT_EQ(m.count("python-failed"), 0u) << text(m, "python-failed");
-  EXPECT_EQ(text(m, "format"), kRunSummaryFormat);
+  EXPECT_EQ(text(m, "format"), run::kRunSummaryFormat);
   EXPECT_EQ(text(m, "fluidbed_version"), FLUIDBED_VERSION);
   EXPECT_EQ(text(m, "case.name"), "granular_summary");
   EXPECT_EQ(text(m, "case.file"), "None"); // options only
@@ -122,7 +122,7 @@ TEST(RunSummary, GranularRunWritesItsSummary) {
 
 TEST(RunSummary, CoupledRunHasTheBedPressureDrop) {
   const std::string dir = fb::testing::scratch_dir("summary_coupled");
-  RunSummary s;
+  run::RunSummary s;
   // averages from 1 ms in blocks of 0.5 ms: 4 blocks, enough for a standard error
   ASSERT_EQ(run_case(kScene + "-gas_enabled -run_time 0.003 -run_average_start 0.001 -run_average_block 0.0005 "
                               "-output_dir " + dir, &s),
@@ -152,11 +152,11 @@ TEST(RunSummary, CoupledRunHasTheBedPressureDrop) {
 
 TEST(RunSummary, SignalledRunIsNotFinishedAndItsRestartIs) {
   const std::string dir = fb::testing::scratch_dir("summary_signal");
-  RunHooks hooks;
-  hooks.after_macro_step = [](const fb::io::RunClock &c, DemSystem &) {
+  run::RunHooks hooks;
+  hooks.after_macro_step = [](const fb::io::RunClock &c, dem::DemSystem &) {
     if (c.macro == 40) std::raise(SIGUSR1);
   };
-  RunSummary s;
+  run::RunSummary s;
   ASSERT_EQ(run_case(kScene + "-run_time 0.002 -output_dir " + dir, &s, &hooks), 0);
   fb::io::RunOutput::signal_received = 0;
   auto m = read_summary(s.summary_path);

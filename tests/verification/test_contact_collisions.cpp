@@ -42,15 +42,15 @@ void contact_vt(const ParticleState &a, const ParticleState &b, const double n[3
 
 // Particle 0 left of the centre moving +x with (vn/2, vt/2, 0), particle 1 mirrored, across the rank cut.
 // The surfaces start (2 + phase) steps of approach apart.
-Measured collide(const std::string &opts, double vn, double vt, double phase, ContactModel *model = nullptr) {
+Measured collide(const std::string &opts, double vn, double vt, double phase, dem::ContactModel *model = nullptr) {
   DemScene S(kBase + opts);
   PetscCallAbort(PETSC_COMM_WORLD, S.read());
-  ContactModel cm0;
+  dem::ContactModel cm0;
   PetscCallAbort(PETSC_COMM_WORLD, cm0.setup(PETSC_COMM_WORLD, S.dem_params.contact));
   const double d = cm0.d;
   const double gap = (2.0 + phase) * vn * cm0.pp.t_contact / S.dem_params.time_step.steps_per_collision;
   const double c = 0.005;
-  std::vector<ParticleInit> p(2);
+  std::vector<dem::ParticleInit> p(2);
   p[0] = {{c - 0.5 * d - 0.5 * gap, c, c}, {0.5 * vn, 0.5 * vt, 0}, {0, 0, 0}};
   p[1] = {{c + 0.5 * d + 0.5 * gap, c, c}, {-0.5 * vn, -0.5 * vt, 0}, {0, 0, 0}};
   PetscCallAbort(PETSC_COMM_WORLD, S.create(p));
@@ -106,7 +106,7 @@ TEST(BinaryCollision, HeadOnRestitutionContactTimeAndPeakOverlap) {
   const double v0 = 0.2;
   double worst_e = 0, worst_t = 0, worst_p = 0;
   for (int k = 0; k < kPhases; ++k) {
-    ContactModel cm;
+    dem::ContactModel cm;
     Measured m = collide("", v0, 0.0, (k + 0.5) / kPhases, &cm);
     Analytic A{0.5 * cm.mass, cm.pp.kn, cm.pp.eta_n};
     ASSERT_NEAR(A.e(), cm.e_n, 1e-12); // the dashpot formula reproduces e_n exactly in continuous time
@@ -135,7 +135,7 @@ TEST(BinaryCollision, ObliqueStickingRecoversTangentialRestitution) {
   const double vn = 0.02, vt = 1e-4;
   double sum = 0, worst = 0, e_t = 0, two_beta_t_dt = 0;
   for (int k = 0; k < kPhases; ++k) {
-    ContactModel cm;
+    dem::ContactModel cm;
     Measured m = collide("", vn, vt, (k + 0.5) / kPhases, &cm);
     double before[3], after[3];
     contact_vt(m.a0, m.b0, m.n0, cm.R, before);
@@ -160,7 +160,7 @@ TEST(BinaryCollision, ObliqueSlidingTangentialImpulseIsMuTimesNormal) {
   // mu times the normal one at every step; the normal impulse itself (integral of |F_n|) is checked against
   // the analytic oscillator, with the turn of the line of centres (v_t t_c / d = 3 %) as the allowance.
   const double vn = 0.2, vt = 0.4;
-  ContactModel cm;
+  dem::ContactModel cm;
   Measured m = collide("", vn, vt, 0.5, &cm);
   Analytic A{0.5 * cm.mass, cm.pp.kn, cm.pp.eta_n};
   if (root())

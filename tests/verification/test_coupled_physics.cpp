@@ -51,7 +51,7 @@ void settle_one(const char *law, double (*beta_over_phi)(double, double, double,
                 "-coupling_mode one_way -run_time 0.5 -checkpoint_at_end false -output_dir %s",
                 fb::testing::source_path("tests/data/one_particle_high.data").c_str(), p, law,
                 fb::testing::scratch_dir(std::string("terminal_") + law).c_str());
-  RunSummary s;
+  run::RunSummary s;
   ASSERT_EQ(run_case(opts, &s), 0);
   const double vp = -s.dem.mean_velocity[2];
   if (root()) printf("  %s: v_t %.5f m/s at 16 bar; the settling particle reached %.5f m/s\n", law, vt, vp);
@@ -88,7 +88,7 @@ TEST(PackedBed, PressureDropMatchesTheDragLawAtTheMeasuredPorosity) {
                      dir),
             0);
   const double U = 0.05;
-  RunSummary s;
+  run::RunSummary s;
   char gas[256];
   std::snprintf(gas, sizeof gas, "-gas_enabled -dem_frozen -gas_inflow_velocity %g -run_time 0.14 -run_average_start 0.13 ", U);
   ASSERT_EQ(run_case(geometry + gas + "-output_dir " + dir + " -restart " + dir, &s), 0);
@@ -145,15 +145,15 @@ TEST(FluidizedBed, PressureDropCarriesTheBed) {
   //    the distributor carries 2-5 % of the weight (particles rain onto it behind each slug); docs/coupling.md.
   const double t_avg = 0.25;
   double v0 = 0, v1 = 0, t0 = -1, t1 = 0;
-  fb::RunHooks hooks;
-  hooks.after_macro_step = [&](const fb::io::RunClock &clock, fb::DemSystem &dem) {
+  fb::run::RunHooks hooks;
+  hooks.after_macro_step = [&](const fb::io::RunClock &clock, fb::dem::DemSystem &dem) {
     if (clock.t <= t_avg) return;
-    fb::DemStats st;
+    fb::dem::DemStats st;
     if (dem.stats(&st) != PETSC_SUCCESS) return;
     if (t0 < 0) t0 = clock.t, v0 = st.mean_velocity[2];
     t1 = clock.t, v1 = st.mean_velocity[2];
   };
-  RunSummary s;
+  run::RunSummary s;
   ASSERT_EQ(run_case("-domain_lx 0.005 -domain_ly 0.005 -domain_lz 0.04 -grid_nx 4 -grid_ny 4 -grid_nz 32 "
                      "-bed_count 2000 -bed_zmax 0.022 -bed_insertion lattice -gas_enabled -run_time 0.6 "
                      "-run_average_start 0.25 -checkpoint_at_end false -output_dir " +

@@ -33,13 +33,13 @@ double noise(int c, int i, int j, int k) {
 }
 
 double ratio_r(double rho, double mu, double eps = kEps) {
-  return fb::drag::beta(fb::drag::Law::KochHill, eps, kU / eps, kD, rho, mu) * kDt / (eps * rho);
+  return fb::coupling::drag::beta(fb::coupling::drag::Law::KochHill, eps, kU / eps, kD, rho, mu) * kDt / (eps * rho);
 }
 
 PetscErrorCode prepare(GasCase &c, double eps = kEps) {
   PetscFunctionBeginUser;
   auto &g = c.gas;
-  const double beta = fb::drag::beta(fb::drag::Law::KochHill, eps, kU / eps, kD, g.density(), g.viscosity());
+  const double beta = fb::coupling::drag::beta(fb::coupling::drag::Law::KochHill, eps, kU / eps, kD, g.density(), g.viscosity());
   PetscCall(VecSet(g.porosity(), eps));
   PetscCall(VecSet(g.drag_coefficient(), beta));
   PetscCall(g.set_uniform_flow());

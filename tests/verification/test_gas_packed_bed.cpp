@@ -30,7 +30,7 @@ struct BedResult {
   double dp_measured, dp_expected, beta;
 };
 
-BedResult run_bed(const char *wall, fb::drag::Law law) {
+BedResult run_bed(const char *wall, fb::coupling::drag::Law law) {
   GasCase c;
   std::string opts = std::string("-domain_lx 0.01 -domain_ly 0.01 -domain_lz 0.06 -grid_nx 8 -grid_ny 8 -grid_nz 48 "
                                  "-gas_inflow_velocity 0.1 -pressure_ksp_rtol 1e-12 -pressure_ksp_atol 1e-14 "
@@ -39,7 +39,7 @@ BedResult run_bed(const char *wall, fb::drag::Law law) {
   EXPECT_EQ(c.make(opts), 0);
   auto &g = c.gas;
   const double rho = g.density(), mu = g.viscosity();
-  const double beta = fb::drag::beta(law, kEps, kU / kEps, kD, rho, mu);
+  const double beta = fb::coupling::drag::beta(law, kEps, kU / kEps, kD, rho, mu);
   auto in_bed = [](int k) { return k >= kLo && k < kHi; };
   EXPECT_EQ(fb::testing::set_cells(c.grid.dm(), g.porosity(), [&](int, int, int k) { return in_bed(k) ? kEps : 1.0; }),
             0);
@@ -78,17 +78,17 @@ BedResult run_bed(const char *wall, fb::drag::Law law) {
 } // namespace
 
 TEST(GasPackedBed, PressureDropFreeSlipExact) {
-  for (auto law : {fb::drag::Law::KochHill, fb::drag::Law::Gidaspow, fb::drag::Law::Beetstra}) {
+  for (auto law : {fb::coupling::drag::Law::KochHill, fb::coupling::drag::Law::Gidaspow, fb::coupling::drag::Law::Beetstra}) {
     BedResult r = run_bed("free_slip", law);
     PetscPrintf(PETSC_COMM_WORLD, "packed bed (%s, free slip): beta = %.2f, dp = %.6f Pa, expected %.6f Pa, rel %.2e\n",
-                fb::drag::law_name(law), r.beta, r.dp_measured, r.dp_expected,
+                fb::coupling::drag::law_name(law), r.beta, r.dp_measured, r.dp_expected,
                 std::fabs(r.dp_measured / r.dp_expected - 1));
     EXPECT_NEAR(r.dp_measured, r.dp_expected, 1e-9 * r.dp_expected);
   }
 }
 
 TEST(GasPackedBed, PressureDropNoSlipWithinOnePercent) {
-  BedResult r = run_bed("no_slip", fb::drag::Law::KochHill);
+  BedResult r = run_bed("no_slip", fb::coupling::drag::Law::KochHill);
   PetscPrintf(PETSC_COMM_WORLD, "packed bed (koch_hill, no slip): dp = %.6f Pa, expected %.6f Pa, rel %.2e\n",
               r.dp_measured, r.dp_expected, std::fabs(r.dp_measured / r.dp_expected - 1));
   EXPECT_NEAR(r.dp_measured, r.dp_expected, 0.01 * r.dp_expected);

@@ -43,7 +43,7 @@ PetscErrorCode set_scene(GasCase &c, int s) {
   auto beta_cell = [&](int i, int j, int k) {
     i = std::clamp(i, 0, 7), j = std::clamp(j, 0, 7), k = std::clamp(k, 0, 15);
     double e = eps_cell(i, j, k);
-    return fb::drag::beta(fb::drag::Law::KochHill, e, 0.15 / e, kD, g.density(), g.viscosity());
+    return fb::coupling::drag::beta(fb::coupling::drag::Law::KochHill, e, 0.15 / e, kD, g.density(), g.viscosity());
   };
   auto B = [&](int cc, int i, int j, int k) {
     int m[3] = {i, j, k};
@@ -162,7 +162,7 @@ TEST(GasBench, DISABLED_PressureSolvers) {
   auto beta_cell = [&](int i, int j, int k) {
     i = std::clamp(i, 0, nx - 1), j = std::clamp(j, 0, ny - 1), k = std::clamp(k, 0, nz - 1);
     double e = eps_at(i, j, k);
-    return fb::drag::beta(fb::drag::Law::KochHill, e, 0.265 / e, kD, g.density(), g.viscosity());
+    return fb::coupling::drag::beta(fb::coupling::drag::Law::KochHill, e, 0.265 / e, kD, g.density(), g.viscosity());
   };
   ASSERT_EQ(fb::testing::set_faces(g.face_dm(), g.drag_coefficient(),
                                    [&](int cc, int i, int j, int k) {

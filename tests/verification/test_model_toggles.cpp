@@ -6,7 +6,7 @@
 #include <cmath>
 #include <filesystem>
 
-#include "fluidbed/io/h5.hpp"
+#include "fluidbed/h5/h5.hpp"
 #include "run_case.hpp"
 
 using namespace fb;
@@ -18,16 +18,16 @@ const std::string kScene = "-domain_lx 0.01 -domain_ly 0.01 -domain_lz 0.01 -gri
 } // namespace
 
 TEST(ModelToggles, FrictionlessContactsSpinNothing) {
-  RunSummary s;
+  run::RunSummary s;
   ASSERT_EQ(run_case(kScene + "-dem_friction 0 -output_dir " + fb::testing::scratch_dir("nofriction"), &s), 0);
   EXPECT_EQ(s.dem.ke_rotational, 0.0); // only tangential forces make torque
-  RunSummary f;
+  run::RunSummary f;
   ASSERT_EQ(run_case(kScene + "-output_dir " + fb::testing::scratch_dir("friction"), &f), 0);
   EXPECT_GT(f.dem.ke_rotational, 0.0); // with friction the particles spin
 }
 
 TEST(ModelToggles, NoRotationKeepsAngularVelocityZero) {
-  RunSummary s;
+  run::RunSummary s;
   ASSERT_EQ(run_case(kScene + "-dem_rotation false -output_dir " + fb::testing::scratch_dir("norot"), &s), 0);
   EXPECT_EQ(s.dem.ke_rotational, 0.0);
   EXPECT_GT(s.dem.pair_contacts, 0);
@@ -35,7 +35,7 @@ TEST(ModelToggles, NoRotationKeepsAngularVelocityZero) {
 
 TEST(ModelToggles, WallsOffMeansNoWallContacts) {
   // particles kept away from the walls for the short run: a 6 mm cloud in the middle of a 10 mm box, no gravity
-  RunSummary s;
+  run::RunSummary s;
   ASSERT_EQ(run_case("-domain_lx 0.01 -domain_ly 0.01 -domain_lz 0.01 -grid_nx 8 -grid_ny 8 -grid_nz 8 "
                      "-bed_count 300 -bed_zmin 0.003 -bed_zmax 0.007 -bed_velocity_rms 0.01 -domain_gravity 0 "
                      "-dem_walls false -run_time 0.002 -output_dir " + fb::testing::scratch_dir("nowalls"),
@@ -48,9 +48,9 @@ TEST(ModelToggles, GranularSceneHasNoGasPhase) {
   const std::string dir = fb::testing::scratch_dir("granular");
   ASSERT_EQ(run_case(kScene + "-output_interval 0.002 -output_dir " + dir), 0);
   if (fb::testing::comm_rank() == 0) {
-    fb::io::h5::File f;
+    fb::h5::File f;
     ASSERT_EQ(f.open_read(PETSC_COMM_SELF, dir + "/snap_000001.h5"), 0);
-    EXPECT_FALSE(fb::io::h5::link_exists(f, "/gas")); // no gas solver was created, so no gas fields
-    EXPECT_TRUE(fb::io::h5::link_exists(f, "/particles/position"));
+    EXPECT_FALSE(fb::h5::link_exists(f, "/gas")); // no gas solver was created, so no gas fields
+    EXPECT_TRUE(fb::h5::link_exists(f, "/particles/position"));
   }
 }

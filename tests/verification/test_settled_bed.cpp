@@ -13,20 +13,20 @@ using namespace fb;
 TEST(SettledBed, FloorCarriesTheWeight) {
   double floor_sum = 0, ke_max = 0;
   long n_avg = 0;
-  RunHooks hooks;
-  hooks.after_macro_step = [&](const io::RunClock &c, DemSystem &dem) {
+  run::RunHooks hooks;
+  hooks.after_macro_step = [&](const io::RunClock &c, dem::DemSystem &dem) {
     if (c.dem_steps % 200 == 0) { // the fall's kinetic energy, sampled
-      DemStats st;
+      dem::DemStats st;
       PetscCallAbort(PETSC_COMM_WORLD, dem.stats(&st));
       ke_max = std::max(ke_max, st.ke_translational);
     }
     if (c.t > 0.13) {
-      double mine = dem.tally().wall_normal[fb::ForceTally::kFloor], all = 0;
+      double mine = dem.tally().wall_normal[fb::dem::ForceTally::kFloor], all = 0;
       MPI_Allreduce(&mine, &all, 1, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
       floor_sum += all, ++n_avg;
     }
   };
-  RunSummary s;
+  run::RunSummary s;
   ASSERT_EQ(fb::testing::run_case("-domain_lx 0.01 -domain_ly 0.01 -domain_lz 0.01 -grid_nx 8 -grid_ny 8 -grid_nz 8 "
                                   "-bed_count 2000 -bed_insertion lattice -bed_zmax 0.006 -run_time 0.15 "
                                   "-checkpoint_at_end false -output_dir " +

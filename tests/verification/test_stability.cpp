@@ -39,7 +39,7 @@ TEST(Stability, DemStepBeyondTheLimitBlowsUpAndIsStopped) {
 
 TEST(Stability, DemStepInsideTheLimitStaysBounded) {
   // 6 steps per collision, just inside the limit: stable (kinetic energy falls as the bed packs), if inaccurate
-  RunSummary s;
+  run::RunSummary s;
   ASSERT_EQ(run_case(kBed + "-dem_steps_per_collision 6 -run_time 0.05 -output_dir " +
                          fb::testing::scratch_dir("dem_stable"),
                      &s),
@@ -53,8 +53,8 @@ TEST(Stability, DemStepInsideTheLimitStaysBounded) {
 TEST(Stability, NonFiniteStateNeverReachesTheOutput) {
   // a particle's velocity turned to NaN after step 20: the snapshot at step 30 must refuse, naming the particle
   const std::string dir = fb::testing::scratch_dir("nan_guard");
-  RunHooks hooks;
-  hooks.after_macro_step = [](const io::RunClock &c, DemSystem &dem) {
+  run::RunHooks hooks;
+  hooks.after_macro_step = [](const io::RunClock &c, dem::DemSystem &dem) {
     if (c.macro != 20) return;
     auto &P = dem.particles();
     for (size_t i = 0; i < P.n_local; ++i)
@@ -80,14 +80,14 @@ TEST(Stability, ImplicitDragStaysBoundedWhereExplicitIsRefused) {
   PetscErrorCode ierr = expect_petsc_error([&] { return run_case(bed + " -gas_drag_scheme explicit -gas_flow_step 3e-3"); });
   EXPECT_NE(ierr, 0);
   EXPECT_NE(last_error_message().find("gas_drag_scheme"), std::string::npos) << last_error_message();
-  RunSummary s;
+  run::RunSummary s;
   ASSERT_EQ(run_case(bed + " -gas_flow_step 3e-3", &s), 0); // 30 times the seed's flow step, implicit
   EXPECT_LT(s.dem.max_speed, 1.0);
 }
 
 TEST(Stability, HighPressureHighVelocityStaysBounded) {
   // 16 bar (rho_g = 19 kg/m^3) at 0.6 m/s, 2.6 times the seed's 16-bar velocity: a vigorous bed, still finite
-  RunSummary s;
+  run::RunSummary s;
   ASSERT_EQ(run_case(kBed + "-gas_enabled -gas_pressure 16e5 -gas_inflow_velocity 0.6 -run_time 0.05 -output_dir " +
                          fb::testing::scratch_dir("hp"),
                      &s),

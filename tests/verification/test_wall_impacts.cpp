@@ -23,13 +23,13 @@ struct WallImpact {
 };
 
 // A particle above the floor at (x, y) = (2.3, 7.1) mm moving (vt, 0, -vn), (2 + phase) steps from contact.
-WallImpact impact(double vn, double vt, double phase, ContactModel *model) {
+WallImpact impact(double vn, double vt, double phase, dem::ContactModel *model) {
   DemScene S(kBase);
   PetscCallAbort(PETSC_COMM_WORLD, S.read());
-  ContactModel cm0;
+  dem::ContactModel cm0;
   PetscCallAbort(PETSC_COMM_WORLD, cm0.setup(PETSC_COMM_WORLD, S.dem_params.contact));
   const double R = cm0.R, dt0 = cm0.pp.t_contact / S.dem_params.time_step.steps_per_collision;
-  std::vector<ParticleInit> p(1);
+  std::vector<dem::ParticleInit> p(1);
   p[0] = {{0.0023, 0.0071, R + (2.0 + phase) * vn * dt0}, {vt, 0, -vn}, {0, 0, 0}};
   PetscCallAbort(PETSC_COMM_WORLD, S.create(p));
   *model = S.dem.model();
@@ -55,7 +55,7 @@ WallImpact impact(double vn, double vt, double phase, ContactModel *model) {
 TEST(WallImpact, NormalRestitutionAndContactTime) {
   double worst_e = 0, worst_t = 0;
   for (int k = 0; k < kPhases; ++k) {
-    ContactModel cm;
+    dem::ContactModel cm;
     WallImpact m = impact(0.2, 0.0, (k + 0.5) / kPhases, &cm);
     AnalyticContact A{cm.mass, cm.pw.kn, cm.pw.eta_n};
     ASSERT_NEAR(A.e(), cm.e_n, 1e-12);
@@ -74,7 +74,7 @@ TEST(WallImpact, ObliqueStickingTangentialRestitution) {
   // contact-point velocity along x: v_x - R w_y (normal -z). v_t / v_n = 0.005: sticking with mu = 0.1.
   double sum = 0, et = 0;
   for (int k = 0; k < kPhases; ++k) {
-    ContactModel cm;
+    dem::ContactModel cm;
     WallImpact m = impact(0.02, 1e-4, (k + 0.5) / kPhases, &cm);
     double before = m.before.v[0] - cm.R * m.before.w[1], after = m.after.v[0] - cm.R * m.after.w[1];
     sum += -after / before, et = cm.e_t;
@@ -85,7 +85,7 @@ TEST(WallImpact, ObliqueStickingTangentialRestitution) {
 
 TEST(WallImpact, ObliqueSlidingImpulse) {
   // v_t / v_n = 2: sliding all through; J_t = m |dv_x| = mu integral |F_n| (analytic, m_eff = m)
-  ContactModel cm;
+  dem::ContactModel cm;
   WallImpact m = impact(0.2, 0.4, 0.5, &cm);
   AnalyticContact A{cm.mass, cm.pw.kn, cm.pw.eta_n};
   double Jt = cm.mass * std::fabs(m.after.v[0] - m.before.v[0]);

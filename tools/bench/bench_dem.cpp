@@ -77,7 +77,7 @@ void declare_bench(fb::Params &P) {
 void declare_all(fb::Params &P) {
   declare_bench(P);
   fb::DomainParams::declare(P);
-  fb::DemParams::declare(P);
+  fb::dem::DemParams::declare(P);
   P.passthrough("case", "the case file itself (-case PATH)");
 }
 
@@ -111,9 +111,9 @@ double cpu_seconds() {
 // Touching pairs (overlap d - r > 0, as the pair kernel counts them) among the local particles, each counted
 // once over all ranks: weight 1 for two owned particles, 1/2 for an owned-ghost pair (its other half is on the
 // ghost's owner), 0 for two ghosts. Collective; O(N) with a cell list; used outside the timed loops only.
-PetscErrorCode exact_pair_contacts(const fb::DemSystem &dem, double *global) {
+PetscErrorCode exact_pair_contacts(const fb::dem::DemSystem &dem, double *global) {
   PetscFunctionBeginUser;
-  const fb::ParticleStore &S = dem.particles();
+  const fb::dem::ParticleStore &S = dem.particles();
   const size_t n = S.n_local;
   const double d = dem.model().d;
   double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
@@ -160,8 +160,8 @@ PetscErrorCode exact_pair_contacts(const fb::DemSystem &dem, double *global) {
 
 // Every velocity redrawn: v_c = sigma * hashed_normal(seed, id, 3 kick + c), sigma = rms / sqrt(3). Ghosts get
 // the same values as their owners (the draw depends on the id only); w is kept, as LIGGGHTS' 'velocity set'.
-void redraw_velocities(fb::DemSystem &dem, uint64_t seed, long kick, double rms) {
-  fb::ParticleStore &S = dem.particles();
+void redraw_velocities(fb::dem::DemSystem &dem, uint64_t seed, long kick, double rms) {
+  fb::dem::ParticleStore &S = dem.particles();
   const double sigma = rms / std::sqrt(3.0);
   for (size_t i = 0; i < S.n_local; ++i)
     for (int c = 0; c < 3; ++c) S.v[c][i] = sigma * fb::hashed_normal(seed, (uint64_t)S.id[i], 3 * (uint64_t)kick + c);
@@ -170,9 +170,9 @@ void redraw_velocities(fb::DemSystem &dem, uint64_t seed, long kick, double rms)
 // An order-independent hash of every owned particle's (id, x, v, w) bit patterns, combined over ranks: equal
 // hashes mean bitwise equal states, on any rank count (the DEM is bitwise rank-invariant). For checking that an
 // optimisation leaves the trajectory unchanged. Collective.
-PetscErrorCode state_hash(const fb::DemSystem &dem, uint64_t *out) {
+PetscErrorCode state_hash(const fb::dem::DemSystem &dem, uint64_t *out) {
   PetscFunctionBeginUser;
-  const fb::ParticleStore &S = dem.particles();
+  const fb::dem::ParticleStore &S = dem.particles();
   uint64_t h = 0;
   for (size_t i = 0; i < S.n_local; ++i) {
     if (!S.owned[i]) continue;
@@ -199,7 +199,7 @@ struct Phase {
   double tally_contacts = 0;    // sum over the phase's steps of the kernel's pair-contact count (all ranks)
   double exact_at_ends = 0, tally_at_ends = 0; // at the block ends: the exact count and the kernel's
   long rebuilds = 0;
-  fb::DemStats end;
+  fb::dem::DemStats end;
   uint64_t hash = 0;            // state_hash() at the end of the phase
 };
 
@@ -211,7 +211,7 @@ double median(std::vector<double> v) {
 }
 
 // One timed phase. Not inlined, so that a profiler can select it (perf report --parent, callgrind toggles).
-__attribute__((noinline)) PetscErrorCode run_phase(fb::DemSystem &dem, Phase &ph, long steps, long block,
+__attribute__((noinline)) PetscErrorCode run_phase(fb::dem::DemSystem &dem, Phase &ph, long steps, long block,
                                                    bool agitated, uint64_t seed, double rms, long *kick) {
   PetscFunctionBeginUser;
   MPI_Comm comm = dem.comm();
@@ -288,9 +288,9 @@ PetscErrorCode report(MPI_Comm comm, const Phase &ph, int64_t n, int size) {
 }
 
 // Every owned particle's (id, x, v, w), gathered on every rank, indexed by id.
-PetscErrorCode gather_particles(const fb::DemSystem &dem, std::vector<fb::ParticleInit> &all) {
+PetscErrorCode gather_particles(const fb::dem::DemSystem &dem, std::vector<fb::dem::ParticleInit> &all) {
   PetscFunctionBeginUser;
-  const fb::ParticleStore &S = dem.particles();
+  const fb::dem::ParticleStore &S = dem.particles();
   std::vector<double> mine;
   for (size_t i = 0; i < S.n_local; ++i) {
     if (!S.owned[i]) continue;
@@ -307,7 +307,7 @@ PetscErrorCode gather_particles(const fb::DemSystem &dem, std::vector<fb::Partic
   std::vector<double> buf(tot);
   PetscCallMPI(MPI_Allgatherv(mine.data(), n, MPI_DOUBLE, buf.data(), counts.data(), displ.data(), MPI_DOUBLE,
                               dem.comm()));
-  all.assign((size_t)dem.n_global(), fb::ParticleInit{});
+  all.assign((size_t)dem.n_global(), fb::dem::ParticleInit{});
   for (size_t k = 0; k + 10 <= buf.size(); k += 10) {
     const size_t id = (size_t)buf[k];
     for (int c = 0; c < 3; ++c)
@@ -317,16 +317,16 @@ PetscErrorCode gather_particles(const fb::DemSystem &dem, std::vector<fb::Partic
 }
 
 // One stage of the settle mode: the DEM under gravity g (no gas, so the floor is dem_floor_height or 0).
-PetscErrorCode settle_stage(MPI_Comm comm, const fb::DemParams &D, double g, const fb::Grid &grid, bool peer_walls,
-                            std::vector<fb::ParticleInit> &bed, long steps, const char *label) {
+PetscErrorCode settle_stage(MPI_Comm comm, const fb::dem::DemParams &D, double g, const fb::Grid &grid, bool peer_walls,
+                            std::vector<fb::dem::ParticleInit> &bed, long steps, const char *label) {
   PetscFunctionBeginUser;
-  fb::DemSystem dem;
+  fb::dem::DemSystem dem;
   PetscCall(dem.setup(comm, D, grid, g, D.floor(false, grid.h[2])));
   if (peer_walls) dem.model().pw = dem.model().pp;
   PetscCall(dem.add_particles(bed));
   PetscCall(dem.initialize());
   const double t0 = MPI_Wtime();
-  fb::DemStats st;
+  fb::dem::DemStats st;
   for (long s = 1; s <= steps; ++s) {
     PetscCall(dem.step());
     if (s % 1000 == 0 || s == steps) {
@@ -340,8 +340,8 @@ PetscErrorCode settle_stage(MPI_Comm comm, const fb::DemParams &D, double g, con
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode write_lammps_data(MPI_Comm comm, const std::string &path, const std::vector<fb::ParticleInit> &bed,
-                                 const fb::ContactModel &cm, const fb::Box &box) {
+PetscErrorCode write_lammps_data(MPI_Comm comm, const std::string &path, const std::vector<fb::dem::ParticleInit> &bed,
+                                 const fb::dem::ContactModel &cm, const fb::Box &box) {
   PetscFunctionBeginUser;
   int rank, ok = 1;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
@@ -369,15 +369,15 @@ PetscErrorCode write_lammps_data(MPI_Comm comm, const std::string &path, const s
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode settle(MPI_Comm comm, const fb::Params &P, const fb::DemParams &D, double g, const fb::Grid &grid) {
+PetscErrorCode settle(MPI_Comm comm, const fb::Params &P, const fb::dem::DemParams &D, double g, const fb::Grid &grid) {
   PetscFunctionBeginUser;
   const std::string out = P.get_text("bench_write_settled");
   const bool peer_walls = P.get_flag("bench_peer_walls");
-  fb::ContactModel cm;
+  fb::dem::ContactModel cm;
   PetscCall(cm.setup(comm, D.contact));
-  std::vector<fb::ParticleInit> bed;
-  PetscCall(fb::BedInsertion::create(comm, D.bed, cm, grid.box(), bed));
-  const std::string from = D.bed.source == fb::BedSource::File
+  std::vector<fb::dem::ParticleInit> bed;
+  PetscCall(fb::dem::BedInsertion::create(comm, D.bed, cm, grid.box(), bed));
+  const std::string from = D.bed.source == fb::dem::BedSource::File
                                ? "read from " + D.bed.file
                                : "inserted at random below z = " + std::to_string(D.bed.zmax) + " m";
   PetscCall(PetscPrintf(comm, "fluidbed-bench-dem settle: %zu particles %s; %ld steps at %g g, then %ld at 1 g -> %s\n",
@@ -417,9 +417,9 @@ PetscErrorCode run(int argc, char **argv) {
   if (help) PetscFunctionReturn(PETSC_SUCCESS);
 
   fb::DomainParams domain;
-  fb::DemParams D;
+  fb::dem::DemParams D;
   PetscCall(fb::DomainParams::parse(comm, P, &domain));
-  PetscCall(fb::DemParams::parse(comm, P, &D));
+  PetscCall(fb::dem::DemParams::parse(comm, P, &D));
   fb::Grid grid;
   PetscCall(grid.create(comm, domain));
   if (!P.get_text("bench_write_settled").empty()) {
@@ -431,12 +431,12 @@ PetscErrorCode run(int argc, char **argv) {
              "no bed given: run with -bench_data FILE (a LAMMPS atom_style sphere data file, e.g. from "
              "-bench_write_settled FILE or the peers' LAMMPS settle); -help lists every key");
 
-  fb::DemSystem dem;
+  fb::dem::DemSystem dem;
   PetscCall(dem.setup(comm, D, grid, domain.gravity, D.floor(false, grid.h[2])));
   if (P.get_flag("bench_peer_walls")) dem.model().pw = dem.model().pp;
   {
-    std::vector<fb::ParticleInit> bed;
-    PetscCall(fb::BedInsertion::read_lammps_data(comm, data, dem.model(), grid.box(), bed));
+    std::vector<fb::dem::ParticleInit> bed;
+    PetscCall(fb::dem::BedInsertion::read_lammps_data(comm, data, dem.model(), grid.box(), bed));
     PetscCall(dem.add_particles(bed));
   }
   PetscCall(dem.initialize());

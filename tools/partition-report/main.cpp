@@ -148,11 +148,11 @@ int main(int argc, char **argv) {
     dst = src;
     if (case_file[0]) {
       PetscCall(case_target(case_file, src, &dst));
-      x = fb::tile_bed(x, src.box, src.floor, dst.box, dst.floor, dst.count, dst.d);
+      x = fb::parallel::tile_bed(x, src.box, src.floor, dst.box, dst.floor, dst.count, dst.d);
     }
     const std::string label = s < nlab ? labels[s] : snaps[s];
     const double cutoff = dst.d + dst.skin;
-    fb::BlockMap g = fb::block_geometry(dst.box, dst.n, cutoff);
+    fb::BlockMap g = fb::parallel::block_geometry(dst.box, dst.n, cutoff);
     // where the bed is: mean height and the height below which 99 % of the particles sit
     std::vector<double> z(x.size());
     for (size_t i = 0; i < x.size(); ++i) z[i] = x[i][2];
@@ -172,9 +172,9 @@ int main(int argc, char **argv) {
                           "| ranks | map | process grid | particles/rank mean | max | max/mean | ghosts/rank mean | max | "
                           "ghosts/owned | neighbours mean | max | edge cut |\n"
                           "|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n"));
-    fb::BlockLoads L;
+    fb::parallel::BlockLoads L;
     L.reset(g);
-    for (const auto &p : x) fb::add_particle_load(g, cutoff, p.data(), 1.0, L);
+    for (const auto &p : x) fb::parallel::add_particle_load(g, cutoff, p.data(), 1.0, L);
     for (PetscInt k = 0; k < nranks; ++k) {
       const int P = (int)ranks[k];
       if (P > g.n_blocks()) continue;
@@ -183,7 +183,7 @@ int main(int argc, char **argv) {
         long cut = -1;
         std::string grid = "-";
         if (m == 0) {
-          owner = fb::dmda_block_owners(g, dst.n, P);
+          owner = fb::parallel::dmda_block_owners(g, dst.n, P);
           if (owner.empty()) {
             PetscCall(PetscPrintf(PETSC_COMM_SELF, "| %d | DMDA | (no layout on %d x %d x %d cells) | | | | | | | | | |\n", P,
                                   dst.n[0], dst.n[1], dst.n[2]));
@@ -191,11 +191,11 @@ int main(int argc, char **argv) {
           }
           grid = procs_text(P, dst.n);
         } else {
-          fb::MetisResult res;
-          PetscCall(fb::metis_partition_blocks(L, P, owner, nullptr, &res));
+          fb::parallel::MetisResult res;
+          PetscCall(fb::parallel::metis_partition_blocks(L, P, owner, nullptr, &res));
           cut = res.edgecut;
         }
-        const fb::PartitionStats st = fb::partition_stats(g, owner, P, cutoff, x);
+        const fb::parallel::PartitionStats st = fb::parallel::partition_stats(g, owner, P, cutoff, x);
         const char *name = m == 0 ? "DMDA" : "METIS";
         const double gpo = st.ghosts_mean() / std::max(1e-300, st.owned_mean());
         PetscCall(PetscPrintf(PETSC_COMM_SELF, "| %d | %s | %s | %.0f | %ld | %.3f | %.0f | %ld | %.3f | %.2f | %d | %s |\n",

@@ -17,7 +17,7 @@
 #include "fluidbed/gas/gas_solver.hpp"
 #include "fluidbed/parallel/field_transfer.hpp"
 
-namespace fb {
+namespace fb::coupling {
 
 class GasParticleCoupling {
 public:
@@ -30,7 +30,7 @@ public:
   // p: the coupling_* keys (CouplingParams::parse); gravity [m/s^2] (domain_gravity) for the gas's hydrostatic
   // head in bed_pressure_drop().
   PetscErrorCode setup(const CouplingParams &p, double gravity, const Grid &grid, gas::GasSolver &gas,
-                       DemSystem &dem);
+                       dem::DemSystem &dem);
   PetscErrorCode rebuild_transfers(); // after the block map changed
   PetscErrorCode deposit();
   PetscErrorCode interpolate();
@@ -51,8 +51,8 @@ private:
   PetscErrorCode particle_drag(bool deposit_to_faces);
   const Grid *grid_ = nullptr;
   gas::GasSolver *gas_ = nullptr;
-  DemSystem *dem_ = nullptr;
-  FieldTransfer cells_, faces_;
+  dem::DemSystem *dem_ = nullptr;
+  parallel::FieldTransfer cells_, faces_;
   std::vector<double> solid_, eps_, p_, u_, B_, Bv_; // box arrays
   Vec solid_vec_ = nullptr;
   double eps_min_ = 0.2, vcell_ = 0, vp_ = 0, gravity_ = 9.81;
@@ -62,4 +62,4 @@ private:
   Stats stats_;
 };
 
-} // namespace fb
+} // namespace fb::coupling

@@ -5,7 +5,7 @@
 #include "fluidbed/core/params.hpp"
 #include "fluidbed/coupling/drag.hpp"
 
-namespace fb {
+namespace fb::coupling {
 
 enum class CouplingMode { TwoWay, OneWay }; // coupling_mode
 
@@ -19,4 +19,4 @@ struct CouplingParams {
   static PetscErrorCode parse(MPI_Comm comm, const Params &P, CouplingParams *out);
 };
 
-} // namespace fb
+} // namespace fb::coupling

@@ -14,7 +14,7 @@
 // callers' non-finite guards stop the run instead of silently continuing.
 #include <string>
 
-namespace fb::drag {
+namespace fb::coupling::drag {
 
 enum class Law { KochHill, Gidaspow, Beetstra };
 
@@ -76,4 +76,4 @@ double wen_yu_CdRe(double re);     // Cd * Re of the single sphere (Schiller-Nau
 double beetstra_F(double phi, double re); // normalised drag F(phi, Re) of Beetstra et al. (2007)
 } // namespace detail
 
-} // namespace fb::drag
+} // namespace fb::coupling::drag

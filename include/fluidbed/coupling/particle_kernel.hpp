@@ -14,7 +14,7 @@
 
 #include "fluidbed/core/grid.hpp"
 
-namespace fb {
+namespace fb::coupling {
 
 struct KernelWeights {
   int i0[3];    // lower node per direction; the upper is i0 + 1 (its weight is 0 when clamped at a wall)
@@ -63,4 +63,4 @@ inline KernelWeights face_kernel(const Grid &g, const double x[3], int c, int kf
   return kernel_weights(g, x, st, first, last);
 }
 
-} // namespace fb
+} // namespace fb::coupling

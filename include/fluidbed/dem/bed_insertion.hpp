@@ -8,7 +8,7 @@
 #include "fluidbed/core/grid.hpp"
 #include "fluidbed/dem/contact_model.hpp"
 
-namespace fb {
+namespace fb::dem {
 
 struct ParticleInit {
   double x[3];
@@ -36,4 +36,4 @@ struct BedInsertion {
   static constexpr double kMaxLatticeFraction = 0.45;
 };
 
-} // namespace fb
+} // namespace fb::dem

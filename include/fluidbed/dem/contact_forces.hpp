@@ -6,7 +6,7 @@
 #include "fluidbed/dem/contact_model.hpp"
 #include "fluidbed/dem/neighbor_list.hpp"
 
-namespace fb {
+namespace fb::dem {
 
 struct ForceTally {
   // the walls in wall_normal's order: 2 axis + (0 low, 1 high); the floor is the low z wall (the distributor)
@@ -29,4 +29,4 @@ void add_wall_forces(ParticleStore &P, const std::vector<int32_t> &near_wall, do
 void add_pair_forces(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt, double vmax,
                      ForceTally &tally);
 
-} // namespace fb
+} // namespace fb::dem

@@ -4,7 +4,7 @@
 // effective mass: m/2 between two particles, m against a wall.
 #include "fluidbed/dem/dem_params.hpp"
 
-namespace fb {
+namespace fb::dem {
 
 struct ContactCoefficients {
   double kn = 0, eta_n = 0; // normal spring [N/m] and dashpot [N s/m]
@@ -43,4 +43,4 @@ struct DemTimeStep {
                                double *dt, int *n_sub);
 };
 
-} // namespace fb
+} // namespace fb::dem

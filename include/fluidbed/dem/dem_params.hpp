@@ -8,7 +8,7 @@
 
 #include "fluidbed/core/params.hpp"
 
-namespace fb {
+namespace fb::dem {
 
 // dem_tangential_model: restitution (k_t and eta_t from e_t, docs/dem.md) or ratio (k_t = kt_ratio k_n,
 // eta_t = etat_ratio eta_n, the LIGGGHTS/LAMMPS peers' form).
@@ -63,4 +63,4 @@ struct DemParams {
   }
 };
 
-} // namespace fb
+} // namespace fb::dem

@@ -20,11 +20,11 @@
 #include "fluidbed/core/block_map.hpp"
 #include "fluidbed/dem/particle_exchange.hpp"
 
-namespace fb::io::h5 {
+namespace fb::h5 {
 class File;
 }
 
-namespace fb {
+namespace fb::dem {
 
 struct DemStats {
   int64_t n_global = 0;
@@ -102,12 +102,12 @@ public:
   // for the ids [row0, row0 + n) of n_global (every rank its own range, in id order), written as one named
   // dataset per quantity (position, velocity, ..., held_gas/...) and the contacts as ragged records (count,
   // offset, partner, spring). Collective. The row layout stays the DEM's own: the file names every column.
-  PetscErrorCode save(const io::h5::File &f, const std::string &group, int64_t n_global, int64_t row0, int64_t n,
+  PetscErrorCode save(const h5::File &f, const std::string &group, int64_t n_global, int64_t row0, int64_t n,
                       const double *rows, const int64_t *rec_count, const double *recs) const;
   // The rows [row0, row0 + n) of such a group, as rows of this run's state_width(): a file without held gas data
   // (a granular run's, starting a coupled one) gives zeros there (*had_held_gas false), a file with it read by a
   // granular run drops it. Refuses a group whose datasets are missing or of another shape, naming them.
-  PetscErrorCode load(const io::h5::File &f, const std::string &group, int64_t row0, int64_t n,
+  PetscErrorCode load(const h5::File &f, const std::string &group, int64_t row0, int64_t n,
                       std::vector<double> *rows, std::vector<int64_t> *rec_count, std::vector<double> *recs,
                       bool *had_held_gas) const;
 
@@ -137,4 +137,4 @@ private:
   long rebuilds_ = 0;
 };
 
-} // namespace fb
+} // namespace fb::dem

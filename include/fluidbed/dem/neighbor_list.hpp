@@ -13,7 +13,7 @@
 #include "fluidbed/core/grid.hpp"
 #include "fluidbed/dem/particles.hpp"
 
-namespace fb {
+namespace fb::dem {
 
 // Contact history detached from the lists during a rebuild: per particle (rec_begin/rec_count in the store) a
 // run of (partner id, spring as seen from that particle). It travels with a migrating particle. A particle's
@@ -74,4 +74,4 @@ private:
   std::vector<uint8_t> done_; // the in-place permutation's marks
 };
 
-} // namespace fb
+} // namespace fb::dem

@@ -12,7 +12,7 @@
 #include "fluidbed/dem/neighbor_list.hpp"
 #include "fluidbed/core/block_map.hpp"
 
-namespace fb {
+namespace fb::dem {
 
 class ParticleExchange {
 public:
@@ -47,4 +47,4 @@ private:
   std::vector<double> msend_, mrecv_;
 };
 
-} // namespace fb
+} // namespace fb::dem

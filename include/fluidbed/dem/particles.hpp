@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <vector>
 
-namespace fb {
+namespace fb::dem {
 
 using Vec3Array = std::array<std::vector<double>, 3>;
 
@@ -62,4 +62,4 @@ struct ParticleStore {
   size_t size() const { return n_local; }
 };
 
-} // namespace fb
+} // namespace fb::dem

@@ -31,7 +31,7 @@
 #include "fluidbed/gas/gas_params.hpp"
 #include "fluidbed/gas/padded_field.hpp"
 
-namespace fb::io::h5 {
+namespace fb::h5 {
 class File;
 }
 
@@ -100,7 +100,7 @@ public:
   // The checkpoint's gas group (docs/output.md): porosity, porosity_old, pressure (cell fields [nz][ny][nx]),
   // face_velocity ([nz+1][ny+1][nx+1][3], the face DM's layout), the attribute steps_done and, once GAMG has built
   // its aggregates, amg_matrix ([nz][ny][nx][7]) with amg_rebuild_step. Collective.
-  PetscErrorCode save(const fb::io::h5::File &f, const std::string &group);
+  PetscErrorCode save(const fb::h5::File &f, const std::string &group);
   // What a restart from such a group continues with.
   struct Resumed {
     long steps_done = 0;
@@ -109,7 +109,7 @@ public:
   };
   // Loads the group's fields into this solver and resumes it (resume(), resume_amg()): the next step() continues
   // the checkpointed run. A group without amg_matrix (older checkpoints) rebuilds the aggregates at the first step.
-  PetscErrorCode load(const fb::io::h5::File &f, const std::string &group, Resumed *r);
+  PetscErrorCode load(const fb::h5::File &f, const std::string &group, Resumed *r);
   // Initial condition consistent with the inflow: w = U / eps_f on every z-face, u = v = 0.
   PetscErrorCode set_uniform_flow();
 

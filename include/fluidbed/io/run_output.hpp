@@ -41,9 +41,9 @@ public:
   // restart's comparison of the model with the checkpoint's; case_name names the default output directory.
   // gas may be null (granular scene). Prints the output plan (sizes, disk) and installs the signal handlers.
   PetscErrorCode setup(MPI_Comm comm, const OutputParams &p, const Params &P, const std::string &case_name,
-                       const Grid &grid, DemSystem &dem, gas::GasSolver *gas, double macro_dt, long n_macro);
+                       const Grid &grid, dem::DemSystem &dem, gas::GasSolver *gas, double macro_dt, long n_macro);
   // The partition the checkpoints save and a restart loads (before restart(); the run sets it up afterwards).
-  void add_partition(PartitionBalancer *b) { balancer_ = b; }
+  void add_partition(parallel::PartitionBalancer *b) { balancer_ = b; }
   // -restart PATH (a checkpoint file, or a directory holding checkpoint.latest): loads it and sets the clock.
   // Returns false in *restarted when no restart was asked for.
   PetscErrorCode restart(RunClock *clock, bool *restarted);
@@ -73,9 +73,9 @@ private:
   const Params *P_ = nullptr;
   OutputParams out_;
   const Grid *grid_ = nullptr;
-  DemSystem *dem_ = nullptr;
+  dem::DemSystem *dem_ = nullptr;
   gas::GasSolver *gas_ = nullptr;
-  PartitionBalancer *balancer_ = nullptr;
+  parallel::PartitionBalancer *balancer_ = nullptr;
   SnapshotSeries series_;
   std::string dir_, restart_;
   long snap_every_ = 0, ckpt_every_ = 0; // in macro steps (0: never)

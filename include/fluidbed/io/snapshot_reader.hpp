@@ -4,7 +4,7 @@
 // open() validates the whole structure (format, attributes, every dataset's shape and type, n_particles, and
 // optionally that the ids are 0..N-1 in order) before anything is read, and every malformed input stops with
 // a PETSc error naming the file and what is wrong. All calls are collective over the reader's communicator.
-#include "fluidbed/io/h5.hpp"
+#include "fluidbed/h5/h5.hpp"
 #include "fluidbed/core/redistribute.hpp"
 
 #include <array>

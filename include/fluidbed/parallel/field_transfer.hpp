@@ -15,7 +15,7 @@
 #include "fluidbed/core/grid.hpp"
 #include "fluidbed/core/block_map.hpp"
 
-namespace fb {
+namespace fb::parallel {
 
 struct GridBox {
   std::array<int, 3> lo{0, 0, 0}, hi{0, 0, 0}; // [lo, hi) in points
@@ -46,4 +46,4 @@ private:
   int dof_ = 1;
 };
 
-} // namespace fb
+} // namespace fb::parallel

@@ -22,7 +22,7 @@
 #include "fluidbed/dem/particles.hpp"
 #include "fluidbed/core/block_map.hpp"
 
-namespace fb {
+namespace fb::parallel {
 
 // Work and ghost traffic of the block graph, from particle positions (accumulate with add_particle_loads).
 struct BlockLoads {
@@ -59,8 +59,8 @@ std::vector<int> dmda_block_owners(const BlockMap &geometry, std::array<int, 3> 
 
 // Collective: the loads of every rank's owned particles (work_per_particle[i] for owned particle i of the store,
 // or 1 each when null) reduced to rank 0, METIS there, the map broadcast. The result is identical on all ranks.
-PetscErrorCode metis_block_owners(MPI_Comm comm, const BlockMap &map, double cutoff, const ParticleStore &S,
+PetscErrorCode metis_block_owners(MPI_Comm comm, const BlockMap &map, double cutoff, const dem::ParticleStore &S,
                                   const std::vector<double> *work_per_particle, std::vector<int> &owners,
                                   MetisResult *result = nullptr);
 
-} // namespace fb
+} // namespace fb::parallel

@@ -3,7 +3,7 @@
 // PartitionBalancer::setup as a struct. Whether the run is a restart (restart, io's key) is passed by the run.
 #include "fluidbed/core/params.hpp"
 
-namespace fb {
+namespace fb::parallel {
 
 enum class PartitionMap { Dmda, Metis };        // partition_map
 enum class PartitionWeight { Particles, Cost }; // partition_weight
@@ -19,4 +19,4 @@ struct PartitionParams {
   static PetscErrorCode parse(MPI_Comm comm, const Params &P, PartitionParams *out);
 };
 
-} // namespace fb
+} // namespace fb::parallel

@@ -10,7 +10,7 @@
 
 #include "fluidbed/core/block_map.hpp"
 
-namespace fb {
+namespace fb::parallel {
 
 struct PartitionStats {
   int P = 0;
@@ -40,4 +40,4 @@ std::vector<std::array<double, 3>> tile_bed(const std::vector<std::array<double,
                                             double src_floor, const Box &dst_box, double dst_floor, long n_target,
                                             double d);
 
-} // namespace fb
+} // namespace fb::parallel

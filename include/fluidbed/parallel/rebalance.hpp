@@ -19,11 +19,11 @@
 #include "fluidbed/parallel/metis_partition.hpp"
 #include "fluidbed/parallel/partition_params.hpp"
 
-namespace fb::io::h5 {
+namespace fb::h5 {
 class File;
 }
 
-namespace fb {
+namespace fb::parallel {
 
 class PartitionBalancer {
 public:
@@ -57,7 +57,7 @@ public:
   // rebalancing decisions, comes back when the checkpoint was written on this rank count, so that a METIS-mapped
   // coupled run continues bit for bit (the deposits' summation order depends on the map); else a new METIS map is
   // made.
-  PetscErrorCode setup(const PartitionParams &p, DemSystem &dem, std::function<PetscErrorCode()> after_remap = {},
+  PetscErrorCode setup(const PartitionParams &p, dem::DemSystem &dem, std::function<PetscErrorCode()> after_remap = {},
                        long step = 0);
   // At the end of a macro step: the check on its schedule, a rebalance when the imbalance passed the threshold.
   PetscErrorCode after_macro_step(long step);
@@ -74,9 +74,9 @@ public:
 
   // The checkpoint's group (docs/output.md): owner (int64[n_blocks], the map in force), attributes n_ranks,
   // map_step, kept_at, and history/ with one dataset per Event field over the decisions so far. Collective.
-  PetscErrorCode save(const io::h5::File &f, const std::string &group) const;
+  PetscErrorCode save(const h5::File &f, const std::string &group) const;
   // Reads such a group, for setup() (the checkpoint is read before the balancer is set up). Collective.
-  PetscErrorCode load(const io::h5::File &f, const std::string &group);
+  PetscErrorCode load(const h5::File &f, const std::string &group);
   void resume_from(Saved s) { saved_ = std::move(s); }
   // The decisions of the whole run (a restart's checkpoint's, then this run's events()).
   std::vector<Event> history() const;
@@ -87,7 +87,7 @@ private:
   Saved saved_;               // a restart's checkpoint (load(), resume_from())
   std::vector<Event> past_;   // the decisions before this run (the checkpoint's history)
   long map_step_ = -1;        // the step the map in force was made (-1: the DMDA map)
-  DemSystem *dem_ = nullptr;
+  dem::DemSystem *dem_ = nullptr;
   std::function<PetscErrorCode()> after_remap_;
   MPI_Comm comm_ = MPI_COMM_NULL;
   bool metis_ = false, cost_ = false;
@@ -98,4 +98,4 @@ private:
   std::vector<double> work_;
 };
 
-} // namespace fb
+} // namespace fb::parallel

@@ -12,7 +12,7 @@
 #include "fluidbed/core/json.hpp"
 #include "fluidbed/run/simulation.hpp"
 
-namespace fb {
+namespace fb::run {
 
 inline constexpr const char *kRunSummaryFormat = "fluidbed-run-summary-1";
 inline constexpr const char *kRunSummaryFile = "summary.json";
@@ -37,4 +37,4 @@ json::Value run_summary_json(const RunSummary &s, const std::vector<StageTime> &
 // an error on every rank that names the directory.
 PetscErrorCode write_run_summary(MPI_Comm comm, const RunSummary &s, std::string *path);
 
-} // namespace fb
+} // namespace fb::run

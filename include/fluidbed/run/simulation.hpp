@@ -10,17 +10,17 @@
 #include "fluidbed/dem/dem_system.hpp"
 #include "fluidbed/io/run_output.hpp"
 
-namespace fb {
+namespace fb::run {
 
 struct RunHooks {
   // called after every macro step (after output), e.g. by a test that raises a signal at a given step or
   // spoils a particle's state to see the guards work
-  std::function<void(const io::RunClock &, DemSystem &)> after_macro_step;
+  std::function<void(const io::RunClock &, dem::DemSystem &)> after_macro_step;
 };
 
 struct RunSummary {
   io::RunClock clock;       // where the run stopped
-  DemStats dem;             // final statistics
+  dem::DemStats dem;             // final statistics
   double wall_seconds = 0;
   double bed_pressure_drop = 0; // [Pa], coupled runs: time average over the second half of the run
   double bed_pressure_drop_se = -1; // [Pa], its standard error from block means (run_average_block); -1: too few
@@ -48,4 +48,4 @@ struct RunSummary {
 PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const RunHooks *hooks = nullptr,
                               RunSummary *summary = nullptr);
 
-} // namespace fb
+} // namespace fb::run

@@ -1,4 +1,4 @@
-#include "fluidbed/io/h5.hpp"
+#include "fluidbed/h5/h5.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -12,7 +12,7 @@
 #include <cstdlib>
 #include <cstring>
 
-namespace fb::io::h5 {
+namespace fb::h5 {
 
 herr_t Id::reset(hid_t h) {
   herr_t st = 0;
@@ -712,4 +712,4 @@ PetscErrorCode ragged_first_record(const File &f, const std::string &group, int6
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-} // namespace fb::io::h5
+} // namespace fb::h5

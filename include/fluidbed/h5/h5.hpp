@@ -18,7 +18,7 @@
 #include <utility>
 #include <vector>
 
-namespace fb::io::h5 {
+namespace fb::h5 {
 
 // Owns one HDF5 identifier and closes it with the close call of its kind (file, group, dataset, ...).
 class Id {
@@ -166,4 +166,4 @@ PetscErrorCode read_ragged(const File &f, const std::string &group, int64_t row0
 // a dataset of the records kept beside the values.
 PetscErrorCode ragged_first_record(const File &f, const std::string &group, int64_t row0, int64_t n, int64_t *first);
 
-} // namespace fb::io::h5
+} // namespace fb::h5
