@@ -281,13 +281,10 @@ PetscErrorCode check_positions(MPI_Comm comm, const SnapshotInfo &s, int64_t beg
   std::string msg;
   if (bad != INT64_MAX) {
     const double *q = &xyz[3 * (bad - begin)];
-    char b[512];
-    std::snprintf(b, sizeof b,
-                  "snapshot '%s': particle %lld has position (%g, %g, %g), not finite or far outside the domain "
-                  "[%g, %g] x [%g, %g] x [%g, %g]",
-                  s.path.c_str(), (long long)bad, q[0], q[1], q[2], s.domain_lo[0], s.domain_hi[0], s.domain_lo[1],
-                  s.domain_hi[1], s.domain_lo[2], s.domain_hi[2]);
-    msg = b;
+    msg = format_message("snapshot '%s': particle %lld has position (%g, %g, %g), not finite or far outside the "
+                         "domain [%g, %g] x [%g, %g] x [%g, %g]",
+                         s.path.c_str(), (long long)bad, q[0], q[1], q[2], s.domain_lo[0], s.domain_hi[0],
+                         s.domain_lo[1], s.domain_hi[1], s.domain_lo[2], s.domain_hi[2]);
   }
   PetscCall(collective_check(comm, bad == INT64_MAX, bad, msg, PETSC_ERR_FILE_UNEXPECTED)); // the lowest id
   PetscFunctionReturn(PETSC_SUCCESS);

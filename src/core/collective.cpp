@@ -1,7 +1,9 @@
 #include "fluidbed/core/collective.hpp"
 
 #include <algorithm>
+#include <cstdarg>
 #include <cstdint>
+#include <cstdio>
 
 namespace fb {
 
@@ -32,6 +34,15 @@ PetscErrorCode collective_check(MPI_Comm comm, bool ok, int64_t key, const std::
   // that rank's text to everyone, and the same error on every rank (the unkeyed check picks the lowest rank)
   PetscCall(collective_check(comm, k != first, message, code));
   PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+std::string format_message(const char *fmt, ...) {
+  char buf[1024];
+  va_list ap;
+  va_start(ap, fmt);
+  std::vsnprintf(buf, sizeof buf, fmt, ap);
+  va_end(ap);
+  return buf;
 }
 
 } // namespace fb

@@ -233,16 +233,14 @@ PetscErrorCode DemSystem::relist() {
     for (int c = 0; c < 3; ++c) inside &= P_.x_ref[c][i] > box_.lo[c] - cm_.R && P_.x_ref[c][i] < box_.hi[c] + cm_.R;
     if (!inside && P_.id[i] < out_id) out_id = P_.id[i], out_i = i;
   }
-  std::string msg;
-  if (out_id != INT64_MAX) {
-    char b[512];
-    std::snprintf(b, sizeof b,
-                  "particle %lld left the box (at (%g, %g, %g) m): the DEM is unstable. Lower the DEM step (raise "
-                  "dem_steps_per_collision, now %.3g steps per collision) or check the initial state and forces",
-                  (long long)out_id, P_.x_ref[0][out_i], P_.x_ref[1][out_i], P_.x_ref[2][out_i],
-                  cm_.pp.t_contact / dt_);
-    msg = b;
-  }
+  const std::string msg =
+      out_id == INT64_MAX
+          ? ""
+          : format_message("particle %lld left the box (at (%g, %g, %g) m): the DEM is unstable. Lower the DEM step "
+                           "(raise dem_steps_per_collision, now %.3g steps per collision) or check the initial state "
+                           "and forces",
+                           (long long)out_id, P_.x_ref[0][out_i], P_.x_ref[1][out_i], P_.x_ref[2][out_i],
+                           cm_.pp.t_contact / dt_);
   // the lowest id that left, named the same on every rank
   PetscCall(collective_check(comm_, out_id == INT64_MAX, out_id, msg, PETSC_ERR_NOT_CONVERGED));
   PetscCall(exchange_.migrate(P_, records_));

@@ -5,7 +5,6 @@
 #include <petsctime.h>
 
 #include <algorithm>
-#include <cstdarg>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -20,16 +19,6 @@ inline I3 shift(I3 x, int d, int s) {
   return x;
 }
 inline bool finite(double v) { return std::isfinite(v); }
-
-std::string fmt(const char *f, ...) __attribute__((format(printf, 1, 2)));
-std::string fmt(const char *f, ...) {
-  char buf[1024];
-  va_list ap;
-  va_start(ap, f);
-  std::vsnprintf(buf, sizeof buf, f, ap);
-  va_end(ap);
-  return buf;
-}
 
 // What a rank that found a non-finite value says (fb::collective_check raises it on every rank).
 std::string diverged(long step, const std::string &what) {
@@ -342,7 +331,7 @@ PetscErrorCode GasSolver::check_inputs(double dt) {
         for (int i = lo_[0]; i < hi_[0] && !bad; ++i)
           if (!(e[k][j][i] > 0.0 && e[k][j][i] <= 1.0)) {
             bad = true;
-            msg = fmt("gas step %ld: porosity %g in cell (%d,%d,%d) is outside (0, 1]; the particle-to-grid "
+            msg = format_message("gas step %ld: porosity %g in cell (%d,%d,%d) is outside (0, 1]; the particle-to-grid "
                       "deposit is broken (check dem_diameter and the porosity clipping of the coupling)",
                       nsteps_, (double)e[k][j][i], i, j, k);
           }
@@ -360,7 +349,7 @@ PetscErrorCode GasSolver::check_inputs(double dt) {
             double B = bb[k][j][i][c], S = bv[k][j][i][c];
             if (!(B >= 0.0 && finite(B) && finite(S))) {
               bad = true;
-              msg = fmt("gas step %ld: drag coefficient B = %g or drag source Bv = %g at face (%d,%d,%d) dof %d is "
+              msg = format_message("gas step %ld: drag coefficient B = %g or drag source Bv = %g at face (%d,%d,%d) dof %d is "
                         "negative or not finite; the drag deposit of the coupling is broken",
                         nsteps_, B, S, i, j, k, c);
               break;
@@ -486,7 +475,7 @@ PetscErrorCode GasSolver::predictor(double dt) {
           const double rhs = m * uP - conv + visc - ef * gradp + bv[x[2]][x[1]][x[0]][c] + ef * rho * gz;
           out = implicit_ ? rhs / (m + B) : (rhs - B * uP) / m;
           if (!finite(out) && !bad)
-            bad = true, msg = fmt("predicted velocity component %d = %g at face (%d,%d,%d)", c, out, x[0], x[1], x[2]);
+            bad = true, msg = format_message("predicted velocity component %d = %g at face (%d,%d,%d)", c, out, x[0], x[1], x[2]);
         }
       }
   }
@@ -624,7 +613,7 @@ PetscErrorCode GasSolver::diagnostics(double dt) {
         loc[3] += storage;
         const double p = pp[q[2]][q[1]][q[0]];
         loc[4] = std::max(loc[4], p), loc[5] = std::min(loc[5], p);
-        if (!finite(p) && !bad) bad = true, msg = fmt("pressure %g in cell (%d,%d,%d)", p, q[0], q[1], q[2]);
+        if (!finite(p) && !bad) bad = true, msg = format_message("pressure %g in cell (%d,%d,%d)", p, q[0], q[1], q[2]);
       }
   PetscCall(DMDAVecRestoreArrayRead(cell_, eps_old_, &eo));
   PetscCall(DMDAVecRestoreArrayRead(cell_, p_, &pp));
@@ -637,7 +626,7 @@ PetscErrorCode GasSolver::diagnostics(double dt) {
         for (x[0] = lo_[0]; x[0] < end[0]; ++x[0]) {
           const double u = u_p_[c](x);
           if (!finite(u) && !bad)
-            bad = true, msg = fmt("velocity component %d = %g at face (%d,%d,%d)", c, u, x[0], x[1], x[2]);
+            bad = true, msg = format_message("velocity component %d = %g at face (%d,%d,%d)", c, u, x[0], x[1], x[2]);
           umax[c] = std::max(umax[c], std::fabs(u));
           if (c == 2 && x[2] == 0) loc[1] += ef_p_[2](x) * u * h_[0] * h_[1];
           if (c == 2 && x[2] == n_[2]) loc[2] += ef_p_[2](x) * u * h_[0] * h_[1];

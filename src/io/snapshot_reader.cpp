@@ -151,15 +151,12 @@ PetscErrorCode SnapshotReader::validate_ids() {
       bad_row = r.begin + i, bad_id = ids[i];
       break;
     }
-  std::string msg;
-  if (bad_row != INT64_MAX) {
-    char b[512];
-    std::snprintf(b, sizeof b,
-                  "snapshot '%s': row %lld of /particles/id holds id %lld; the format requires ids 0..%lld in order "
-                  "(row i holds id i), so a particle is missing, duplicated or out of order",
-                  info_.path.c_str(), (long long)bad_row, (long long)bad_id, (long long)info_.n_particles - 1);
-    msg = b;
-  }
+  const std::string msg =
+      bad_row == INT64_MAX
+          ? ""
+          : format_message("snapshot '%s': row %lld of /particles/id holds id %lld; the format requires ids 0..%lld in "
+                           "order (row i holds id i), so a particle is missing, duplicated or out of order",
+                           info_.path.c_str(), (long long)bad_row, (long long)bad_id, (long long)info_.n_particles - 1);
   PetscCall(collective_check(comm(), bad_row == INT64_MAX, bad_row, msg, PETSC_ERR_FILE_UNEXPECTED)); // first row
   PetscFunctionReturn(PETSC_SUCCESS);
 }

@@ -125,23 +125,24 @@ TEST(RestartSignal, CheckpointsOfTheFormerFormatStillRestart) {
   }
 }
 
-// The way a user or a batch system without --signal stops a job: the signal goes to mpiexec, which forwards it.
+// The ways a user or a batch system stops a job (docs/install.md): SIGUSR1 to mpiexec, which Open MPI forwards to
+// the ranks, and SIGTERM to the ranks themselves (what tools/run-series.sh and a batch system's scancel do).
+// SIGTERM to mpiexec is not among them: Open MPI 4 forwards it but kills the ranks odls_base_sigkill_timeout (1 s)
+// later, so whether the checkpoint is written depends on the machine's load; this test once failed so at load 14.
 TEST(RestartSignal, SignalToMpiexecCheckpointsAndStops) {
   if (fb::testing::comm_size() != 1) GTEST_SKIP() << "runs mpiexec itself: once, from the 1-rank entry";
   const std::string dir = fb::testing::scratch_dir("mpiexec_signal");
   for (const char *sig : {"USR1", "TERM"}) {
     SCOPED_TRACE(sig);
     const std::string out = dir + "/" + sig, log = out + ".log";
-    // wait for the first progress line (the handlers are installed by then), signal mpiexec, wait for it
-    // Open MPI kills the ranks odls_base_sigkill_timeout seconds (1 by default) after it forwarded SIGTERM: on a
-    // loaded machine the checkpoint can take longer than that, so the test gives the time docs/install.md tells
-    // users to give (USR1 is forwarded without a kill and needs none)
-    const std::string cmd = "OMPI_MCA_odls_base_sigkill_timeout=60 " + std::string(FLUIDBED_MPIEXEC) + " -n 2 " +
-                            FLUIDBED_BIN_DIR +
+    // USR1 goes to mpiexec, TERM to its children (the ranks); first wait for the first progress line (the
+    // handlers are installed by then), then wait for mpiexec
+    const std::string to = std::string(sig) == "USR1" ? "$pid" : "$(cat /proc/$pid/task/*/children)";
+    const std::string cmd = std::string(FLUIDBED_MPIEXEC) + " -n 2 " + FLUIDBED_BIN_DIR +
                             "/fluidbed -domain_lx 0.01 -domain_ly 0.01 -domain_lz 0.01 -grid_nx 8 -grid_ny 8 "
                             "-grid_nz 8 -bed_count 300 -run_time 10 -run_progress_interval 0.2 -output_dir " +
                             out + " > " + log + " 2>&1 & pid=$!; for i in $(seq 600); do grep -q '^step' " + log +
-                            " && break; sleep 0.1; done; kill -" + sig + " $pid; wait $pid; cat " + log;
+                            " && break; sleep 0.1; done; kill -" + sig + " " + to + "; wait $pid; cat " + log;
     std::string text;
     fb::testing::run_shell(cmd, &text);
     EXPECT_NE(text.find(std::string("received SIG") + sig), std::string::npos) << text;

@@ -19,4 +19,8 @@ PetscErrorCode collective_check(MPI_Comm comm, bool ok, const std::string &messa
 // smallest key (the first bad file, row or particle it found; ties to the lower rank) gives the message.
 PetscErrorCode collective_check(MPI_Comm comm, bool ok, int64_t key, const std::string &message, PetscErrorCode code);
 
+// printf into a string, for the messages above (the failing rank formats its own: values only it knows). Longer
+// than 1023 characters is cut.
+std::string format_message(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+
 } // namespace fb
