@@ -85,6 +85,8 @@ fluidbed_module(io SOURCES ${src_io} HEADERS ${hdr_io} USES core h5 dem gas para
 # analysis: what fluidbed-mixing computes from finished runs; it reads snapshots through io, never the solver.
 fluidbed_sources(src_analysis ${CMAKE_CURRENT_SOURCE_DIR}/analysis/*.cpp)
 fluidbed_module(analysis SOURCES ${src_analysis} HEADERS fluidbed/analysis/*.hpp USES core h5 io)
+# an installed fluidbed-mixing finds its plotting scripts in PREFIX/<datadir>/fluidbed/tools (mixing_params.cpp)
+target_compile_definitions(fluidbed_analysis PRIVATE FLUIDBED_INSTALL_DATADIR="${CMAKE_INSTALL_DATADIR}")
 
 fluidbed_sources(src_run ${CMAKE_CURRENT_SOURCE_DIR}/run/*.cpp)
 fluidbed_module(run SOURCES ${src_run} HEADERS fluidbed/run/*.hpp USES core h5 dem gas parallel coupling io)

@@ -2,6 +2,7 @@
 // fields; over runs, their summary and charts.
 #include "fluidbed/analysis/bed_analysis.hpp"
 
+#include "fluidbed/analysis/mixing_params.hpp" // default_tools_dir
 #include "text.hpp"
 
 #include <unistd.h>
@@ -121,7 +122,7 @@ PetscErrorCode run_script(MPI_Comm comm, const Options &opt, const std::string &
   if (rank != 0) PetscFunctionReturn(PETSC_SUCCESS);
   std::string python = opt.python;
   if (python.empty()) python = access("/usr/bin/python3", X_OK) == 0 ? "/usr/bin/python3" : "python3";
-  std::string dir = std::string(FLUIDBED_SOURCE_DIR) + "/tools";
+  std::string dir = default_tools_dir(); // mixing_params.hpp
   if (!opt.plot_script.empty()) {
     const auto p = opt.plot_script.rfind('/');
     dir = p == std::string::npos ? "." : opt.plot_script.substr(0, p);
@@ -171,105 +172,6 @@ PetscErrorCode finish_extras(MPI_Comm comm, const Options &opt, const std::vecto
   }
   if (opt.plot && opt.pictures.enabled) PetscCall(run_script(comm, opt, "plot_pictures.py", labels));
   PetscCall(sleepy_barrier(comm));
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
-namespace {
-const char *kExtraOptions[] = {"mixing_bubbles", "mixing_bubble_threshold", "mixing_bubble_min_cells",
-                               "mixing_bubble_search_radius", "mixing_pressure", "mixing_pressure_segment", "mixing_pictures",
-                               "mixing_picture_times", "mixing_picture_window", "mixing_picture_window_times",
-                               "mixing_picture_diameter"};
-} // namespace
-
-bool is_extra_option(const std::string &name) {
-  return std::find_if(std::begin(kExtraOptions), std::end(kExtraOptions),
-                      [&](const char *k) { return name == k; }) != std::end(kExtraOptions);
-}
-
-PetscErrorCode extra_options_from_command_line(MPI_Comm comm, Options *opt) {
-  PetscFunctionBeginUser;
-  PetscBool set, b;
-  PetscReal v;
-  PetscInt k;
-  PetscOptionsBegin(comm, nullptr, "fluidbed-mixing: bubbles, pressure fluctuations, pictures (docs/bubbles.md)", nullptr);
-  b = opt->bubbles.enabled ? PETSC_TRUE : PETSC_FALSE;
-  PetscCall(PetscOptionsBool("-mixing_bubbles", "Detect and track bubbles in the porosity fields", nullptr, b, &b,
-                             &set));
-  opt->bubbles.enabled = b;
-  v = opt->bubbles.threshold;
-  PetscCall(PetscOptionsReal("-mixing_bubble_threshold", "A cell is in a bubble when its porosity exceeds this",
-                             nullptr, v, &v, &set));
-  if (set) {
-    PetscCheck(v > 0 && v < 1, comm, PETSC_ERR_USER_INPUT,
-               "-mixing_bubble_threshold %g: give a porosity between 0 and 1 (exclusive), e.g. 0.8", (double)v);
-    opt->bubbles.threshold = v;
-  }
-  k = (PetscInt)opt->bubbles.min_cells;
-  PetscCall(PetscOptionsInt("-mixing_bubble_min_cells", "Smallest region counted as a bubble [cells]", nullptr, k, &k,
-                            &set));
-  if (set) {
-    PetscCheck(k >= 1, comm, PETSC_ERR_USER_INPUT, "-mixing_bubble_min_cells %d: it must be at least 1", (int)k);
-    opt->bubbles.min_cells = k;
-  }
-  v = opt->bubbles.search_radius;
-  PetscCall(PetscOptionsReal("-mixing_bubble_search_radius",
-                             "Tracking: largest centroid displacement between snapshots [m] (default: the previous "
-                             "bubble's equivalent diameter)",
-                             nullptr, v, &v, &set));
-  if (set) {
-    PetscCheck(v > 0, comm, PETSC_ERR_USER_INPUT, "-mixing_bubble_search_radius %g: it must be positive [m]",
-               (double)v);
-    opt->bubbles.search_radius = v;
-  }
-  b = opt->spectrum.enabled ? PETSC_TRUE : PETSC_FALSE;
-  PetscCall(PetscOptionsBool("-mixing_pressure",
-                             "Standard deviation and Welch spectrum of the bed pressure drop (pressure_series.csv)",
-                             nullptr, b, &b, &set));
-  opt->spectrum.enabled = b;
-  v = opt->spectrum.segment;
-  PetscCall(PetscOptionsReal("-mixing_pressure_segment",
-                             "Welch segment length [s] (default: 2 s, or a quarter of a shorter analysed period)",
-                             nullptr, v, &v, &set));
-  if (set) {
-    PetscCheck(v > 0, comm, PETSC_ERR_USER_INPUT, "-mixing_pressure_segment %g: it must be positive [s]", (double)v);
-    opt->spectrum.segment = v;
-  }
-  b = opt->pictures.enabled ? PETSC_TRUE : PETSC_FALSE;
-  PetscCall(PetscOptionsBool("-mixing_pictures", "Slice pictures of the paper's Figs. 1 and 3", nullptr, b, &b, &set));
-  opt->pictures.enabled = b;
-  for (int which = 0; which < 2; ++which) {
-    PetscReal t[64] = {0};
-    PetscInt nt = 64;
-    const char *name = which == 0 ? "-mixing_picture_times" : "-mixing_picture_window_times";
-    PetscCall(PetscOptionsRealArray(name,
-                                    which == 0 ? "Fig. 1: times of the slice pictures [s] (default: the middle of the "
-                                                 "analysed period)"
-                                               : "Fig. 3: times from the window start [s] (default: 0, L/8, L/4, L/2, L)",
-                                    nullptr, t, &nt, &set));
-    if (!set) continue;
-    PetscCheck(nt >= 1, comm, PETSC_ERR_USER_INPUT, "%s needs a comma list of times [s]", name);
-    auto &dst = which == 0 ? opt->pictures.times : opt->pictures.window_times;
-    dst.assign(t, t + nt);
-    for (double x : dst)
-      PetscCheck(x >= 0, comm, PETSC_ERR_USER_INPUT, "%s: time %g is negative", name, x);
-  }
-  k = opt->pictures.window;
-  PetscCall(PetscOptionsInt("-mixing_picture_window", "Fig. 3: the analysis window (0 = the first)", nullptr, k, &k,
-                            &set));
-  if (set) {
-    PetscCheck(k >= 0, comm, PETSC_ERR_USER_INPUT, "-mixing_picture_window %d: give a window index from 0",
-               (int)k);
-    opt->pictures.window = (int)k;
-  }
-  v = opt->pictures.diameter;
-  PetscCall(PetscOptionsReal("-mixing_picture_diameter",
-                             "Disc diameter of the particles in the pictures [m] (default: the case's dem_diameter)",
-                             nullptr, v, &v, &set));
-  if (set) {
-    PetscCheck(v > 0, comm, PETSC_ERR_USER_INPUT, "-mixing_picture_diameter %g: it must be positive [m]", (double)v);
-    opt->pictures.diameter = v;
-  }
-  PetscOptionsEnd();
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -3,6 +3,7 @@
 #include "fluidbed/analysis/mixing.hpp"
 
 #include "fluidbed/analysis/bed_analysis.hpp" // bubbles, pressure fluctuations, pictures (docs/bubbles.md)
+#include "fluidbed/analysis/mixing_params.hpp"
 
 #include "fluidbed/core/collective.hpp"
 #include "fluidbed/core/redistribute.hpp"
@@ -678,8 +679,7 @@ PetscErrorCode plot(MPI_Comm comm, const Options &opt, const std::vector<RunResu
   if (rank != 0) PetscFunctionReturn(PETSC_SUCCESS);
   std::string python = opt.python;
   if (python.empty()) python = access("/usr/bin/python3", X_OK) == 0 ? "/usr/bin/python3" : "python3";
-  std::string script = opt.plot_script.empty() ? std::string(FLUIDBED_SOURCE_DIR) + "/tools/plot_mixing.py"
-                                               : opt.plot_script;
+  std::string script = opt.plot_script.empty() ? default_tools_dir() + "/plot_mixing.py" : opt.plot_script;
   if (access(script.c_str(), R_OK) != 0) {
     PetscCall(PetscPrintf(PETSC_COMM_SELF,
                           "fluidbed-mixing: plotting script '%s' not found (-mixing_plot_script PATH); plots skipped, "
@@ -756,100 +756,13 @@ PetscErrorCode options_from_command_line(MPI_Comm comm, int argc, char **argv, O
   PetscBool has;
   PetscCall(PetscOptionsHasName(nullptr, nullptr, "-run", &has)); // marks -run as used for -options_left
 
-  char buf[PETSC_MAX_PATH_LEN];
-  PetscBool set;
-  PetscReal v;
-  PetscInt k;
-  PetscOptionsBegin(comm, nullptr, "fluidbed-mixing: solids mixing analysis (Godlieb et al. 2007, eqs. 4-7)",
-                    nullptr);
-  v = opt->windows.length;
-  PetscCall(PetscOptionsReal("-mixing_window_length", "Analysis window length [s] (default: paper's 2 s, or 20% of a "
-                             "shorter run)", nullptr, v, &v, &set));
-  if (set) {
-    PetscCheck(v > 0, comm, PETSC_ERR_USER_INPUT, "-mixing_window_length %g: it must be positive [s]", (double)v);
-    opt->windows.length = v;
-  }
-  v = opt->windows.start;
-  PetscCall(PetscOptionsReal("-mixing_window_start", "Start of the first window [s] (default: 1 s, or 10% into a "
-                             "shorter run)", nullptr, v, &v, &set));
-  if (set) {
-    PetscCheck(v >= 0, comm, PETSC_ERR_USER_INPUT, "-mixing_window_start %g: it must be >= 0 [s]", (double)v);
-    opt->windows.start = v;
-  }
-  v = opt->windows.stride;
-  PetscCall(PetscOptionsReal("-mixing_window_stride", "Time between window starts [s] (default: 1 s, or 10% of a "
-                             "shorter run)", nullptr, v, &v, &set));
-  if (set) {
-    PetscCheck(v > 0, comm, PETSC_ERR_USER_INPUT, "-mixing_window_stride %g: it must be positive [s]", (double)v);
-    opt->windows.stride = v;
-  }
-  k = opt->windows.max_count;
-  PetscCall(PetscOptionsInt("-mixing_windows", "Maximum number of windows (default: 8 with the default windows, "
-                            "else all that fit)", nullptr, k, &k, &set));
-  if (set) {
-    PetscCheck(k >= 1, comm, PETSC_ERR_USER_INPUT,
-               "-mixing_windows %d: it must be at least 1 (leave it out for every window that fits)", (int)k);
-    opt->windows.max_count = (int)k;
-  }
-  PetscCall(PetscOptionsString("-mixing_directions", "Directions to analyse, a comma list of x, y, z", nullptr,
-                               "x,y,z", buf, sizeof buf, &set));
-  if (set) {
-    opt->directions = {false, false, false};
-    std::stringstream ss(buf);
-    for (std::string item; std::getline(ss, item, ',');) {
-      int d = item == "x" || item == "0" ? 0 : item == "y" || item == "1" ? 1 : item == "z" || item == "2" ? 2 : -1;
-      PetscCheck(d >= 0, comm, PETSC_ERR_USER_INPUT,
-                 "-mixing_directions: unknown direction '%s'; give a comma list of x, y, z", item.c_str());
-      opt->directions[d] = true;
-    }
-  }
-  PetscCall(PetscOptionsString("-mixing_out", "Output directory for CSV and PNG files", nullptr,
-                               opt->out_dir.c_str(), buf, sizeof buf, &set));
-  if (set) opt->out_dir = buf;
-  k = opt->pdf_bins;
-  PetscCall(PetscOptionsInt("-mixing_pdf_bins", "Bins of the porosity PDF over [0, 1]", nullptr, k, &k, &set));
-  if (set) {
-    PetscCheck(k >= 1, comm, PETSC_ERR_USER_INPUT, "-mixing_pdf_bins %d: it must be at least 1", (int)k);
-    opt->pdf_bins = (int)k;
-  }
-  {
-    const char *modes[] = {"instantaneous", "cell_mean"};
-    PetscInt m = opt->pdf_cell_mean ? 1 : 0;
-    PetscCall(PetscOptionsEList("-mixing_pdf_mode",
-                                "Porosity PDF samples: every cell of every snapshot (instantaneous, the paper's Fig. 2) "
-                                "or each cell's time average (cell_mean)",
-                                nullptr, modes, 2, modes[m], &m, &set));
-    opt->pdf_cell_mean = m == 1;
-  }
-  PetscBool b = opt->plot ? PETSC_TRUE : PETSC_FALSE;
-  PetscCall(PetscOptionsBool("-mixing_plot", "Run the plotting script (tools/plot_mixing.py)", nullptr, b, &b, &set));
-  opt->plot = b;
-  PetscCall(PetscOptionsString("-mixing_plot_script", "Plotting script", nullptr, opt->plot_script.c_str(), buf,
-                               sizeof buf, &set));
-  if (set) opt->plot_script = buf;
-  PetscCall(PetscOptionsString("-mixing_python", "Python interpreter with matplotlib (default /usr/bin/python3)",
-                               nullptr, opt->python.c_str(), buf, sizeof buf, &set));
-  if (set) opt->python = buf;
-  PetscOptionsEnd();
-  PetscCall(extra_options_from_command_line(comm, opt)); // -mixing_bubble* (bed_analysis.hpp)
-
-  // A misspelt -mixing_ option would otherwise be ignored silently.
-  const char *known[] = {"mixing_window_length", "mixing_window_start", "mixing_window_stride", "mixing_windows",
-                         "mixing_directions",    "mixing_out",          "mixing_pdf_bins",      "mixing_pdf_mode",      "mixing_plot",
-                         "mixing_plot_script",   "mixing_python"};
-  PetscInt nleft;
-  char **names, **vals;
-  PetscCall(PetscOptionsLeftGet(nullptr, &nleft, &names, &vals));
-  std::string unknown;
-  for (PetscInt q = 0; q < nleft; ++q) {
-    std::string name = names[q];
-    if (name.rfind("mixing_", 0) != 0 || name.rfind("mixing_fit_", 0) == 0) continue;
-    if (is_extra_option(name)) continue;
-    if (std::find(std::begin(known), std::end(known), name) == std::end(known)) unknown += " -" + name;
-  }
-  PetscCall(PetscOptionsLeftRestore(nullptr, &nleft, &names, &vals));
-  PetscCheck(unknown.empty(), comm, PETSC_ERR_USER_INPUT,
-             "unknown option(s)%s; fluidbed-mixing -help lists the -mixing_* options", unknown.c_str());
+  // The -mixing_* options: declared like the solver's case keys (mixing_params.hpp), so that -help lists them
+  // with units and ranges and a misspelt one is refused naming the nearest.
+  Params P;
+  P.options_only("fluidbed-mixing");
+  MixingParams::declare(P);
+  PetscCall(P.read(comm));
+  PetscCall(MixingParams::parse(comm, P, opt));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

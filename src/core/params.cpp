@@ -324,6 +324,10 @@ std::string Params::where(const std::string &name) {
   return "set it with -" + name + " on the command line or as '" + yaml_spelling(name) + "' in the case file";
 }
 
+std::string Params::how_to_set(const std::string &name) const {
+  return program_.empty() ? where(name) : "give it as -" + name + " VALUE (" + program_ + " -help lists the options)";
+}
+
 std::string Params::nearest_key(const std::string &name) const {
   std::string best;
   size_t bd = 1000;
@@ -406,9 +410,16 @@ PetscErrorCode Params::read(MPI_Comm comm) {
     if (std::find(sections.begin(), sections.end(), sec) == sections.end()) sections.push_back(sec);
   }
   std::vector<std::string> errors;
+  // how a message names a key: 'dem_diameter' (a case key), or -mixing_windows (an option of options_only())
+  auto named = [&](const std::string &name) { return program_.empty() ? "'" + name + "'" : "-" + name; };
+  auto valued = [&](const std::string &name, const std::string &v) { // 'dem_kn' = -1, or -mixing_windows 0
+    return program_.empty() ? "'" + name + "' = " + v : "-" + name + " " + v;
+  };
 
   for (const auto &sec : sections) {
-    std::string title = "fluidbed case keys '" + sec + ":' (also command-line options -" + sec + "_*)";
+    std::string title = program_.empty()
+                            ? "fluidbed case keys '" + sec + ":' (also command-line options -" + sec + "_*)"
+                            : program_ + " options -" + sec + "_*";
     PetscOptionsBegin(comm, nullptr, title.c_str(), nullptr);
     for (const auto &k : order_) {
       const Spec &s = specs_.at(k);
@@ -465,8 +476,8 @@ PetscErrorCode Params::read(MPI_Comm comm) {
           if (bad.empty() && s.kind == Kind::Bool && v.empty() && from_file) bad = "has no value";
         }
         if (!bad.empty()) {
-          errors.push_back("'" + s.name + "' " + bad + " (" + (from_file ? origin(k) : "-" + s.name + " " + v + " on the command line") +
-                           "): it takes " + (from_file && fe->second.list ? "one value, " : "") + accepts + " (" + s.help + "); " + where(s.name) + ".");
+          errors.push_back(named(s.name) + " " + bad + " (" + (from_file ? origin(k) : "-" + s.name + " " + v + " on the command line") +
+                           "): it takes " + (from_file && fe->second.list ? "one value, " : "") + accepts + " (" + s.help + "); " + how_to_set(s.name) + ".");
           continue;
         }
       }
@@ -478,8 +489,8 @@ PetscErrorCode Params::read(MPI_Comm comm) {
         std::snprintf(b, sizeof b, "%.17g", (double)v);
         values_[k] = b;
         if (set && !s.range.contains(v))
-          errors.push_back("'" + s.name + "' = " + fmt_num(v) + " is out of range: it must satisfy " +
-                           s.range.describe(s.name) + " [" + s.unit + "] (" + origin(k) + "); " + where(s.name) + ".");
+          errors.push_back(valued(s.name, fmt_num(v)) + " is out of range: it must satisfy " +
+                           s.range.describe(s.name) + " [" + s.unit + "] (" + origin(k) + "); " + how_to_set(s.name) + ".");
         break;
       }
       case Kind::Int: {
@@ -487,8 +498,8 @@ PetscErrorCode Params::read(MPI_Comm comm) {
         PetscCall(PetscOptionsInt(opt.c_str(), help.c_str(), nullptr, v, &v, &set));
         values_[k] = std::to_string((long)v);
         if (set && !s.range.contains((double)v))
-          errors.push_back("'" + s.name + "' = " + std::to_string((long)v) + " is out of range: it must satisfy " +
-                           s.range.describe(s.name) + " [" + s.unit + "] (" + origin(k) + "); " + where(s.name) + ".");
+          errors.push_back(valued(s.name, std::to_string((long)v)) + " is out of range: it must satisfy " +
+                           s.range.describe(s.name) + " [" + s.unit + "] (" + origin(k) + "); " + how_to_set(s.name) + ".");
         break;
       }
       case Kind::Bool: {
@@ -506,16 +517,16 @@ PetscErrorCode Params::read(MPI_Comm comm) {
             std::find(s.choices.begin(), s.choices.end(), values_[k]) == s.choices.end()) {
           std::string list;
           for (const auto &c : s.choices) list += (list.empty() ? "" : ", ") + c;
-          errors.push_back("'" + s.name + "' = '" + values_[k] + "' is not one of: " + list + " (" + origin(k) + "); " +
-                           where(s.name) + ".");
+          errors.push_back(valued(s.name, "'" + values_[k] + "'") + " is not one of: " + list + " (" + origin(k) + "); " +
+                           how_to_set(s.name) + ".");
         }
         break;
       }
       }
       if (set) user_set_.insert(k);
       if (s.required && !set)
-        errors.push_back("required key '" + s.name + "' (" + s.help + " [" + s.unit + "]) is missing; " +
-                         where(s.name) + ".");
+        errors.push_back("required " + std::string(program_.empty() ? "key " : "option ") + named(s.name) + " (" +
+                         s.help + " [" + s.unit + "]) is missing; " + how_to_set(s.name) + ".");
     }
     PetscOptionsEnd();
   }
@@ -545,20 +556,33 @@ PetscErrorCode Params::read(MPI_Comm comm) {
   PetscInt n;
   char **names, **vals;
   PetscCall(PetscOptionsLeftGet(nullptr, &n, &names, &vals));
+  std::string unknown_options; // options_only(): one line for all
   for (PetscInt i = 0; i < n; ++i) {
     std::string key = names[i];
     if (from_case_file_.count(key)) continue;
-    if (declared_sections.count(key_section(key)) && !allowed(key))
+    if (!declared_sections.count(key_section(key)) || allowed(key)) continue;
+    if (program_.empty()) {
       errors.push_back(unknown_msg(key, "on the command line"));
+      continue;
+    }
+    const std::string near = nearest_key(key);
+    unknown_options += (unknown_options.empty() ? " -" : ", -") + key;
+    if (!near.empty()) unknown_options += " (did you mean -" + near + ": " + specs_.at(near).help + "?)";
   }
   PetscCall(PetscOptionsLeftRestore(nullptr, &n, &names, &vals));
+  if (!unknown_options.empty()) {
+    std::string listed;
+    for (const auto &sec : sections) listed += (listed.empty() ? "-" : ", -") + sec + "_*";
+    errors.push_back("unknown option(s)" + unknown_options + "; " + program_ + " -help lists the " + listed +
+                     " options");
+  }
 
   if (!errors.empty()) {
     std::string all;
     std::set<std::string> said; // PetscOptionsBegin may run its body more than once (-help)
     for (const auto &e : errors)
       if (said.insert(e).second) all += (all.empty() ? "" : "\n  ") + e;
-    SETERRQ(comm, PETSC_ERR_USER_INPUT, "invalid case input:\n  %s", all.c_str());
+    SETERRQ(comm, PETSC_ERR_USER_INPUT, "invalid %s:\n  %s", program_.empty() ? "case input" : "options", all.c_str());
   }
   PetscFunctionReturn(PETSC_SUCCESS);
 }

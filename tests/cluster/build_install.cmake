@@ -1,7 +1,8 @@
 # The cluster build (issue 13), run by CTest as `cmake -P`: configure fluidbed as a site without Debian's pkg-config
 # names would (pkg-config finds neither PETSc nor HDF5; PETSc by PETSC_DIR, parallel HDF5 by CMake's own search),
 # build it, `cmake --install` it into a fresh prefix, and run the installed fluidbed: -help and a tiny run from the
-# installed cases. Inputs (-D): SRC, WORK, PETSC_DIR, BUILD_TYPE, NATIVE, LAUNCHER (ccache or empty), MPIEXEC.
+# installed cases, and the installed fluidbed-mixing's default plotting script. Inputs (-D): SRC, WORK, PETSC_DIR,
+# BUILD_TYPE, NATIVE, LAUNCHER (ccache or empty), MPIEXEC.
 foreach(v SRC WORK PETSC_DIR BUILD_TYPE NATIVE MPIEXEC)
   if(NOT DEFINED ${v} OR "${${v}}" STREQUAL "")
     message(FATAL_ERROR "cluster build test: -D${v}=... is missing")
@@ -47,6 +48,13 @@ foreach(text "fluidbed: soft-sphere CFD-DEM" "-dem_diameter")
     message(FATAL_ERROR "cluster build test: the installed fluidbed -help does not print '${text}':\n${step_output}")
   endif()
 endforeach()
+# the installed fluidbed-mixing runs the installed plotting script, found from its own path (no -mixing_plot_script)
+step("installed fluidbed-mixing -help" ${WORK}/prefix/bin/fluidbed-mixing -help)
+string(FIND "${step_output}" "-mixing_plot_script <now ${WORK}/prefix/share/fluidbed/tools/plot_mixing.py" at)
+if(at LESS 0)
+  message(FATAL_ERROR "cluster build test: the installed fluidbed-mixing does not default to the installed "
+          "plot_mixing.py:\n${step_output}")
+endif()
 step("installed fluidbed, a tiny run of an installed case" ${MPIEXEC} -n 1 ${WORK}/prefix/bin/fluidbed
      -case ${WORK}/prefix/share/fluidbed/cases/settle.yaml -bed_count 50 -run_time 2e-5 -output_dir ${WORK}/run/out
      -checkpoint_at_end false -run_progress_interval 0)

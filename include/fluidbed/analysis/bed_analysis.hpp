@@ -25,9 +25,7 @@ PetscErrorCode analyse_extras(MPI_Comm comm, const Options &opt, const RunResult
 // (tools/plot_bubbles.py, tools/plot_pictures.py).
 PetscErrorCode finish_extras(MPI_Comm comm, const Options &opt, const std::vector<RunResult> &runs,
                              const std::vector<ExtraResult> &extras);
-// The -mixing_bubble*, -mixing_pressure* and -mixing_picture* options (own options block, so -help lists them).
-PetscErrorCode extra_options_from_command_line(MPI_Comm comm, Options *opt);
-// True for the option names (without '-') read by extra_options_from_command_line.
-bool is_extra_option(const std::string &name);
+// Their options (-mixing_bubble*, -mixing_pressure*, -mixing_picture*) are declared with the others in
+// mixing_params.hpp.
 
 } // namespace fb::analysis::mixing

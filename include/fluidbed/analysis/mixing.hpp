@@ -154,7 +154,7 @@ struct Options {
   // sample (a map of where the bed is on average; bubbles blur into the 0.5-0.9 range)
   bool pdf_cell_mean = false;
   bool plot = true;
-  std::string plot_script;                  // default: tools/plot_mixing.py of the source tree
+  std::string plot_script;                  // default: plot_mixing.py in default_tools_dir() (mixing_params.hpp)
   std::string python = "";                  // default: /usr/bin/python3 when present, else python3
   bool verbose = true;                      // progress lines on rank 0
   // ---- besides the mixing numbers (bed_analysis.hpp, docs/bubbles.md) ----
@@ -205,7 +205,9 @@ PetscErrorCode write_run_csv(MPI_Comm comm, const RunResult &r, const std::strin
 PetscErrorCode write_summary_csv(MPI_Comm comm, const std::vector<RunResult> &runs, const std::string &out_dir);
 // Everything the executable does: analyse each run, write the CSVs, call the plotting script.
 PetscErrorCode run_tool(MPI_Comm comm, const Options &opt, std::vector<RunResult> *results);
-// Fills Options from -run DIR (repeatable, or comma-separated), leading positional DIRs and -mixing_* options.
+// Fills Options from -run DIR (repeatable, or comma-separated), leading positional DIRs and the -mixing_* options
+// (declared and read by MixingParams, mixing_params.hpp: -help lists them; one out of range or misspelt is an
+// error naming it).
 PetscErrorCode options_from_command_line(MPI_Comm comm, int argc, char **argv, Options *opt);
 
 } // namespace fb::analysis::mixing

@@ -55,6 +55,10 @@ public:
   void text(const std::string &name, const std::string &unit, const std::string &help, std::optional<std::string> def);
   // Keys starting with this prefix are passed to PETSc untouched (e.g. "pressure_" for -pressure_ksp_type).
   void passthrough(const std::string &prefix, const std::string &help);
+  // For a program that takes options only, no case file (fluidbed-mixing): -help titles the sections with the
+  // program's name, the messages name options (-mixing_windows) and the command line, not case keys and files,
+  // and the unknown options of a declared section are refused in one line, each with the nearest declared one.
+  void options_only(const std::string &program) { program_ = program; }
 
   // ---- input ----
   // Reads a YAML case file into the global options database; options already set (the command line) win.
@@ -108,6 +112,8 @@ private:
   std::map<std::string, FileEntry> file_entries_; // every key of the case file, with its line
   std::set<std::string> overridden_;              // case-file keys the command line also gives
   std::string case_file_;
+  std::string program_; // options_only(): the program's name
+  std::string how_to_set(const std::string &name) const;
 };
 
 // The section of a key: its text up to the first '_' ("dem_diameter" -> "dem").
