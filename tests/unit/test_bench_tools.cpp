@@ -1,0 +1,98 @@
+// fluidbed-test: ranks=1 timeout=60 labels=bench;io
+// tools/bench-coupled's table comes from the two runs' OUT/summary.json (tools/bench/bench_coupled_report.py),
+// not from their logs. Here the summaries are written by the run's own writer (run_summary_json) from known
+// numbers, the script reads them, and every number of its table and of the core-hours line must be the one the
+// summary holds, printed in the formats: a key the writer renames or the script misreads fails here.
+#include <gtest/gtest.h>
+
+#include <cstdarg>
+#include <cstdio>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "fluidbed/run/run_summary.hpp"
+#include "run_case.hpp"
+
+using namespace fb;
+
+namespace {
+
+std::string format(const char *f, ...) __attribute__((format(printf, 1, 2)));
+std::string format(const char *f, ...) {
+  char b[1024];
+  va_list ap;
+  va_start(ap, f);
+  std::vsnprintf(b, sizeof b, f, ap);
+  va_end(ap);
+  return b;
+}
+
+RunSummary summary(long steps, double rate, int ranks, long pair_contacts, bool coupled) {
+  RunSummary s;
+  s.case_name = "bench_coupled";
+  s.ranks = ranks;
+  s.coupled = coupled;
+  s.finished = true;
+  s.steps = steps;
+  s.clock.t = 0.27;
+  s.t_start = 0.25, s.t_end = 0.27, s.dem_dt = 2e-6;
+  s.particle_steps_per_s = rate;
+  s.wall_seconds = 28600.0 * steps / rate;
+  s.dem.n_global = 28600;
+  s.dem.pair_contacts = pair_contacts;
+  return s;
+}
+
+std::string write(const std::string &dir, const std::string &name, const RunSummary &s,
+                  const std::vector<StageTime> &stages) {
+  const std::string path = dir + "/" + name;
+  std::ofstream(path) << run_summary_json(s, stages, 100.0, true).dump(2);
+  return path;
+}
+
+} // namespace
+
+TEST(BenchCoupled, TheTableIsTheSummariesNumbers) {
+  const std::string dir = fb::testing::scratch_dir("bench_coupled_report");
+  // the coupled run: 10,000 DEM steps on 2 ranks, its stages (avg over ranks, as -log_view prints them)
+  const RunSummary c = summary(10000, 2.5e6, 2, 61776, true), d = summary(10000, 3.1e6, 2, 63206, false);
+  const std::vector<StageTime> cs = {{"Main Stage", 0.5, 0.6}, {"DEM", 80.0, 81.0}, {"Gas", 12.5, 13.0},
+                                     {"Coupling", 7.5, 8.0},   {"Output", 0.25, 0.3}};
+  const std::vector<StageTime> ds = {{"Main Stage", 0.4, 0.5}, {"DEM", 76.0, 77.0}, {"Output", 0.2, 0.25}};
+  const std::string cj = write(dir, "coupled.json", c, cs), dj = write(dir, "dem.json", d, ds);
+  std::string out;
+  const std::string script = std::string(FLUIDBED_SOURCE_DIR) + "/tools/bench/bench_coupled_report.py";
+  ASSERT_EQ(fb::testing::run_shell("python3 " + script + " " + cj + " " + dj + " 2 286000 20 1.9e-06", &out), 0)
+      << out;
+
+  const double c_cpp = 2.0 * 61776 / 28600, d_cpp = 2.0 * 63206 / 28600;
+  const double work = 80.0 + 12.5 + 7.5, per_coupled = work / 10000, per_dem = 76.0 / 10000;
+  const double psteps = 286000 * 20 / 1.9e-6, core = 2.5e6 / 2;
+  const std::string expected =
+      "\n" +
+      format("%-9s %8s %14s %12s %10s %10s %10s %10s\n", "run", "DEM steps", "part-steps/s", "per core", "DEM s",
+             "Gas s", "Coupling s", "contacts") +
+      format("%-9s %8d %14.3g %12.3g %10.3f %10.3f %10.3f %10.2f\n", "coupled", 10000, 2.5e6, core, 80.0, 12.5, 7.5,
+             c_cpp) +
+      format("%-9s %8d %14.3g %12.3g %10.3f %10s %10s %10.2f\n", "DEM only", 10000, 3.1e6, 3.1e6 / 2, 76.0, "-", "-",
+             d_cpp) +
+      format("time split of the coupled run: DEM %.1f %%, gas %.1f %%, coupling %.1f %%\n", 80.0, 12.5, 7.5) +
+      format("coupled DEM step / DEM-only step: %.3f (target <= 1.3); within the coupled run (all / DEM stage): "
+             "%.3f\n",
+             per_coupled / per_dem, per_coupled / (80.0 / 10000)) +
+      format("seed case (%d particles, %g s at DEM dt %.4g s: %.3g particle-steps) at %.3g particle-steps/s per "
+             "core: %.1f core-hours\n",
+             286000, 20.0, 1.9e-6, psteps, core, psteps / core / 3600);
+  EXPECT_EQ(out, expected);
+}
+
+TEST(BenchCoupled, ASummaryOfAnotherFormatIsRefused) {
+  const std::string dir = fb::testing::scratch_dir("bench_coupled_report");
+  std::ofstream(dir + "/other.json") << "{\"format\": \"fluidbed-run-summary-9\"}\n";
+  std::string out;
+  const std::string script = std::string(FLUIDBED_SOURCE_DIR) + "/tools/bench/bench_coupled_report.py";
+  EXPECT_NE(fb::testing::run_shell("python3 " + script + " " + dir + "/other.json " + dir + "/other.json 2 1 1 1", &out),
+            0);
+  EXPECT_NE(out.find("not a fluidbed-run-summary-1 file"), std::string::npos) << out;
+}
