@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "fluidbed/core/grid.hpp"
+#include "fluidbed/core/json.hpp"
 #include "fluidbed/core/params.hpp"
 #include "fluidbed/core/rng.hpp"
 #include "fluidbed/dem/dem_system.hpp"
@@ -63,6 +64,10 @@ void declare_bench(fb::Params &P) {
          "Walls with the pair coefficients (absolute eta_n, as in the peers' LIGGGHTS/LAMMPS inputs) instead of "
          "fluidbed's wall law with m_eff = m (sqrt(2) larger dashpots)",
          true);
+  P.text("bench_json", "path",
+         "Timing mode: also write the results (the RESULT lines' numbers and more) as JSON to this file "
+         "(format fluidbed-bench-dem-1; tools/bench-dem reads it); empty: none",
+         std::string(""));
   P.text("bench_write_settled", "path",
          "Settle mode: insert bed_count particles at random below bed_zmax, settle, write this LAMMPS data file",
          std::string(""));
@@ -254,7 +259,9 @@ __attribute__((noinline)) PetscErrorCode run_phase(fb::DemSystem &dem, Phase &ph
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode report(MPI_Comm comm, const Phase &ph, int64_t n, int size) {
+// Prints the phase's lines and adds its numbers to *phases (the JSON object of -bench_json, the same values as the
+// RESULT line at full precision).
+PetscErrorCode report(MPI_Comm comm, const Phase &ph, int64_t n, int size, fb::json::Value *phases) {
   PetscFunctionBeginUser;
   const double ms_min = *std::min_element(ph.block_ms.begin(), ph.block_ms.end()), ms_med = median(ph.block_ms);
   const double psps = (double)n * ph.steps / ph.seconds, per_core = psps / size;
@@ -284,6 +291,55 @@ PetscErrorCode report(MPI_Comm comm, const Phase &ph, int64_t n, int size) {
                         "state=%016llx blocks=%s\n",
                         size, ph.name.c_str(), (long long)n, ph.steps, ms_min, ms_med, psps, per_core, contacts,
                         ph.rebuilds, ph.cpu_share, corr, (unsigned long long)ph.hash, blocks.c_str()));
+  char hash[32];
+  std::snprintf(hash, sizeof hash, "%016llx", (unsigned long long)ph.hash);
+  fb::json::Value block_ms = fb::json::Value::array();
+  for (double b : ph.block_ms) block_ms.push(b);
+  const fb::DemStats &e = ph.end;
+  phases->set(ph.name, fb::json::Value::object()
+                           .set("steps", ph.steps)
+                           .set("blocks", (long)ph.block_ms.size())
+                           .set("ms_min", ms_min)
+                           .set("ms_median", ms_med)
+                           .set("block_ms", block_ms)
+                           .set("particle_steps_per_s", psps)
+                           .set("per_core", per_core)
+                           .set("contacts_per_particle", contacts)
+                           .set("rebuilds", ph.rebuilds)
+                           .set("cpu_share", ph.cpu_share)
+                           .set("count_scale", corr)
+                           .set("state", std::string(hash))
+                           .set("end", fb::json::Value::object()
+                                           .set("kinetic_energy_J", e.ke_translational)
+                                           .set("rotational_energy_J", e.ke_rotational)
+                                           .set("max_speed_m_s", e.max_speed)
+                                           .set("z_max_m", e.z_max)
+                                           .set("max_overlap_over_d", e.max_overlap)
+                                           .set("wall_contacts", e.wall_contacts)
+                                           .set("ghosts", e.ghosts)
+                                           .set("owned_min", e.owned_min)
+                                           .set("owned_max", e.owned_max)));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// -bench_json FILE: rank 0 writes the document through a temporary name and a rename (a reader never sees half a
+// file); a failure is an error naming the file.
+PetscErrorCode write_json(MPI_Comm comm, const std::string &path, const fb::json::Value &doc) {
+  PetscFunctionBeginUser;
+  PetscMPIInt rank;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  int ok = 1;
+  if (rank == 0) {
+    const std::string tmp = path + ".part", text = doc.dump(2) + "\n";
+    FILE *f = std::fopen(tmp.c_str(), "w");
+    ok = f && std::fwrite(text.data(), 1, text.size(), f) == text.size();
+    if (f) ok = std::fclose(f) == 0 && ok;
+    ok = ok && std::rename(tmp.c_str(), path.c_str()) == 0;
+    if (!ok) std::remove(tmp.c_str());
+  }
+  PetscCallMPI(MPI_Bcast(&ok, 1, MPI_INT, 0, comm));
+  PetscCheck(ok, comm, PETSC_ERR_FILE_WRITE, "cannot write the results to '%s' (bench_json): check the directory",
+             path.c_str());
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -465,19 +521,35 @@ PetscErrorCode run(int argc, char **argv) {
   const uint64_t seed = (uint64_t)P.get_int("bench_seed");
   const double rms = P.get_real("bench_kick_rms");
   long kick = 0;
+  fb::json::Value results = fb::json::Value::object(); // -bench_json: the phases' numbers
   if (phases != "agitated") {
     Phase ph;
     ph.name = "static";
     PetscCall(run_phase(dem, ph, steps, block, false, seed, rms, &kick));
-    PetscCall(report(comm, ph, n, size));
+    PetscCall(report(comm, ph, n, size, &results));
   }
   if (phases != "static") {
     Phase ph;
     ph.name = "agitated";
     PetscCall(run_phase(dem, ph, steps, block, true, seed, rms, &kick));
-    PetscCall(report(comm, ph, n, size));
+    PetscCall(report(comm, ph, n, size, &results));
   }
   PetscCall(dem.check_ids("at the end of the benchmark"));
+  if (!P.get_text("bench_json").empty()) // written last: a file means a complete run
+    PetscCall(write_json(comm, P.get_text("bench_json"),
+                         fb::json::Value::object()
+                             .set("format", "fluidbed-bench-dem-1")
+                             .set("fluidbed_version", FLUIDBED_VERSION)
+                             .set("code", "fluidbed")
+                             .set("ranks", size)
+                             .set("particles", (long long)n)
+                             .set("data", data)
+                             .set("warmup_steps", P.get_int("bench_warmup"))
+                             .set("steps", steps)
+                             .set("kick_interval", block)
+                             .set("kick_rms_m_s", rms)
+                             .set("seed", P.get_int("bench_seed"))
+                             .set("phases", results)));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-"""The table of tools/bench-dem: reads the runs manifest (runs.tsv) and the kept log of each (code, ranks,
-repeat), and prints medians over the repeats. The last line is
+"""The table of tools/bench-dem: reads the runs manifest (runs.tsv) and the results of each kept (code, ranks,
+repeat) run: fluidbed's LOG.json, LIGGGHTS' log; prints medians over the repeats. The last line is
     fluidbed/liggghts per-core throughput ratio: X.XX     (agitated phase, 1 rank)
 Then the peak resident set (RSS) per rank of each code, and its bytes per particle: with a second manifest of
 the same codes on a smaller bed (bench-dem --seed-size), the difference of the two sizes' RSS over the difference
@@ -8,6 +8,7 @@ of their particle counts (what one more particle costs, fixed costs cancelled); 
 per rank (an upper bound: it includes the executable, MPI and the libraries).
 usage: bench_table.py LOGDIR/runs.tsv [MIN_SHARE [MAX_OTHER [LOGDIR/runs_small.tsv]]]"""
 import glob
+import json
 import re
 import statistics
 import sys
@@ -16,16 +17,22 @@ LOOP = re.compile(r"^Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps w
 
 
 def fluidbed_log(path):
+    """fluidbed's results of a run: LOG.json beside LOG.log (fluidbed-bench-dem -bench_json, format
+    fluidbed-bench-dem-1), not the log's RESULT lines."""
+    js = path[:-len(".log")] + ".json" if path.endswith(".log") else path + ".json"
+    try:
+        doc = json.load(open(js))
+    except OSError as e:
+        raise SystemExit("bench_table: %s: %s (fluidbed-bench-dem -bench_json writes it; logs of a bench-dem "
+                         "older than -bench_json have only RESULT lines)" % (js, e.strerror))
+    if doc.get("format") != "fluidbed-bench-dem-1":
+        raise SystemExit("bench_table: %s is not a fluidbed-bench-dem-1 file (format %r)" % (js, doc.get("format")))
     out = {}
-    for line in open(path):
-        if not line.startswith("RESULT "):
-            continue
-        kv = dict(f.split("=", 1) for f in line.split()[1:])
-        ph = kv["phase"]
-        blocks = [float(b) for b in kv["blocks"].split(",")]
-        out[ph] = dict(n=int(kv["n"]), steps=int(kv["steps"]), ms_min=float(kv["ms_min"]),
-                       ms_median=float(kv["ms_median"]), psps_core=float(kv["psps_core"]),
-                       contacts=float(kv["contacts"]), rebuilds=int(kv["rebuilds"]), blocks=blocks)
+    for ph, p in doc["phases"].items():
+        out[ph] = dict(n=int(doc["particles"]), steps=int(p["steps"]), ms_min=float(p["ms_min"]),
+                       ms_median=float(p["ms_median"]), psps_core=float(p["per_core"]),
+                       contacts=float(p["contacts_per_particle"]), rebuilds=int(p["rebuilds"]),
+                       blocks=[float(b) for b in p["block_ms"]])
     return out
 
 
