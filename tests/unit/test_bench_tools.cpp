@@ -14,7 +14,11 @@
 #include "fluidbed/run/run_summary.hpp"
 #include "run_case.hpp"
 
+// RunSummary and its writer: fb today, fb::run once the modules have their namespaces (issue 12 item 8); the
+// empty declaration lets this file compile with either
+namespace fb::run {}
 using namespace fb;
+using namespace fb::run;
 
 namespace {
 

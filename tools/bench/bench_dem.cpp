@@ -295,7 +295,7 @@ PetscErrorCode report(MPI_Comm comm, const Phase &ph, int64_t n, int size, fb::j
   std::snprintf(hash, sizeof hash, "%016llx", (unsigned long long)ph.hash);
   fb::json::Value block_ms = fb::json::Value::array();
   for (double b : ph.block_ms) block_ms.push(b);
-  const fb::DemStats &e = ph.end;
+  const auto &e = ph.end; // the DEM's statistics at the end of the phase
   phases->set(ph.name, fb::json::Value::object()
                            .set("steps", ph.steps)
                            .set("blocks", (long)ph.block_ms.size())
