@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "fluidbed/coupling/particle_kernel.hpp"
 
@@ -21,15 +22,6 @@ inline double gather(const KernelWeights &k, const GridBox &b, const std::vector
       }
   return s;
 }
-inline void scatter(const KernelWeights &k, const GridBox &b, std::vector<double> &a, int dof, int c, double v) {
-  for (int z = 0; z < 2; ++z)
-    for (int y = 0; y < 2; ++y)
-      for (int x = 0; x < 2; ++x) {
-        const double w = k.w(x, y, z);
-        if (w != 0.0) a[dof * b.index(k.i0[0] + x, k.i0[1] + y, k.i0[2] + z) + c] += w * v;
-      }
-}
-
 // Porosity on a face of component c as the gas solver has it: the mean of the two cells sharing the face, the
 // adjacent cell's value on the boundary, the bed cell's on the distributor face kfloor.
 inline double face_porosity(const Grid &g, const GridBox &b, const std::vector<double> &eps, int c, int i, int j,
@@ -57,8 +49,65 @@ inline double gather_superficial(const Grid &g, const KernelWeights &k, const Gr
   return s;
 }
 
+// Offsets of a kernel's 8 nodes from its lower node in a box array (node order x + 2 y + 4 z, as weights8).
+inline void node_offsets(const GridBox &b, long off[8]) {
+  const long nx = b.hi[0] - b.lo[0], nxy = nx * (b.hi[1] - b.lo[1]);
+  for (int n = 0; n < 8; ++n) off[n] = (n & 1) + nx * ((n >> 1) & 1) + nxy * (n >> 2);
+}
+
 PetscLogEvent ev_deposit = -1, ev_interp;
 } // namespace
+
+// Once per flow step on the face box instead of at each of a particle's 24 face nodes: the face porosity
+// (face_porosity) and, for interpolate(), the pressure gradient, with the same formulas (the same numbers).
+// Face points whose cells lie outside the cell box get NaN: no kernel reaches them (the transfers' margin).
+void GasParticleCoupling::face_fields(bool with_eps, bool with_gradp) {
+  const Grid &g = *grid_;
+  const GridBox &cb = cells_.box(), &fb_ = faces_.box();
+  const auto &n = g.n;
+  const auto &h = g.h;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (with_eps) epsf_.resize(faces_.leaf_size());
+  if (with_gradp) gradp_.resize(faces_.leaf_size());
+  auto in_cells = [&](int d, int c) { return c >= cb.lo[d] && c < cb.hi[d]; };
+  long q = 0;
+  for (int k = fb_.lo[2]; k < fb_.hi[2]; ++k)
+    for (int j = fb_.lo[1]; j < fb_.hi[1]; ++j)
+      for (int i = fb_.lo[0]; i < fb_.hi[0]; ++i)
+        for (int comp = 0; comp < 3; ++comp, ++q) {
+          const int idx[3] = {i, j, k};
+          bool side = true; // the two directions along the face: the cell of the same index must be in the box
+          for (int d = 0; d < 3; ++d)
+            if (d != comp) side = side && in_cells(d, idx[d]);
+          // face_porosity: cells lo and hi along comp
+          const int m = idx[comp];
+          const int lo = (comp == 2 && kfloor_ > 0 && m == kfloor_) ? m : std::max(0, m - 1);
+          const int hi = std::min(n[comp] - 1, m);
+          if (!with_eps) {
+          } else if (side && in_cells(comp, lo) && in_cells(comp, hi)) {
+            int a[3] = {i, j, k}, b[3] = {i, j, k};
+            a[comp] = lo, b[comp] = hi;
+            epsf_[q] = 0.5 * (eps_[cb.index(a[0], a[1], a[2])] + eps_[cb.index(b[0], b[1], b[2])]);
+          } else epsf_[q] = nan;
+          if (!with_gradp) continue;
+          // the interpolation's grad_p: side walls carry no normal gradient (no flux); the inflow face takes the
+          // first interior gradient; the top face has p = 0
+          auto p_at = [&](int shift) {
+            int c[3] = {i, j, k};
+            c[comp] += shift;
+            return p_[cb.index(c[0], c[1], c[2])];
+          };
+          double gp = nan;
+          if (m > 0 && m < n[comp]) {
+            if (side && in_cells(comp, m) && in_cells(comp, m - 1)) gp = (p_at(0) - p_at(-1)) / h[comp];
+          } else if (comp < 2) gp = 0.0;
+          else if (m == 0) {
+            if (n[2] <= 1) gp = 0.0;
+            else if (side && in_cells(2, 0) && in_cells(2, 1)) gp = (p_at(1) - p_at(0)) / h[2];
+          } else if (side && in_cells(2, m - 1)) gp = (0.0 - p_at(-1)) / (0.5 * h[2]);
+          gradp_[q] = gp;
+        }
+}
 
 PetscErrorCode GasParticleCoupling::setup(const CouplingParams &p, double gravity, const Grid &grid,
                                           gas::GasSolver &gas, DemSystem &dem) {
@@ -91,6 +140,7 @@ PetscErrorCode GasParticleCoupling::setup(const CouplingParams &p, double gravit
 
 PetscErrorCode GasParticleCoupling::rebuild_transfers() {
   PetscFunctionBeginUser;
+  held_.valid = false; // new boxes
   // margin: particles may sit half a skin outside their blocks, the kernel reaches one node further and the
   // pressure gradient on a face needs the cell behind it: 3 cells cover all (blocks are >= 1 cell)
   PetscCall(cells_.build(*grid_, dem_->map(), FieldTransfer::Kind::Cells, 3));
@@ -105,12 +155,20 @@ PetscErrorCode GasParticleCoupling::deposit() {
   const GridBox &cb = cells_.box();
   // 1. solid volume on the cells -> porosity on the gas partition
   solid_.assign(cells_.leaf_size(), 0.0);
-  if (two_way_)
+  if (two_way_) {
+    long off[8];
+    node_offsets(cb, off);
     for (size_t i = 0; i < S.n_local; ++i) {
       if (!S.owned[i]) continue;
       const double x[3] = {S.x[0][i], S.x[1][i], S.x[2][i]};
-      scatter(cell_kernel(*grid_, x, kfloor_), cb, solid_, 1, 0, vp_);
+      const KernelWeights k = cell_kernel(*grid_, x, kfloor_);
+      double w[8];
+      weights8(k, w);
+      double *a = solid_.data() + cb.index(k.i0[0], k.i0[1], k.i0[2]);
+      for (int q = 0; q < 8; ++q)
+        if (w[q] != 0.0) a[off[q]] += w[q] * vp_;
     }
+  }
   PetscCall(VecSet(solid_vec_, 0.0));
   PetscCall(cells_.reduce(solid_, solid_vec_));
   {
@@ -142,14 +200,19 @@ PetscErrorCode GasParticleCoupling::deposit() {
   }
   // 2. porosity back at the particles, their drag coefficients, and B, Bv on the faces
   PetscCall(cells_.bcast(gas_->porosity(), eps_));
+  face_fields(true, false);
   PetscCall(particle_drag(true));
+  held_.valid = true; // interpolate() after the gas step finds the same porosity here
   PetscCall(PetscLogEventEnd(ev_deposit, 0, 0, 0, 0));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 // beta at every owned particle from its porosity and current slip; the DEM sub-steps re-evaluate it as
 // c0 + c1 |u - v| (exact for Koch-Hill and Ergun, a tangent for Wen-Yu and Beetstra). With deposit_to_faces,
-// also B and Bv for the gas (these use the velocities at the start of the flow step).
+// also B and Bv for the gas (these use the velocities at the start of the flow step). One pass over the
+// particles: the kernels are found once per particle (point_kernels), the face porosity once per face
+// (face_fields). The particle's porosity and the law's slip-independent coefficients are kept (held_) for
+// interpolate(), which sees the same porosity after the gas step.
 PetscErrorCode GasParticleCoupling::particle_drag(bool deposit_to_faces) {
   PetscFunctionBeginUser;
   ParticleStore &S = dem_->particles();
@@ -159,38 +222,53 @@ PetscErrorCode GasParticleCoupling::particle_drag(bool deposit_to_faces) {
   constexpr int U = HeldGas::kGasVelocity;
   const bool dep = deposit_to_faces && two_way_;
   if (dep) B_.assign(faces_.leaf_size(), 0.0), Bv_.assign(faces_.leaf_size(), 0.0);
+  held_.eps.resize(S.n_local);
+  held_.c0.resize(S.n_local), held_.c1.resize(S.n_local);
+  long coff[8], foff[8];
+  node_offsets(cb, coff);
+  node_offsets(fb_, foff);
   double drag[3] = {0, 0, 0};
+  double *c0s = S.fluid[HeldGas::kDragC0].data(), *c1s = S.fluid[HeldGas::kDragC1].data();
   for (size_t i = 0; i < S.n_local; ++i) {
     if (!S.owned[i]) continue;
     const double x[3] = {S.x[0][i], S.x[1][i], S.x[2][i]};
-    double eps = gather(cell_kernel(*grid_, x, kfloor_), cb, eps_, 1, 0);
+    PointKernels pk;
+    point_kernels(*grid_, x, kfloor_, &pk);
+    double w[8];
+    weights8(pk.cell, w);
+    const double *e = eps_.data() + cb.index(pk.cell.i0[0], pk.cell.i0[1], pk.cell.i0[2]);
+    double eps = 0;
+    for (int q = 0; q < 8; ++q)
+      if (w[q] != 0.0) eps += w[q] * e[coff[q]];
     eps = std::min(eps, 1.0 - 1e-9); // beta / (1 - eps) stays finite for a lone particle
     const double sx = S.fluid[U][i] - S.v[0][i], sy = S.fluid[U + 1][i] - S.v[1][i],
                  sz = S.fluid[U + 2][i] - S.v[2][i];
     const double slip = std::sqrt(sx * sx + sy * sy + sz * sz);
     const drag::Linear lin = drag::linearise(drag::prepare(law, eps, d, rho, mu), slip);
+    held_.eps[i] = eps, held_.c0[i] = lin.c0, held_.c1[i] = lin.c1;
     const double k = vp_ / (1.0 - eps);
-    S.fluid[HeldGas::kDragC0][i] = k * lin.c0;
-    S.fluid[HeldGas::kDragC1][i] = k * lin.c1;
+    c0s[i] = k * lin.c0;
+    c1s[i] = k * lin.c1;
     const double c = k * (lin.c0 + lin.c1 * slip); // V beta / (1 - eps) [kg/s]
+    // (interpolate() gives the drag_on_particles that is shown; this sum stays because without it GCC contracts
+    // c into different multiply-adds, and B, Bv, hence the run, would change in the last bit)
     drag[0] += c * sx, drag[1] += c * sy, drag[2] += c * sz;
+    if (!dep) continue;
     // The particle sees u_p = sum w eps_f u_f / eps_p (gather_superficial), so the gas's implicit coefficient
     // on face f is the same weight times eps_f / eps_p: the momentum the gas loses, sum V_cell (B u - Bv),
     // stays exactly what the particles gain.
-    if (dep)
-      for (int comp = 0; comp < 3; ++comp) {
-        const KernelWeights kw = face_kernel(*grid_, x, comp, kfloor_);
-        for (int z = 0; z < 2; ++z)
-          for (int y = 0; y < 2; ++y)
-            for (int xx = 0; xx < 2; ++xx) {
-              const double w = kw.w(xx, y, z);
-              if (w == 0.0) continue;
-              const int fi = kw.i0[0] + xx, fj = kw.i0[1] + y, fk = kw.i0[2] + z;
-              const long q = 3 * fb_.index(fi, fj, fk) + comp;
-              B_[q] += w * c * face_porosity(*grid_, cb, eps_, comp, fi, fj, fk, kfloor_) / (eps * vcell_);
-              Bv_[q] += w * c * S.v[comp][i] / vcell_;
-            }
+    for (int comp = 0; comp < 3; ++comp) {
+      const KernelWeights &kw = pk.face[comp];
+      weights8(kw, w);
+      const long base = 3 * fb_.index(kw.i0[0], kw.i0[1], kw.i0[2]) + comp;
+      const double vc = S.v[comp][i];
+      for (int n = 0; n < 8; ++n) {
+        if (w[n] == 0.0) continue;
+        const long q = base + 3 * foff[n];
+        B_[q] += w[n] * c * epsf_[q] / (eps * vcell_);
+        Bv_[q] += w[n] * c * vc / vcell_;
       }
+    }
   }
   PetscCallMPI(MPI_Allreduce(drag, stats_.drag_on_particles, 3, MPI_DOUBLE, MPI_SUM, grid_->comm()));
   if (deposit_to_faces) {
@@ -209,49 +287,74 @@ PetscErrorCode GasParticleCoupling::interpolate() {
   PetscCall(PetscLogEventBegin(ev_interp, 0, 0, 0, 0));
   PetscCall(faces_.bcast(gas_->velocity(), u_));
   PetscCall(cells_.bcast(gas_->pressure(), p_));
-  PetscCall(cells_.bcast(gas_->porosity(), eps_));
+  // after deposit() the porosity on the box, the face porosity and each particle's porosity are those the gas
+  // step had (it does not change the porosity, nor the particles move): kept, not transferred and found again
+  const bool held = held_.valid;
+  if (!held) PetscCall(cells_.bcast(gas_->porosity(), eps_));
+  face_fields(!held, true);
   ParticleStore &S = dem_->particles();
   const GridBox &cb = cells_.box(), &fb_ = faces_.box();
-  const auto &n = grid_->n;
-  const auto &h = grid_->h;
-  // pressure gradient on the faces around a particle, from the cell pressures of the box. Side walls carry no
-  // normal gradient (no flux); the inflow face takes the first interior gradient; the top face has p = 0.
-  auto grad_p = [&](int comp, int i, int j, int k) {
-    const int idx[3] = {i, j, k};
-    const int m = idx[comp];
-    auto p_at = [&](int shift) {
-      int q[3] = {i, j, k};
-      q[comp] += shift;
-      return p_[cb.index(q[0], q[1], q[2])];
-    };
-    if (m > 0 && m < n[comp]) return (p_at(0) - p_at(-1)) / h[comp];
-    if (comp < 2) return 0.0;
-    if (m == 0) return n[2] > 1 ? (p_at(1) - p_at(0)) / h[2] : 0.0;
-    return (0.0 - p_at(-1)) / (0.5 * h[2]);
-  };
+  const double d = dem_->model().d, rho = gas_->density(), mu = gas_->viscosity();
+  const auto law = law_;
+  constexpr int U = HeldGas::kGasVelocity;
+  long coff[8], foff[8];
+  node_offsets(cb, coff);
+  node_offsets(fb_, foff);
+  // Koch-Hill's coefficients do not depend on the slip (linearise): deposit()'s, at the same porosity, serve
+  const bool reuse = held && law == drag::Law::KochHill;
+  double sums[6] = {0, 0, 0, 0, 0, 0}; // pressure force, drag
+  double *c0s = S.fluid[HeldGas::kDragC0].data(), *c1s = S.fluid[HeldGas::kDragC1].data();
   for (size_t i = 0; i < S.n_local; ++i) {
     if (!S.owned[i]) continue;
     const double x[3] = {S.x[0][i], S.x[1][i], S.x[2][i]};
-    const double eps_p = std::min(gather(cell_kernel(*grid_, x, kfloor_), cb, eps_, 1, 0), 1.0 - 1e-9);
-    for (int comp = 0; comp < 3; ++comp) {
-      const KernelWeights kw = face_kernel(*grid_, x, comp, kfloor_);
-      S.fluid[HeldGas::kGasVelocity + comp][i] = gather_superficial(*grid_, kw, fb_, cb, u_, eps_, comp, kfloor_) / eps_p;
-      double g = 0;
-      for (int z = 0; z < 2; ++z)
-        for (int y = 0; y < 2; ++y)
-          for (int xx = 0; xx < 2; ++xx) {
-            const double w = kw.w(xx, y, z);
-            if (w != 0.0) g += w * grad_p(comp, kw.i0[0] + xx, kw.i0[1] + y, kw.i0[2] + z);
-          }
-      S.fluid[HeldGas::kPressureForce + comp][i] = -vp_ * g;
+    PointKernels pk;
+    point_kernels(*grid_, x, kfloor_, &pk);
+    double w[8];
+    double eps_p;
+    if (held) eps_p = held_.eps[i];
+    else {
+      weights8(pk.cell, w);
+      const double *e = eps_.data() + cb.index(pk.cell.i0[0], pk.cell.i0[1], pk.cell.i0[2]);
+      double s = 0;
+      for (int q = 0; q < 8; ++q)
+        if (w[q] != 0.0) s += w[q] * e[coff[q]];
+      eps_p = std::min(s, 1.0 - 1e-9);
     }
+    double uv[3];
+    for (int comp = 0; comp < 3; ++comp) {
+      const KernelWeights &kw = pk.face[comp];
+      weights8(kw, w);
+      const long base = 3 * fb_.index(kw.i0[0], kw.i0[1], kw.i0[2]) + comp;
+      double su = 0, g = 0; // sum w eps_f u_f (gather_superficial), sum w grad p
+      for (int n = 0; n < 8; ++n) {
+        if (w[n] == 0.0) continue;
+        const long q = base + 3 * foff[n];
+        su += w[n] * epsf_[q] * u_[q];
+      }
+      for (int n = 0; n < 8; ++n)
+        if (w[n] != 0.0) g += w[n] * gradp_[base + 3 * foff[n]];
+      uv[comp] = su / eps_p;
+      S.fluid[U + comp][i] = uv[comp];
+      const double pfc = -vp_ * g;
+      S.fluid[HeldGas::kPressureForce + comp][i] = pfc;
+      sums[comp] += pfc;
+    }
+    // the drag coefficients at the new gas velocity (particle_drag(false) before)
+    const double sx = uv[0] - S.v[0][i], sy = uv[1] - S.v[1][i], sz = uv[2] - S.v[2][i];
+    const double slip = std::sqrt(sx * sx + sy * sy + sz * sz);
+    const double eps = eps_p;
+    const drag::Linear lin =
+        reuse ? drag::Linear{held_.c0[i], held_.c1[i]} : drag::linearise(drag::prepare(law, eps, d, rho, mu), slip);
+    const double k = vp_ / (1.0 - eps);
+    c0s[i] = k * lin.c0;
+    c1s[i] = k * lin.c1;
+    const double c = k * (lin.c0 + lin.c1 * slip);
+    sums[3] += c * sx, sums[4] += c * sy, sums[5] += c * sz;
   }
-  double pf[3] = {0, 0, 0};
-  for (size_t i = 0; i < S.n_local; ++i)
-    if (S.owned[i])
-      for (int c = 0; c < 3; ++c) pf[c] += S.fluid[HeldGas::kPressureForce + c][i];
-  PetscCallMPI(MPI_Allreduce(pf, stats_.pressure_on_particles, 3, MPI_DOUBLE, MPI_SUM, grid_->comm()));
-  PetscCall(particle_drag(false));
+  double all[6]; // diagnostics (the progress line): one reduction for both
+  PetscCallMPI(MPI_Allreduce(sums, all, 6, MPI_DOUBLE, MPI_SUM, grid_->comm()));
+  for (int c = 0; c < 3; ++c) stats_.pressure_on_particles[c] = all[c], stats_.drag_on_particles[c] = all[3 + c];
+  held_.valid = false;
   PetscCall(PetscLogEventEnd(ev_interp, 0, 0, 0, 0));
   PetscFunctionReturn(PETSC_SUCCESS);
 }

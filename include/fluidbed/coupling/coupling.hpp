@@ -49,11 +49,19 @@ public:
 
 private:
   PetscErrorCode particle_drag(bool deposit_to_faces);
+  void face_fields(bool with_eps, bool with_gradp); // epsf_, gradp_ on the face box from eps_, p_
   const Grid *grid_ = nullptr;
   gas::GasSolver *gas_ = nullptr;
   DemSystem *dem_ = nullptr;
   FieldTransfer cells_, faces_;
   std::vector<double> solid_, eps_, p_, u_, B_, Bv_; // box arrays
+  std::vector<double> epsf_, gradp_;                  // face box: face porosity, pressure gradient (face_fields)
+  // What deposit() found per local particle (porosity, the drag law's c0, c1 before the V/(1 - eps) factor), for
+  // the interpolate() that follows it at the same porosity; valid from deposit() to interpolate().
+  struct Held {
+    std::vector<double> eps, c0, c1;
+    bool valid = false;
+  } held_;
   Vec solid_vec_ = nullptr;
   double eps_min_ = 0.2, vcell_ = 0, vp_ = 0, gravity_ = 9.81;
   drag::Law law_ = drag::Law::KochHill;

@@ -63,4 +63,45 @@ inline KernelWeights face_kernel(const Grid &g, const double x[3], int c, int kf
   return kernel_weights(g, x, st, first, last);
 }
 
+// The cell kernel and the three face kernels of one point at once, as cell_kernel() and face_kernel() give them
+// (the same numbers bit for bit): a face kernel of component c shares the cell kernel's node and weight in the
+// two other directions (same clamps there), so per direction one cell-centred and one staggered floor suffice.
+struct PointKernels {
+  KernelWeights cell, face[3];
+};
+inline void point_kernels(const Grid &g, const double x[3], int kfloor, PointKernels *k) {
+  for (int d = 0; d < 3; ++d) {
+    const double s = (x[d] - g.box().lo[d]) / g.h[d];
+    const int first = d == 2 ? kfloor : 0, last = g.n[d] - 1;
+    { // cell centres, as kernel_weights with staggered[d] false
+      const double sc = s - 0.5;
+      int i = (int)std::floor(sc);
+      double f = sc - i;
+      if (i < first) i = first, f = 0.0;
+      if (i >= last) i = last, f = 0.0;
+      k->cell.i0[d] = i, k->cell.f[d] = f;
+    }
+    { // faces normal to d, as kernel_weights with staggered[d] true and face_kernel's clamps
+      const int ffirst = g.n[d] > 1 ? std::max(1, first) : 0;
+      const int flast = d == 2 ? g.n[2] : std::max(ffirst, g.n[d] - 1);
+      const double sf = s - 0.0;
+      int i = (int)std::floor(sf);
+      double f = sf - i;
+      if (i < ffirst) i = ffirst, f = 0.0;
+      if (i >= flast) i = flast, f = 0.0;
+      for (int c = 0; c < 3; ++c) {
+        k->face[c].i0[d] = c == d ? i : k->cell.i0[d];
+        k->face[c].f[d] = c == d ? f : k->cell.f[d];
+      }
+    }
+  }
+}
+
+// The 8 weights of a kernel in node order n = x + 2 y + 4 z, each as KernelWeights::w computes it.
+inline void weights8(const KernelWeights &k, double w[8]) {
+  for (int z = 0; z < 2; ++z)
+    for (int y = 0; y < 2; ++y)
+      for (int x = 0; x < 2; ++x) w[x + 2 * y + 4 * z] = k.w(x, y, z);
+}
+
 } // namespace fb
