@@ -32,8 +32,8 @@ std::string format(const char *f, ...) {
   return b;
 }
 
-RunSummary summary(long steps, double rate, int ranks, long pair_contacts, bool coupled) {
-  RunSummary s;
+run::RunSummary summary(long steps, double rate, int ranks, long pair_contacts, bool coupled) {
+  run::RunSummary s;
   s.case_name = "bench_coupled";
   s.ranks = ranks;
   s.coupled = coupled;
@@ -48,10 +48,10 @@ RunSummary summary(long steps, double rate, int ranks, long pair_contacts, bool 
   return s;
 }
 
-std::string write(const std::string &dir, const std::string &name, const RunSummary &s,
-                  const std::vector<StageTime> &stages) {
+std::string write(const std::string &dir, const std::string &name, const run::RunSummary &s,
+                  const std::vector<run::StageTime> &stages) {
   const std::string path = dir + "/" + name;
-  std::ofstream(path) << run_summary_json(s, stages, 100.0, true).dump(2);
+  std::ofstream(path) << run::run_summary_json(s, stages, 100.0, true).dump(2);
   return path;
 }
 
@@ -60,10 +60,10 @@ std::string write(const std::string &dir, const std::string &name, const RunSumm
 TEST(BenchCoupled, TheTableIsTheSummariesNumbers) {
   const std::string dir = fb::testing::scratch_dir("bench_coupled_report");
   // the coupled run: 10,000 DEM steps on 2 ranks, its stages (avg over ranks, as -log_view prints them)
-  const RunSummary c = summary(10000, 2.5e6, 2, 61776, true), d = summary(10000, 3.1e6, 2, 63206, false);
-  const std::vector<StageTime> cs = {{"Main Stage", 0.5, 0.6}, {"DEM", 80.0, 81.0}, {"Gas", 12.5, 13.0},
+  const run::RunSummary c = summary(10000, 2.5e6, 2, 61776, true), d = summary(10000, 3.1e6, 2, 63206, false);
+  const std::vector<run::StageTime> cs = {{"Main Stage", 0.5, 0.6}, {"DEM", 80.0, 81.0}, {"Gas", 12.5, 13.0},
                                      {"Coupling", 7.5, 8.0},   {"Output", 0.25, 0.3}};
-  const std::vector<StageTime> ds = {{"Main Stage", 0.4, 0.5}, {"DEM", 76.0, 77.0}, {"Output", 0.2, 0.25}};
+  const std::vector<run::StageTime> ds = {{"Main Stage", 0.4, 0.5}, {"DEM", 76.0, 77.0}, {"Output", 0.2, 0.25}};
   const std::string cj = write(dir, "coupled.json", c, cs), dj = write(dir, "dem.json", d, ds);
   std::string out;
   const std::string script = std::string(FLUIDBED_SOURCE_DIR) + "/tools/bench/bench_coupled_report.py";
