@@ -66,6 +66,13 @@ fluidbed_module(h5 SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/io/h5.cpp HEADERS fluidbe
 
 fluidbed_sources(src_dem ${CMAKE_CURRENT_SOURCE_DIR}/dem/*.cpp)
 fluidbed_module(dem SOURCES ${src_dem} HEADERS fluidbed/dem/*.hpp USES core h5)
+# The batched pair kernel's evaluation loop (dem/pair_batch.cpp) is an `omp simd` loop (vectorised, no OpenMP
+# runtime). It vectorises only with square roots that need not set errno (their arguments are never negative)
+# and, without AVX-512's masked operations, with floating-point operations that may be speculated (the loop
+# makes no inf or NaN, so -fp_trap still works). Neither changes a value. Only that file gets them: the scalar
+# kernel compiled with -fno-trapping-math contracts differently (other last bits).
+set_source_files_properties(dem/pair_batch.cpp PROPERTIES COMPILE_OPTIONS
+  "-fopenmp-simd;-fno-math-errno;-fno-trapping-math")
 
 fluidbed_sources(src_gas ${CMAKE_CURRENT_SOURCE_DIR}/gas/*.cpp)
 fluidbed_module(gas SOURCES ${src_gas} HEADERS fluidbed/gas/*.hpp USES core h5)

@@ -1,4 +1,5 @@
 #include "fluidbed/dem/contact_forces.hpp"
+#include "fluidbed/dem/pair_batch.hpp"
 
 #include <algorithm>
 #include <bit>
@@ -163,8 +164,9 @@ inline uint64_t filter_chunk(const double *__restrict X, const double *__restric
   return hits & valid;
 }
 
-// The pair kernel. Forces on a from its own list are summed in registers in list order, the reaction on each
-// partner b is added when a is visited; both orders are the global (bin, id) order (see neighbor_list.hpp).
+// The pair kernel, scalar path. Forces on a from its own list are summed in registers in list order, the
+// reaction on each partner b is added when a is visited; both orders are the global (bin, id) order (see
+// neighbor_list.hpp).
 template <bool Tangential, bool Rotation>
 void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt, double vmax, ForceTally &tally) {
   const size_t n = P.n_local;
@@ -271,6 +273,160 @@ void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt
   if (max_delta / d > tally.max_overlap) tally.max_overlap = max_delta / d;
 }
 
+// The pair kernel, batched path: the same contacts in three stages over a batch of the candidate pairs of
+// consecutive particles. (1) The filter as above; each candidate's dx, dy, dz, r2, relative velocity v_a - v_b,
+// w_a + w_b and spring are copied into the batch's arrays (structure of arrays). (2) One loop over the batch
+// evaluates every candidate's contact (the square roots and divisions, the contact window, the normal and
+// tangential forces, the Coulomb cap) without branches: the branches become selects, so the compiler
+// vectorises it (`omp simd`: 4 candidates per AVX2 instruction). The batch is padded to a multiple of kLanes
+// so that every candidate is evaluated by the vector code, never by a scalar remainder loop: a candidate's
+// result then does not depend on its position in the batch, which differs between rank counts. (3) The forces
+// are added in list order, as in the scalar path, so every particle's sum runs over the same terms in the same
+// order on any number of ranks.
+// Stage (3): the forces of the batch's particles, in list order. Its arithmetic must be contracted as the
+// scalar path's is (that path evaluates each torque once and GCC fuses R (n x ft) into both sums), so GCC's
+// basic-block vectoriser is kept out of it: it packs the x, y, z sums into vectors and contracts differently.
+// Returns whether the sums of the batch's last particle were carried (split: its candidates continue).
+struct ForceArrays {
+  double *__restrict fx, *__restrict fy, *__restrict fz, *__restrict tx, *__restrict ty, *__restrict tz;
+};
+template <bool Tangential, bool Rotation>
+#if defined(__GNUC__) && !defined(__clang__)
+__attribute__((optimize("no-tree-slp-vectorize")))
+#endif
+bool accumulate(const PairBatch &B, int na, bool split, double carry[6], double R, ForceArrays Fo,
+                uint32_t *__restrict nb, double *__restrict SP, long *contacts_out, double *max_delta_out) {
+  constexpr uint32_t kHeld = NeighborList::kHeld;
+  double *__restrict FX = Fo.fx, *__restrict FY = Fo.fy, *__restrict FZ = Fo.fz;
+  double *__restrict TX = Fo.tx, *__restrict TY = Fo.ty, *__restrict TZ = Fo.tz;
+  long contacts = *contacts_out;
+  double max_delta = *max_delta_out;
+  bool carried = false;
+  int i = 0;
+  for (int k = 0; k < na; ++k) {
+    const int32_t a = B.a[k], iend = B.a_end[k];
+    double fxa = carry[0], fya = carry[1], fza = carry[2], txa = carry[3], tya = carry[4], tza = carry[5];
+    carry[0] = carry[1] = carry[2] = carry[3] = carry[4] = carry[5] = 0.0;
+    for (; i < iend; ++i) {
+      const int32_t e = B.e[i], b = B.b[i];
+      double *__restrict xi = SP + 3 * (size_t)e;
+      if (B.phi[i] <= 0.0) {
+        if (Tangential) xi[0] = xi[1] = xi[2] = 0.0, nb[e] = (uint32_t)b;
+        continue;
+      }
+      const double delta = B.delta[i], nx = B.nx[i], ny = B.ny[i], nz = B.nz[i], Fn = B.fn[i];
+      if (delta > 0.0) ++contacts, max_delta = delta > max_delta ? delta : max_delta;
+      double fx = 0, fy = 0, fz = 0;
+      if (!Tangential) fx = Fn * nx, fy = Fn * ny, fz = Fn * nz; // contracted into the sums, as in the scalar path
+      if (Tangential) {
+        const double ftx = B.tx[i], fty = B.ty[i], ftz = B.tz[i];
+        xi[0] = B.sx[i], xi[1] = B.sy[i], xi[2] = B.sz[i];
+        nb[e] = (uint32_t)b | kHeld;
+        fx = B.fnx[i] + ftx, fy = B.fny[i] + fty, fz = B.fnz[i] + ftz;
+        if (Rotation) { // both spheres get (R n) x ft
+          const double tx = R * (ny * ftz - nz * fty), ty = R * (nz * ftx - nx * ftz), tz = R * (nx * fty - ny * ftx);
+          txa += tx, tya += ty, tza += tz;
+          TX[b] += tx, TY[b] += ty, TZ[b] += tz;
+        }
+      }
+      fxa += fx, fya += fy, fza += fz;
+      FX[b] -= fx, FY[b] -= fy, FZ[b] -= fz;
+    }
+    if (split && k == na - 1) {
+      carry[0] = fxa, carry[1] = fya, carry[2] = fza, carry[3] = txa, carry[4] = tya, carry[5] = tza;
+      carried = true;
+      break;
+    }
+    FX[a] += fxa, FY[a] += fya, FZ[a] += fza;
+    if (Tangential && Rotation) TX[a] += txa, TY[a] += tya, TZ[a] += tza;
+  }
+  *contacts_out = contacts, *max_delta_out = max_delta;
+  return carried;
+}
+
+template <bool Tangential, bool Rotation>
+void pairs_batched(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt, double vmax,
+                   ForceTally &tally) {
+  const size_t n = P.n_local;
+  const double d = cm.d, R = cm.R, dc = pair_reach(d, vmax, dt), dc2 = dc * dc;
+  const ContactCoefficients c = cm.pp;
+  const double *__restrict X = P.x[0].data(), *__restrict Y = P.x[1].data(), *__restrict Z = P.x[2].data();
+  const double *__restrict VX = P.v[0].data(), *__restrict VY = P.v[1].data(), *__restrict VZ = P.v[2].data();
+  const double *__restrict WX = P.w[0].data(), *__restrict WY = P.w[1].data(), *__restrict WZ = P.w[2].data();
+  double *__restrict FX = P.f[0].data(), *__restrict FY = P.f[1].data(), *__restrict FZ = P.f[2].data();
+  double *__restrict TX = P.t[0].data(), *__restrict TY = P.t[1].data(), *__restrict TZ = P.t[2].data();
+  const int32_t *off = nl.offset.data();
+  uint32_t *__restrict nb = nl.nbr.data();
+  double *__restrict SP = nl.spring.data();
+  constexpr uint32_t kIndex = NeighborList::kIndex;
+  long contacts = 0;
+  double max_delta = 0;
+  constexpr int kChunk = 64;
+  static_assert(kChunk % NeighborList::kPad == 0 && NeighborList::kPad >= 4, "a vector group stays in the chunk");
+  double cdx[kChunk], cdy[kChunk], cdz[kChunk], cr2[kChunk];
+  static thread_local PairBatch B; // 28 KB: not on the stack
+  const ForceArrays Fo{FX, FY, FZ, TX, TY, TZ};
+  int fill = 0, na = 0;
+  // a particle whose candidates do not fit in the batch (a list of more than one chunk) is split over two
+  // batches: its sum so far is carried, and added to it once, as in the scalar path
+  bool split = false, carried = false;
+  double carry[6] = {0, 0, 0, 0, 0, 0};
+  // stage (3) of the batch so far: its particles' forces in list order
+  auto flush = [&]() {
+    const int m = (fill + kLanes - 1) / kLanes * kLanes;
+    for (int i = fill; i < m; ++i) // padding: a touching pair far from the walls, evaluated and not used
+      B.dx[i] = d, B.dy[i] = B.dz[i] = 0.0, B.r2[i] = d * d, B.vx[i] = B.vy[i] = B.vz[i] = 0.0,
+      B.wx[i] = B.wy[i] = B.wz[i] = 0.0, B.sx[i] = B.sy[i] = B.sz[i] = 0.0;
+    evaluate_pair_batch<Tangential, Rotation>(B, m, d, R, c, dt);
+    carried = accumulate<Tangential, Rotation>(B, na, split, carry, R, Fo, nb, SP, &contacts, &max_delta);
+    fill = 0, na = 0, split = false;
+  };
+  for (size_t a = 0; a < n; ++a) {
+    const int32_t e0 = off[a], e1 = off[a + 1];
+    if (e0 == e1) continue;
+    const double xa = X[a], ya = Y[a], za = Z[a];
+    const double vxa = VX[a], vya = VY[a], vza = VZ[a];
+    const double wxa = WX[a], wya = WY[a], wza = WZ[a];
+    for (int32_t c_begin = e0; c_begin < e1; c_begin += kChunk) {
+      uint64_t zap;
+      const uint64_t hits = filter_chunk(X, Y, Z, nb + c_begin, std::min(e1 - c_begin, kChunk), xa, ya, za, dc2, cdx,
+                                         cdy, cdz, cr2, &zap);
+      if (Tangential)
+        for (uint64_t z = zap; z; z &= z - 1) {
+          const int32_t e = c_begin + std::countr_zero(z);
+          double *xi = SP + 3 * (size_t)e;
+          xi[0] = xi[1] = xi[2] = 0.0;
+          nb[e] &= kIndex;
+        }
+      if (!hits) continue;
+      if (fill + std::popcount(hits) > kBatch) { // a's candidates so far are summed, the sum carried
+        B.a[na] = (int32_t)a, B.a_end[na] = fill, ++na;
+        split = true;
+        flush();
+      }
+      for (uint64_t h = hits; h; h &= h - 1) {
+        const int k = std::countr_zero(h);
+        const int32_t e = c_begin + k;
+        const int32_t b = (int32_t)(nb[e] & kIndex);
+        const double *xi = SP + 3 * (size_t)e;
+        B.e[fill] = e, B.b[fill] = b;
+        B.dx[fill] = cdx[k], B.dy[fill] = cdy[k], B.dz[fill] = cdz[k], B.r2[fill] = cr2[k];
+        B.vx[fill] = vxa - VX[b], B.vy[fill] = vya - VY[b], B.vz[fill] = vza - VZ[b];
+        if (Rotation) B.wx[fill] = wxa + WX[b], B.wy[fill] = wya + WY[b], B.wz[fill] = wza + WZ[b];
+        if (Tangential) B.sx[fill] = xi[0], B.sy[fill] = xi[1], B.sz[fill] = xi[2];
+        ++fill;
+      }
+    }
+    if (fill || carried) {
+      B.a[na] = (int32_t)a, B.a_end[na] = fill, ++na, carried = false;
+      if (fill > kBatch - 64 || na == kBatch) flush();
+    }
+  }
+  if (fill || na) flush();
+  tally.pair_contacts += contacts;
+  if (max_delta / d > tally.max_overlap) tally.max_overlap = max_delta / d;
+}
+
 } // namespace
 
 void add_wall_forces(ParticleStore &P, const std::vector<int32_t> &near, double *wall_xi, const Box &box,
@@ -281,12 +437,26 @@ void add_wall_forces(ParticleStore &P, const std::vector<int32_t> &near, double 
   } else walls<false, false>(P, near, wall_xi, box, cm, dt, vmax, tally);
 }
 
+namespace {
+PairKernel pair_kernel_ = PairKernel::kBatched;
+}
+
+void set_pair_kernel(PairKernel k) { pair_kernel_ = k; }
+PairKernel pair_kernel() { return pair_kernel_; }
+
 void add_pair_forces(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt, double vmax,
                      ForceTally &tally) {
+  if (pair_kernel_ == PairKernel::kScalar) {
+    if (cm.tangential) {
+      if (cm.rotation) pairs<true, true>(P, nl, cm, dt, vmax, tally);
+      else pairs<true, false>(P, nl, cm, dt, vmax, tally);
+    } else pairs<false, false>(P, nl, cm, dt, vmax, tally);
+    return;
+  }
   if (cm.tangential) {
-    if (cm.rotation) pairs<true, true>(P, nl, cm, dt, vmax, tally);
-    else pairs<true, false>(P, nl, cm, dt, vmax, tally);
-  } else pairs<false, false>(P, nl, cm, dt, vmax, tally);
+    if (cm.rotation) pairs_batched<true, true>(P, nl, cm, dt, vmax, tally);
+    else pairs_batched<true, false>(P, nl, cm, dt, vmax, tally);
+  } else pairs_batched<false, false>(P, nl, cm, dt, vmax, tally);
 }
 
 } // namespace fb

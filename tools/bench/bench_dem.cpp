@@ -63,6 +63,8 @@ void declare_bench(fb::Params &P) {
          "Walls with the pair coefficients (absolute eta_n, as in the peers' LIGGGHTS/LAMMPS inputs) instead of "
          "fluidbed's wall law with m_eff = m (sqrt(2) larger dashpots)",
          true);
+  P.choice("bench_pair_kernel", "Pair kernel: 'batched' (vectorised contact evaluation, the default) or 'scalar'",
+           {"batched", "scalar"}, std::string("batched"));
   P.text("bench_write_settled", "path",
          "Settle mode: insert bed_count particles at random below bed_zmax, settle, write this LAMMPS data file",
          std::string(""));
@@ -434,6 +436,8 @@ PetscErrorCode run(int argc, char **argv) {
   fb::DemSystem dem;
   PetscCall(dem.setup(comm, D, grid, domain.gravity, D.floor(false, grid.h[2])));
   if (P.get_flag("bench_peer_walls")) dem.model().pw = dem.model().pp;
+  fb::set_pair_kernel(P.get_choice("bench_pair_kernel") == "scalar" ? fb::PairKernel::kScalar
+                                                                     : fb::PairKernel::kBatched);
   {
     std::vector<fb::ParticleInit> bed;
     PetscCall(fb::BedInsertion::read_lammps_data(comm, data, dem.model(), grid.box(), bed));

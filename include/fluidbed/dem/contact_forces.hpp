@@ -26,6 +26,12 @@ struct ForceTally {
 void add_wall_forces(ParticleStore &P, const std::vector<int32_t> &near_wall, double *wall_xi, const Box &box,
                      const ContactModel &cm, double dt, double vmax, ForceTally &tally);
 // Adds the pair contact forces of the list and advances the pair springs by dt.
+// Two implementations of the same contacts (src/dem/contact_forces.cpp): kBatched (the default) evaluates the
+// candidate pairs of consecutive particles in batches, in a loop the compiler vectorises; kScalar one pair at
+// a time. Both add the forces in the same order; the run-time switch is for the tests that compare them.
+enum class PairKernel { kBatched, kScalar };
+void set_pair_kernel(PairKernel k);
+PairKernel pair_kernel();
 void add_pair_forces(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt, double vmax,
                      ForceTally &tally);
 
