@@ -294,7 +294,7 @@ template <bool Tangential, bool Rotation>
 #if defined(__GNUC__) && !defined(__clang__)
 __attribute__((optimize("no-tree-slp-vectorize")))
 #endif
-bool accumulate(const PairBatch &B, int na, bool split, double carry[6], double R, ForceArrays Fo,
+bool accumulate(PairBatch &B, int na, bool split, double carry[6], double R, ForceArrays Fo,
                 uint32_t *__restrict nb, double *__restrict SP, long *contacts_out, double *max_delta_out) {
   constexpr uint32_t kHeld = NeighborList::kHeld;
   double *__restrict FX = Fo.fx, *__restrict FY = Fo.fy, *__restrict FZ = Fo.fz;
@@ -302,43 +302,49 @@ bool accumulate(const PairBatch &B, int na, bool split, double carry[6], double 
   long contacts = *contacts_out;
   double max_delta = *max_delta_out;
   bool carried = false;
-  int i = 0;
-  for (int k = 0; k < na; ++k) {
-    const int32_t a = B.a[k], iend = B.a_end[k];
-    double fxa = carry[0], fya = carry[1], fza = carry[2], txa = carry[3], tya = carry[4], tza = carry[5];
-    carry[0] = carry[1] = carry[2] = carry[3] = carry[4] = carry[5] = 0.0;
-    for (; i < iend; ++i) {
-      const int32_t e = B.e[i], b = B.b[i];
-      double *__restrict xi = SP + 3 * (size_t)e;
-      if (B.phi[i] <= 0.0) {
-        if (Tangential) xi[0] = xi[1] = xi[2] = 0.0, nb[e] = (uint32_t)b;
-        continue;
-      }
-      const double delta = B.delta[i], nx = B.nx[i], ny = B.ny[i], nz = B.nz[i], Fn = B.fn[i];
-      if (delta > 0.0) ++contacts, max_delta = delta > max_delta ? delta : max_delta;
-      double fx = 0, fy = 0, fz = 0;
-      if (!Tangential) fx = Fn * nx, fy = Fn * ny, fz = Fn * nz; // contracted into the sums, as in the scalar path
-      if (Tangential) {
-        const double ftx = B.tx[i], fty = B.ty[i], ftz = B.tz[i];
-        xi[0] = B.sx[i], xi[1] = B.sy[i], xi[2] = B.sz[i];
-        nb[e] = (uint32_t)b | kHeld;
-        fx = B.fnx[i] + ftx, fy = B.fny[i] + fty, fz = B.fnz[i] + ftz;
-        if (Rotation) { // both spheres get (R n) x ft
-          const double tx = R * (ny * ftz - nz * fty), ty = R * (nz * ftx - nx * ftz), tz = R * (nx * fty - ny * ftx);
-          txa += tx, tya += ty, tza += tz;
-          TX[b] += tx, TY[b] += ty, TZ[b] += tz;
-        }
-      }
-      fxa += fx, fya += fy, fza += fz;
-      FX[b] -= fx, FY[b] -= fy, FZ[b] -= fz;
+  // Each particle's sums in an array by its segment k (B.seg) rather than in registers over a loop per particle:
+  // one flat loop over the candidates, without the per-particle loop exit that mispredicts like the filter's
+  // (1-3 candidates a particle). The order of every sum is unchanged: a's terms in list order onto zero (or the
+  // carry), then added to FX[a] after the batch's reactions, of which none is on a from a later particle.
+  double *__restrict SX = B.sum[0], *__restrict SY = B.sum[1], *__restrict SZ = B.sum[2];
+  double *__restrict SU = B.sum[3], *__restrict SV = B.sum[4], *__restrict SW = B.sum[5];
+  for (int k = 0; k < na; ++k) SX[k] = SY[k] = SZ[k] = SU[k] = SV[k] = SW[k] = 0.0;
+  if (na) SX[0] = carry[0], SY[0] = carry[1], SZ[0] = carry[2], SU[0] = carry[3], SV[0] = carry[4], SW[0] = carry[5];
+  const int m = na ? B.a_end[na - 1] : 0;
+  for (int i = 0; i < m; ++i) {
+    const int32_t e = B.e[i], b = B.b[i], k = B.seg[i];
+    double *__restrict xi = SP + 3 * (size_t)e;
+    if (B.phi[i] <= 0.0) {
+      if (Tangential) xi[0] = xi[1] = xi[2] = 0.0, nb[e] = (uint32_t)b;
+      continue;
     }
+    const double delta = B.delta[i], nx = B.nx[i], ny = B.ny[i], nz = B.nz[i], Fn = B.fn[i];
+    if (delta > 0.0) ++contacts, max_delta = delta > max_delta ? delta : max_delta;
+    double fx = 0, fy = 0, fz = 0;
+    if (!Tangential) fx = Fn * nx, fy = Fn * ny, fz = Fn * nz; // contracted into the sums, as in the scalar path
+    if (Tangential) {
+      const double ftx = B.tx[i], fty = B.ty[i], ftz = B.tz[i];
+      xi[0] = B.sx[i], xi[1] = B.sy[i], xi[2] = B.sz[i];
+      nb[e] = (uint32_t)b | kHeld;
+      fx = B.fnx[i] + ftx, fy = B.fny[i] + fty, fz = B.fnz[i] + ftz;
+      if (Rotation) { // both spheres get (R n) x ft
+        const double tx = R * (ny * ftz - nz * fty), ty = R * (nz * ftx - nx * ftz), tz = R * (nx * fty - ny * ftx);
+        SU[k] += tx, SV[k] += ty, SW[k] += tz;
+        TX[b] += tx, TY[b] += ty, TZ[b] += tz;
+      }
+    }
+    SX[k] += fx, SY[k] += fy, SZ[k] += fz;
+    FX[b] -= fx, FY[b] -= fy, FZ[b] -= fz;
+  }
+  for (int k = 0; k < na; ++k) {
     if (split && k == na - 1) {
-      carry[0] = fxa, carry[1] = fya, carry[2] = fza, carry[3] = txa, carry[4] = tya, carry[5] = tza;
+      carry[0] = SX[k], carry[1] = SY[k], carry[2] = SZ[k], carry[3] = SU[k], carry[4] = SV[k], carry[5] = SW[k];
       carried = true;
       break;
     }
-    FX[a] += fxa, FY[a] += fya, FZ[a] += fza;
-    if (Tangential && Rotation) TX[a] += txa, TY[a] += tya, TZ[a] += tza;
+    const int32_t a = B.a[k];
+    FX[a] += SX[k], FY[a] += SY[k], FZ[a] += SZ[k];
+    if (Tangential && Rotation) TX[a] += SU[k], TY[a] += SV[k], TZ[a] += SW[k];
   }
   *contacts_out = contacts, *max_delta_out = max_delta;
   return carried;
@@ -364,7 +370,7 @@ void pairs_batched(ParticleStore &P, NeighborList &nl, const ContactModel &cm, d
   constexpr int kChunk = 64;
   static_assert(kChunk % NeighborList::kPad == 0 && NeighborList::kPad >= 4, "a vector group stays in the chunk");
   double cdx[kChunk], cdy[kChunk], cdz[kChunk], cr2[kChunk];
-  static thread_local PairBatch B; // 28 KB: not on the stack
+  static thread_local PairBatch B; // 35 KB: not on the stack
   const ForceArrays Fo{FX, FY, FZ, TX, TY, TZ};
   int fill = 0, na = 0;
   // a particle whose candidates do not fit in the batch (a list of more than one chunk) is split over two
@@ -409,7 +415,7 @@ void pairs_batched(ParticleStore &P, NeighborList &nl, const ContactModel &cm, d
         const int32_t e = c_begin + k;
         const int32_t b = (int32_t)(nb[e] & kIndex);
         const double *xi = SP + 3 * (size_t)e;
-        B.e[fill] = e, B.b[fill] = b;
+        B.e[fill] = e, B.b[fill] = b, B.seg[fill] = na;
         B.dx[fill] = cdx[k], B.dy[fill] = cdy[k], B.dz[fill] = cdz[k], B.r2[fill] = cr2[k];
         B.vx[fill] = vxa - VX[b], B.vy[fill] = vya - VY[b], B.vz[fill] = vza - VZ[b];
         if (Rotation) B.wx[fill] = wxa + WX[b], B.wy[fill] = wya + WY[b], B.wz[fill] = wza + WZ[b];

@@ -10,7 +10,7 @@
 
 namespace fb {
 
-constexpr int kBatch = 128; // candidates per batch (a PairBatch: 28 KB, in L1)
+constexpr int kBatch = 128; // candidates per batch (a PairBatch: 35 KB)
 constexpr int kLanes = 8;   // padding unit: a multiple of every vector width the loop is compiled for
 static_assert(kBatch % kLanes == 0 && kBatch >= 64 + kLanes, "a chunk's candidates fit in a batch");
 
@@ -24,9 +24,10 @@ struct PairBatch {
   alignas(64) double nx[kBatch], ny[kBatch], nz[kBatch], delta[kBatch], phi[kBatch], fn[kBatch];
   alignas(64) double tx[kBatch], ty[kBatch], tz[kBatch];
   alignas(64) double fnx[kBatch], fny[kBatch], fnz[kBatch]; // with friction: the normal force Fn n, rounded
-  int32_t e[kBatch], b[kBatch];
-  // particles of the batch: a, and the end of its candidates in the batch
+  int32_t e[kBatch], b[kBatch], seg[kBatch]; // list entry, partner, and the particle's place k below
+  // particles of the batch: a, the end of its candidates in the batch, and its sums (stage 3's scratch)
   int32_t a[kBatch], a_end[kBatch];
+  alignas(64) double sum[6][kBatch];
 };
 
 // Stage (2) of the batched kernel over candidates [0, m), m a multiple of kLanes: every candidate's normal n,
