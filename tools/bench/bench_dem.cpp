@@ -68,6 +68,8 @@ void declare_bench(fb::Params &P) {
          "Timing mode: also write the results (the RESULT lines' numbers and more) as JSON to this file "
          "(format fluidbed-bench-dem-1; tools/bench-dem reads it); empty: none",
          std::string(""));
+  P.choice("bench_pair_kernel", "Pair kernel: 'batched' (vectorised contact evaluation, the default) or 'scalar'",
+           {"batched", "scalar"}, std::string("batched"));
   P.text("bench_write_settled", "path",
          "Settle mode: insert bed_count particles at random below bed_zmax, settle, write this LAMMPS data file",
          std::string(""));
@@ -490,6 +492,8 @@ PetscErrorCode run(int argc, char **argv) {
   fb::dem::DemSystem dem;
   PetscCall(dem.setup(comm, D, grid, domain.gravity, D.floor(false, grid.h[2])));
   if (P.get_flag("bench_peer_walls")) dem.model().pw = dem.model().pp;
+  fb::dem::set_pair_kernel(P.get_choice("bench_pair_kernel") == "scalar" ? fb::dem::PairKernel::kScalar
+                                                                     : fb::dem::PairKernel::kBatched);
   {
     std::vector<fb::dem::ParticleInit> bed;
     PetscCall(fb::dem::BedInsertion::read_lammps_data(comm, data, dem.model(), grid.box(), bed));
