@@ -5,12 +5,12 @@
 // summary holds, printed in the formats: a key the writer renames or the script misreads fails here.
 #include <gtest/gtest.h>
 
-#include <cstdarg>
 #include <cstdio>
 #include <fstream>
 #include <string>
 #include <vector>
 
+#include "fluidbed/core/collective.hpp"
 #include "fluidbed/run/run_summary.hpp"
 #include "run_case.hpp"
 
@@ -21,16 +21,6 @@ using namespace fb;
 using namespace fb::run;
 
 namespace {
-
-std::string format(const char *f, ...) __attribute__((format(printf, 1, 2)));
-std::string format(const char *f, ...) {
-  char b[1024];
-  va_list ap;
-  va_start(ap, f);
-  std::vsnprintf(b, sizeof b, f, ap);
-  va_end(ap);
-  return b;
-}
 
 run::RunSummary summary(long steps, double rate, int ranks, long pair_contacts, bool coupled) {
   run::RunSummary s;
@@ -75,19 +65,21 @@ TEST(BenchCoupled, TheTableIsTheSummariesNumbers) {
   const double psteps = 286000 * 20 / 1.9e-6, core = 2.5e6 / 2;
   const std::string expected =
       "\n" +
-      format("%-9s %8s %14s %12s %10s %10s %10s %10s\n", "run", "DEM steps", "part-steps/s", "per core", "DEM s",
-             "Gas s", "Coupling s", "contacts") +
-      format("%-9s %8d %14.3g %12.3g %10.3f %10.3f %10.3f %10.2f\n", "coupled", 10000, 2.5e6, core, 80.0, 12.5, 7.5,
-             c_cpp) +
-      format("%-9s %8d %14.3g %12.3g %10.3f %10s %10s %10.2f\n", "DEM only", 10000, 3.1e6, 3.1e6 / 2, 76.0, "-", "-",
-             d_cpp) +
-      format("time split of the coupled run: DEM %.1f %%, gas %.1f %%, coupling %.1f %%\n", 80.0, 12.5, 7.5) +
-      format("coupled DEM step / DEM-only step: %.3f (target <= 1.3); within the coupled run (all / DEM stage): "
-             "%.3f\n",
-             per_coupled / per_dem, per_coupled / (80.0 / 10000)) +
-      format("seed case (%d particles, %g s at DEM dt %.4g s: %.3g particle-steps) at %.3g particle-steps/s per "
-             "core: %.1f core-hours\n",
-             286000, 20.0, 1.9e-6, psteps, core, psteps / core / 3600);
+      format_message("%-9s %8s %14s %12s %10s %10s %10s %10s\n", "run", "DEM steps", "part-steps/s", "per core",
+                     "DEM s", "Gas s", "Coupling s", "contacts") +
+      format_message("%-9s %8d %14.3g %12.3g %10.3f %10.3f %10.3f %10.2f\n", "coupled", 10000, 2.5e6, core, 80.0, 12.5,
+                     7.5, c_cpp) +
+      format_message("%-9s %8d %14.3g %12.3g %10.3f %10s %10s %10.2f\n", "DEM only", 10000, 3.1e6, 3.1e6 / 2, 76.0, "-",
+                     "-", d_cpp) +
+      format_message("time split of the coupled run: DEM %.1f %%, gas %.1f %%, coupling %.1f %%\n", 80.0, 12.5, 7.5) +
+      format_message(
+          "coupled DEM step / DEM-only step: %.3f (target <= 1.3); within the coupled run (all / DEM stage): "
+          "%.3f\n",
+          per_coupled / per_dem, per_coupled / (80.0 / 10000)) +
+      format_message(
+          "seed case (%d particles, %g s at DEM dt %.4g s: %.3g particle-steps) at %.3g particle-steps/s per "
+          "core: %.1f core-hours\n",
+          286000, 20.0, 1.9e-6, psteps, core, psteps / core / 3600);
   EXPECT_EQ(out, expected);
 }
 
