@@ -228,15 +228,17 @@ PetscErrorCode advance_macro_step(bool with_gas, int n_sub, double flow_dt, cons
     PetscCall(PetscLogStagePop());
   }
   PetscCall(PetscLogStagePush(stage.dem));
+  if (!dem.frozen()) dem.kick_drift();
   for (int sub = 0; sub < n_sub && !dem.frozen(); ++sub) {
-    dem.kick_drift();
     PetscCall(dem.update_neighbours());
     // the held gas force (the drag at the sub-step's velocities) is coupling work: logged as such
     if (with_gas) PetscCall(PetscLogStagePush(stage.coupling));
     if (with_gas) coupling.add_particle_forces();
     if (with_gas) PetscCall(PetscLogStagePop());
     dem.add_contact_forces();
-    dem.kick();
+    // this sub-step's kick and the next one's kick_drift in one pass (nothing reads the particles in between)
+    if (sub + 1 < n_sub) dem.kick_and_kick_drift();
+    else dem.kick();
   }
   PetscCall(PetscLogStagePop());
   PetscFunctionReturn(PETSC_SUCCESS);

@@ -231,10 +231,7 @@ __attribute__((noinline)) PetscErrorCode run_phase(fb::dem::DemSystem &dem, Phas
     PetscCallMPI(MPI_Barrier(comm));
     const double c0 = cpu_seconds(), t0 = MPI_Wtime();
     CALLGRIND_START_INSTRUMENTATION;
-    for (long s = 0; s < nb; ++s) {
-      PetscCall(dem.step());
-      tally += dem.tally().pair_contacts;
-    }
+    PetscCall(dem.steps(nb, &tally)); // as the coupled sub-steps run: kick and next kick_drift in one pass
     CALLGRIND_STOP_INSTRUMENTATION;
     PetscCallMPI(MPI_Barrier(comm));
     const double t1 = MPI_Wtime(), c1 = cpu_seconds();

@@ -9,6 +9,8 @@
 //   add_contact_forces() adds the walls and pair contacts; in a coupled sub-step the coupling adds the held gas
 //                        force before it (GasParticleCoupling::add_particle_forces), so the order is the same
 //   kick()               v += dt/2 (a_new - a_old): velocity Verlet's v(n+1), same for w
+// Steps in a row (the coupled sub-steps, steps()) join one step's kick() and the next one's kick_drift() into one
+// pass, kick_and_kick_drift(): the same arithmetic, one stream over the particle arrays fewer per step.
 #include <string>
 #include <vector>
 
@@ -58,7 +60,13 @@ public:
   PetscErrorCode update_neighbours();
   void add_contact_forces(); // walls and pairs, onto what kick_drift() set (a coupled step adds the gas's first)
   void kick();
+  // kick() and then the next step's kick_drift() in one pass over the particles, with the same results bit for
+  // bit: for steps in a row with nothing between them that reads v, w or the forces (the coupled sub-steps)
+  void kick_and_kick_drift();
   PetscErrorCode step(); // the four above: a granular step (the coupled sub-step is in run/simulation.cpp)
+  // n granular steps in a row (kick_and_kick_drift() between them); pair_contacts: the sum over the steps of
+  // tally().pair_contacts
+  PetscErrorCode steps(long n, long *pair_contacts = nullptr);
 
   // Sort, migrate, ghost and list rebuild. reset_reference = false keeps x_ref (restart: rebuilds the lists a
   // checkpoint was taken with, so a restarted run continues bit for bit).
