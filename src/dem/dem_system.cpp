@@ -324,6 +324,13 @@ PetscErrorCode DemSystem::relist() {
   PetscCall(collective_check(comm_, out_id == INT64_MAX, out_id, msg, PETSC_ERR_NOT_CONVERGED));
   PetscCall(exchange_.migrate(P_, records_));
   PetscCall(exchange_.exchange_ghosts(P_));
+  { // the bins' order follows the bed's shape over all ranks (NeighborList::set_axis_order)
+    std::array<int, 3> lo, hi;
+    nl_.bin_extents(P_, lo, hi);
+    int m[6] = {-lo[0], -lo[1], -lo[2], hi[0], hi[1], hi[2]}, g[6];
+    PetscCallMPI(MPI_Allreduce(m, g, 6, MPI_INT, MPI_MAX, comm_));
+    nl_.set_axis_order({g[3] + g[0] + 1, g[4] + g[1] + 1, g[5] + g[2] + 1});
+  }
   nl_.sort(P_, new_of_old_);
   exchange_.renumber(new_of_old_);
   nl_.build(P_);

@@ -7,8 +7,9 @@
 namespace fb::dem {
 
 namespace {
-// The 13 bins after (0,0,0) in (dz, dy, dx) lexicographic order: with the same bin they form the half stencil,
-// visited in increasing bin index so that each half list comes out sorted.
+// The 13 bins after (0,0,0) in lexicographic order of the sort's axes (slowest, middle, fastest: see
+// NeighborList::set_axis_order): with the same bin they form the half stencil, visited in increasing bin index so
+// that each half list comes out sorted.
 constexpr int kForward[13][3] = {{0, 0, 1},  {0, 1, -1}, {0, 1, 0},  {0, 1, 1}, {1, -1, -1}, {1, -1, 0}, {1, -1, 1},
                                  {1, 0, -1}, {1, 0, 0},  {1, 0, 1},  {1, 1, -1}, {1, 1, 0},  {1, 1, 1}};
 } // namespace
@@ -22,17 +23,36 @@ void NeighborList::configure(const Box &box, double cut) {
   }
 }
 
+void NeighborList::bin_extents(const ParticleStore &P, std::array<int, 3> &lo, std::array<int, 3> &hi) const {
+  lo = {1 << 30, 1 << 30, 1 << 30}, hi = {-1, -1, -1};
+  for (size_t i = 0; i < P.n_local; ++i) {
+    if (!P.owned[i]) continue;
+    for (int d = 0; d < 3; ++d) {
+      const int b = std::clamp((int)std::floor((P.x_ref[d][i] - box_.lo[d]) * inv_bin_[d]), 0, nbin_[d] - 1);
+      lo[d] = std::min(lo[d], b), hi[d] = std::max(hi[d], b);
+    }
+  }
+}
+
+void NeighborList::set_axis_order(const std::array<int, 3> &extent) {
+  // fastest-varying axis first: the smallest extent, ties in x, y, z order (a stable sort of the axes)
+  axis_ = {0, 1, 2};
+  std::stable_sort(axis_.begin(), axis_.end(), [&](int a, int b) { return extent[a] < extent[b]; });
+}
+
 void NeighborList::sort(ParticleStore &P, std::vector<int32_t> &new_of_old) {
   const size_t n = P.n_local;
   gbin_.resize(n);
+  // gbin_ holds the bin in the sort's axes: [0] the fastest-varying one (axis_[0]), [2] the slowest
   std::array<int, 3> lo{1 << 30, 1 << 30, 1 << 30}, hi{-1, -1, -1};
   for (size_t i = 0; i < n; ++i)
-    for (int d = 0; d < 3; ++d) {
+    for (int q = 0; q < 3; ++q) {
+      const int d = axis_[q];
       int b = (int)std::floor((P.x_ref[d][i] - box_.lo[d]) * inv_bin_[d]);
       b = std::clamp(b, 0, nbin_[d] - 1);
-      gbin_[i][d] = b;
-      lo[d] = std::min(lo[d], b);
-      hi[d] = std::max(hi[d], b);
+      gbin_[i][q] = b;
+      lo[q] = std::min(lo[q], b);
+      hi[q] = std::max(hi[q], b);
     }
   if (n == 0) lo = hi = {0, 0, 0};
   blo_ = lo;

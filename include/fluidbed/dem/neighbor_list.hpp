@@ -34,7 +34,14 @@ class NeighborList {
 public:
   // Global bins of at least `cutoff` in each direction over the box.
   void configure(const Box &box, double cutoff);
-  // Sorts the store by (bin of x_ref, id); new_of_old[i] is the new index of old particle i.
+  // The bins [lo, hi] per axis that the owned particles' x_ref occupy (empty: lo > hi).
+  void bin_extents(const ParticleStore &P, std::array<int, 3> &lo, std::array<int, 3> &hi) const;
+  // The order of the bins: lexicographic with the axis of the smallest extent (in bins, over all ranks: the
+  // order must be the same on every rank) varying fastest and the largest slowest. A pair of neighbour bins is
+  // then at most one row of the two shorter axes apart in memory: in a shallow, wide bed (the benchmark's, 42 x
+  // 42 x 9 bins) a partner across the slowest axis is 9 x 42 bins away instead of 42 x 42.
+  void set_axis_order(const std::array<int, 3> &extent);
+  // Sorts the store by (bin of x_ref in that order, id); new_of_old[i] is the new index of old particle i.
   void sort(ParticleStore &P, std::vector<int32_t> &new_of_old);
   // Builds the half list (after sort()): pairs closer than the cut-off with at least one owned particle.
   void build(const ParticleStore &P);
@@ -64,7 +71,8 @@ private:
   Box box_;
   std::array<int, 3> nbin_{1, 1, 1};
   std::array<double, 3> inv_bin_{1, 1, 1};
-  // local bin box of the current sort
+  std::array<int, 3> axis_{0, 1, 2}; // the sort's axes, fastest-varying first (set_axis_order)
+  // local bin box of the current sort, in the sort's axes
   std::array<int, 3> blo_{0, 0, 0}, bn_{1, 1, 1};
   std::vector<int32_t> bin_start_; // local bins + 1
   std::vector<int32_t> bin_of_;    // local bin of each (sorted) particle
