@@ -86,7 +86,7 @@ void kick_drift_pass(size_t n, double im, double dt, double dti, double mgx, dou
                      const double *__restrict TZ, const double *__restrict XR, const double *__restrict YR,
                      const double *__restrict ZR, double *__restrict GX, double *__restrict GY,
                      double *__restrict GZ, double *__restrict QX, double *__restrict QY, double *__restrict QZ,
-                     double out[3]) {
+                     const uint8_t *__restrict OWN, double out[3]) {
   const double h = 0.5 * dt;
   // The maxima of non-negative doubles as the max of their bit patterns (the same order; an integer max
   // vectorises, a floating-point one does not without -ffinite-math-only); d2sum is not finite when a
@@ -105,7 +105,7 @@ void kick_drift_pass(size_t n, double im, double dt, double dti, double mgx, dou
     v2max = v2b > v2max ? v2b : v2max;
     const double ex = x - XR[i], ey = y - YR[i], ez = z - ZR[i];
     const double d2 = ex * ex + ey * ey + ez * ez;
-    const uint64_t d2b = std::bit_cast<uint64_t>(d2);
+    const uint64_t d2b = OWN[i] ? std::bit_cast<uint64_t>(d2) : 0; // owned only: see kick_drift()
     d2max = d2b > d2max ? d2b : d2max;
     d2sum += d2;
     if (Rotation) WX[i] += dti * TX[i], WY[i] += dti * TY[i], WZ[i] += dti * TZ[i];
@@ -126,7 +126,7 @@ void kick_kick_drift_pass(size_t n, double im, double dt, double dti, double hm,
                           const double *__restrict TY, const double *__restrict TZ, const double *__restrict XR,
                           const double *__restrict YR, const double *__restrict ZR, double *__restrict GX,
                           double *__restrict GY, double *__restrict GZ, double *__restrict QX, double *__restrict QY,
-                          double *__restrict QZ, double out[3]) {
+                          double *__restrict QZ, const uint8_t *__restrict OWN, double out[3]) {
   const double h = 0.5 * dt;
   uint64_t v2max = 0, d2max = 0;
   double d2sum = 0;
@@ -147,7 +147,7 @@ void kick_kick_drift_pass(size_t n, double im, double dt, double dti, double hm,
     v2max = v2b > v2max ? v2b : v2max;
     const double ex = x - XR[i], ey = y - YR[i], ez = z - ZR[i];
     const double d2 = ex * ex + ey * ey + ez * ez;
-    const uint64_t d2b = std::bit_cast<uint64_t>(d2);
+    const uint64_t d2b = OWN[i] ? std::bit_cast<uint64_t>(d2) : 0; // owned only: see kick_drift()
     d2max = d2b > d2max ? d2b : d2max;
     d2sum += d2;
     if (Rotation) WX[i] = wx + dti * TX[i], WY[i] = wy + dti * TY[i], WZ[i] = wz + dti * TZ[i];
@@ -170,9 +170,13 @@ void DemSystem::kick_drift() {
   // into v + dt/2 (a(n) + a(n+1))); for the dashpots and the gas drag it removes the half-step lag of the
   // classic scheme, whose restitution error is first order in dt (docs/dem.md has the convergence study).
   // One pass over the particles also bounds the local speeds for the contact filter (ghosts are bounded again
-  // when refreshed), finds the largest displacement since the last rebuild for update_neighbours() (a ghost's
-  // is its owner's: the max is the same on every rank layout), and starts the coming force evaluation: f = m g,
-  // t = 0, written into the arrays of the evaluation before last, which then become f and t.
+  // when refreshed), finds the largest displacement of the owned particles since the last rebuild for
+  // update_neighbours(), and starts the coming force evaluation: f = m g, t = 0, written into the arrays of the
+  // evaluation before last, which then become f and t. Ghosts are integrated too (they are interleaved with the
+  // owned particles, and the forward exchange overwrites their x, v, w), but their displacement is left out of
+  // the rebuild test: a ghost moves here under a partial force (no ghost-ghost pairs, no held gas force), so
+  // its value is not its owner's, and the rebuild steps would depend on the rank layout. The owned particles'
+  // displacements are the same bits on any layout, so is their max.
   const double im = 1.0 / cm_.mass, ii = 1.0 / cm_.inertia, dti = dt_ * ii;
   const double mgx = cm_.mass * gravity_[0], mgy = cm_.mass * gravity_[1], mgz = cm_.mass * gravity_[2];
   auto &P = P_;
@@ -182,7 +186,7 @@ void DemSystem::kick_drift() {
       P.v[1].data(), P.v[2].data(), P.w[0].data(), P.w[1].data(), P.w[2].data(), P.f[0].data(), P.f[1].data(),
       P.f[2].data(), P.t[0].data(), P.t[1].data(), P.t[2].data(), P.x_ref[0].data(), P.x_ref[1].data(),
       P.x_ref[2].data(), P.f_prev[0].data(), P.f_prev[1].data(), P.f_prev[2].data(), P.t_prev[0].data(),
-      P.t_prev[1].data(), P.t_prev[2].data(), out);
+      P.t_prev[1].data(), P.t_prev[2].data(), P.owned.data(), out);
   const double v2max = out[0];
   disp2_max_ = out[1];
   disp_bad_ = !(out[2] < 1e30);
@@ -204,7 +208,7 @@ void DemSystem::kick_and_kick_drift() {
       P.v[1].data(), P.v[2].data(), P.w[0].data(), P.w[1].data(), P.w[2].data(), P.f[0].data(), P.f[1].data(),
       P.f[2].data(), P.t[0].data(), P.t[1].data(), P.t[2].data(), P.x_ref[0].data(), P.x_ref[1].data(),
       P.x_ref[2].data(), P.f_prev[0].data(), P.f_prev[1].data(), P.f_prev[2].data(), P.t_prev[0].data(),
-      P.t_prev[1].data(), P.t_prev[2].data(), out);
+      P.t_prev[1].data(), P.t_prev[2].data(), P.owned.data(), out);
   disp2_max_ = out[1];
   disp_bad_ = !(out[2] < 1e30);
   vmax_ = std::sqrt(out[0]);

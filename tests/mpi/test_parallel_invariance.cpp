@@ -89,3 +89,28 @@ TEST(Migration, CountIdsAndHistoryConservedAcrossRanks) {
   for (size_t i = 0; i < st.size(); ++i) ASSERT_EQ(st[i].id, (int64_t)i);
   EXPECT_GT(S.dem.rebuilds() - rebuilds0, 20);
 }
+
+TEST(RebuildTest, GhostsDoNotTriggerRebuilds) {
+  // A ghost is integrated under a partial force (no ghost-ghost pairs, no held gas force) and refreshed from its
+  // owner afterwards, so its own displacement must not decide a rebuild: the rebuild steps would then depend on
+  // the rank layout. A huge force on every ghost (a displacement of ~1e3 skins in one step) must leave the
+  // rebuild count as it is; on one rank there are no ghosts and the step is checked as it is.
+  DemScene S(kScene + "-da_processors_x 1 -da_processors_y 1 -da_processors_z " +
+             std::to_string(fb::testing::comm_size()));
+  PetscCallAbort(PETSC_COMM_WORLD, S.create_from_case());
+  PetscCallAbort(PETSC_COMM_WORLD, S.dem.step()); // the first step after set-up
+  auto &P = S.dem.particles();
+  long ghosts = 0;
+  for (size_t i = 0; i < P.n_local; ++i)
+    if (!P.owned[i]) P.f[2][i] = 1e6, ++ghosts; // [N]: ~1e12 m/s^2 for a 0.5 mm sphere
+  long all_ghosts = 0;
+  MPI_Allreduce(&ghosts, &all_ghosts, 1, MPI_LONG, MPI_SUM, PETSC_COMM_WORLD);
+  if (fb::testing::comm_size() > 1) EXPECT_GT(all_ghosts, 100);
+  const long r0 = S.dem.rebuilds();
+  S.dem.kick_drift();
+  PetscCallAbort(PETSC_COMM_WORLD, S.dem.update_neighbours());
+  EXPECT_EQ(S.dem.rebuilds(), r0) << all_ghosts << " ghosts pushed far: their displacement triggered a rebuild";
+  // and the owners' refresh put the ghosts back where their owners are (the forward exchange)
+  for (size_t i = 0; i < P.n_local; ++i)
+    if (!P.owned[i]) ASSERT_LT(std::fabs(P.x[2][i]), 1.0) << "ghost " << P.id[i] << " not refreshed";
+}
