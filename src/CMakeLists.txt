@@ -82,6 +82,9 @@ fluidbed_module(parallel SOURCES ${src_parallel} HEADERS fluidbed/parallel/*.hpp
 
 fluidbed_sources(src_coupling ${CMAKE_CURRENT_SOURCE_DIR}/coupling/*.cpp)
 fluidbed_module(coupling SOURCES ${src_coupling} HEADERS fluidbed/coupling/*.hpp USES core h5 dem gas parallel)
+# The held gas force of the DEM sub-steps (coupling/held_force.cpp) vectorises only with square roots that need
+# not set errno (a sum of squares: never negative); that changes no value. Only that file gets it.
+set_source_files_properties(coupling/held_force.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
 
 fluidbed_sources(src_io ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp)
 fluidbed_module(io SOURCES ${src_io} HEADERS fluidbed/io/*.hpp USES core h5 dem gas parallel coupling)

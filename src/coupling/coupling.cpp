@@ -359,27 +359,6 @@ PetscErrorCode GasParticleCoupling::interpolate() {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-void GasParticleCoupling::add_particle_forces() {
-  dem::ParticleStore &P = dem_->particles();
-  const size_t n = P.n_local;
-  // F = -V grad p + (c0 + c1 |u - v|)(u - v) with the particle's current v: the held data of this flow step.
-  // Every local particle, owned and ghost alike, as the integration passes of the DEM do.
-  const double *ux = P.fluid[dem::HeldGas::kGasVelocityX].data(), *uy = P.fluid[dem::HeldGas::kGasVelocityY].data(),
-               *uz = P.fluid[dem::HeldGas::kGasVelocityZ].data();
-  const double *gx = P.fluid[dem::HeldGas::kPressureForceX].data(), *gy = P.fluid[dem::HeldGas::kPressureForceY].data(),
-               *gz = P.fluid[dem::HeldGas::kPressureForceZ].data();
-  const double *c0 = P.fluid[dem::HeldGas::kDragC0].data(), *c1 = P.fluid[dem::HeldGas::kDragC1].data();
-  const double *vx = P.v[0].data(), *vy = P.v[1].data(), *vz = P.v[2].data();
-  double *fx = P.f[0].data(), *fy = P.f[1].data(), *fz = P.f[2].data();
-  for (size_t i = 0; i < n; ++i) {
-    const double sx = ux[i] - vx[i], sy = uy[i] - vy[i], sz = uz[i] - vz[i];
-    const double k = c0[i] + c1[i] * std::sqrt(sx * sx + sy * sy + sz * sz);
-    fx[i] += gx[i] + k * sx;
-    fy[i] += gy[i] + k * sy;
-    fz[i] += gz[i] + k * sz;
-  }
-}
-
 PetscErrorCode GasParticleCoupling::momentum_balance(double particles[3], double gas[3]) {
   PetscFunctionBeginUser;
   // drag on the particles with the held coefficients and the current u at the particles

@@ -1,0 +1,43 @@
+// The held gas force of every DEM sub-step (GasParticleCoupling::add_particle_forces), in a file of its own
+// because it is compiled with -fno-math-errno (src/CMakeLists.txt): with errno, GCC guards each square root with a
+// branch to the library call, and that branch keeps the loop from being vectorised. The argument is a sum of
+// squares, never negative, so errno is never set either way, and a square root is correctly rounded in either
+// form: the same bits. The rest of the coupling stays compiled as before (other flags could contract its
+// multiply-adds differently).
+#include "fluidbed/coupling/coupling.hpp"
+
+#include <cmath>
+
+namespace fb::coupling {
+
+namespace {
+// The arrays are parameters so that GCC honours __restrict and vectorises the loop without run-time alias checks
+// (17 streams are more than it versions a loop for), as the DEM's integration passes do (dem_system.cpp).
+void held_force_pass(size_t n, const double *__restrict ux, const double *__restrict uy, const double *__restrict uz,
+                     const double *__restrict gx, const double *__restrict gy, const double *__restrict gz,
+                     const double *__restrict c0, const double *__restrict c1, const double *__restrict vx,
+                     const double *__restrict vy, const double *__restrict vz, double *__restrict fx,
+                     double *__restrict fy, double *__restrict fz) {
+  for (size_t i = 0; i < n; ++i) {
+    const double sx = ux[i] - vx[i], sy = uy[i] - vy[i], sz = uz[i] - vz[i];
+    const double k = c0[i] + c1[i] * std::sqrt(sx * sx + sy * sy + sz * sz);
+    fx[i] += gx[i] + k * sx;
+    fy[i] += gy[i] + k * sy;
+    fz[i] += gz[i] + k * sz;
+  }
+}
+} // namespace
+
+void GasParticleCoupling::add_particle_forces() {
+  dem::ParticleStore &P = dem_->particles();
+  // F = -V grad p + (c0 + c1 |u - v|)(u - v) with the particle's current v: the held data of this flow step.
+  // Every local particle, owned and ghost alike, as the integration passes of the DEM do.
+  using H = dem::HeldGas;
+  held_force_pass(P.n_local, P.fluid[H::kGasVelocityX].data(), P.fluid[H::kGasVelocityY].data(),
+                  P.fluid[H::kGasVelocityZ].data(), P.fluid[H::kPressureForceX].data(),
+                  P.fluid[H::kPressureForceY].data(), P.fluid[H::kPressureForceZ].data(), P.fluid[H::kDragC0].data(),
+                  P.fluid[H::kDragC1].data(), P.v[0].data(), P.v[1].data(), P.v[2].data(), P.f[0].data(),
+                  P.f[1].data(), P.f[2].data());
+}
+
+} // namespace fb::coupling
