@@ -55,6 +55,9 @@ inline void node_offsets(const parallel::GridBox &b, long off[8]) {
   for (int n = 0; n < 8; ++n) off[n] = (n & 1) + nx * ((n >> 1) & 1) + nxy * (n >> 2);
 }
 
+// 8 doubles, one per node of a kernel, for GCC's elementwise vector arithmetic (IEEE per lane, as scalars)
+typedef double V8 __attribute__((vector_size(64)));
+
 PetscLogEvent ev_deposit = -1, ev_interp;
 } // namespace
 
@@ -227,6 +230,9 @@ PetscErrorCode GasParticleCoupling::particle_drag(bool deposit_to_faces) {
   long coff[8], foff[8];
   node_offsets(cb, coff);
   node_offsets(fb_, foff);
+  // the box arrays by pointer: GCC would otherwise load each vector's data pointer again at every node
+  const double *ef = epsf_.data();
+  double *Bp = B_.data(), *Bvp = Bv_.data();
   double drag[3] = {0, 0, 0};
   double *c0s = S.fluid[dem::HeldGas::kDragC0].data(), *c1s = S.fluid[dem::HeldGas::kDragC1].data();
   for (size_t i = 0; i < S.n_local; ++i) {
@@ -261,12 +267,22 @@ PetscErrorCode GasParticleCoupling::particle_drag(bool deposit_to_faces) {
       const KernelWeights &kw = pk.face[comp];
       weights8(kw, w);
       const long base = 3 * fb_.index(kw.i0[0], kw.i0[1], kw.i0[2]) + comp;
-      const double vc = S.v[comp][i];
+      const double vc = S.v[comp][i], de = eps * vcell_;
+      // The 16 divisions of a kernel as vector operations over its 8 nodes (each lane the expression of one
+      // node, the same bits), then the sums node by node. (Written as loops, GCC sinks the divisions into the
+      // nodes' branches below, one scalar division each.) A node without weight may lie outside the box (the
+      // kernel's clamp): its lane reads the lower node instead (always in the box, finite) and is not added.
+      long q[8];
+      V8 wv, ev;
+      for (int n = 0; n < 8; ++n) {
+        q[n] = w[n] != 0.0 ? base + 3 * foff[n] : base;
+        wv[n] = w[n], ev[n] = ef[q[n]];
+      }
+      const V8 wc = wv * c, b = wc * ev / de, bv = wc * vc / vcell_;
       for (int n = 0; n < 8; ++n) {
         if (w[n] == 0.0) continue;
-        const long q = base + 3 * foff[n];
-        B_[q] += w[n] * c * epsf_[q] / (eps * vcell_);
-        Bv_[q] += w[n] * c * vc / vcell_;
+        Bp[q[n]] += b[n];
+        Bvp[q[n]] += bv[n];
       }
     }
   }
@@ -300,6 +316,7 @@ PetscErrorCode GasParticleCoupling::interpolate() {
   long coff[8], foff[8];
   node_offsets(cb, coff);
   node_offsets(fb_, foff);
+  const double *ef = epsf_.data(), *uf = u_.data(), *gp = gradp_.data(); // (as in particle_drag)
   // Koch-Hill's coefficients do not depend on the slip (linearise): deposit()'s, at the same porosity, serve
   const bool reuse = held && law == drag::Law::KochHill;
   double sums[6] = {0, 0, 0, 0, 0, 0}; // pressure force, drag
@@ -325,14 +342,13 @@ PetscErrorCode GasParticleCoupling::interpolate() {
       const KernelWeights &kw = pk.face[comp];
       weights8(kw, w);
       const long base = 3 * fb_.index(kw.i0[0], kw.i0[1], kw.i0[2]) + comp;
-      double su = 0, g = 0; // sum w eps_f u_f (gather_superficial), sum w grad p
+      double su = 0, g = 0; // sum w eps_f u_f (gather_superficial), sum w grad p: each in node order
       for (int n = 0; n < 8; ++n) {
         if (w[n] == 0.0) continue;
         const long q = base + 3 * foff[n];
-        su += w[n] * epsf_[q] * u_[q];
+        su += w[n] * ef[q] * uf[q];
+        g += w[n] * gp[q];
       }
-      for (int n = 0; n < 8; ++n)
-        if (w[n] != 0.0) g += w[n] * gradp_[base + 3 * foff[n]];
       uv[comp] = su / eps_p;
       S.fluid[U + comp][i] = uv[comp];
       const double pfc = -vp_ * g;
