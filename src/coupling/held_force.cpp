@@ -12,7 +12,8 @@ namespace fb::coupling {
 
 namespace {
 // The arrays are parameters so that GCC honours __restrict and vectorises the loop without run-time alias checks
-// (17 streams are more than it versions a loop for), as the DEM's integration passes do (dem_system.cpp).
+// (14 arrays, three of them written: more checks than it versions a loop for), as the DEM's integration passes
+// do (dem_system.cpp).
 void held_force_pass(size_t n, const double *__restrict ux, const double *__restrict uy, const double *__restrict uz,
                      const double *__restrict gx, const double *__restrict gy, const double *__restrict gz,
                      const double *__restrict c0, const double *__restrict c1, const double *__restrict vx,
@@ -31,7 +32,10 @@ void held_force_pass(size_t n, const double *__restrict ux, const double *__rest
 void GasParticleCoupling::add_particle_forces() {
   dem::ParticleStore &P = dem_->particles();
   // F = -V grad p + (c0 + c1 |u - v|)(u - v) with the particle's current v: the held data of this flow step.
-  // Every local particle, owned and ghost alike, as the integration passes of the DEM do.
+  // Every local particle, owned and ghost alike, as the integration passes of the DEM do. A ghost's held data
+  // are zeros (its slot is value-initialised when the ghosts are received at a rebuild, and interpolate() writes
+  // owned particles only), so its term is +0 and leaves its force as it is; skipping the ghosts would not save
+  // their bytes, which are interleaved with the owned particles' in the same stream.
   using H = dem::HeldGas;
   held_force_pass(P.n_local, P.fluid[H::kGasVelocityX].data(), P.fluid[H::kGasVelocityY].data(),
                   P.fluid[H::kGasVelocityZ].data(), P.fluid[H::kPressureForceX].data(),
