@@ -34,10 +34,17 @@ void GasParams::declare(Params &P) {
          "Warn when (max p - min p)/gas_pressure exceeds this: the constant-density assumption then no longer holds",
          0.01, Range::positive());
   P.integer("gas_amg_rebuild_interval", "steps",
-            "With the default GAMG pressure preconditioner: rebuild its interpolation (aggregates) every this many "
-            "flow steps and reuse it in between (the coarse operators are recomputed every step). A restart from a "
-            "checkpoint taken on a multiple of it continues bit for bit; 1 = always rebuild",
+            "With the default GAMG pressure preconditioner: rebuild it (aggregates and coarse operators) every this "
+            "many flow steps and reuse it in between as gas_amg_reuse says. A restart from a checkpoint taken on a "
+            "multiple of it continues bit for bit; 1 = always rebuild",
             20, Range::at_least(1));
+  P.choice("gas_amg_reuse",
+           "What the flow steps between two GAMG rebuilds (gas_amg_rebuild_interval) keep of the default pressure "
+           "preconditioner: preconditioner = the whole hierarchy (aggregates, Galerkin coarse operators, coarse "
+           "smoothers; the finest smoother follows the current matrix), interpolation = only the aggregates, the "
+           "coarse operators recomputed every step. An explicit -pressure_ksp_reuse_preconditioner or "
+           "-pressure_pc_gamg_reuse_interpolation takes precedence",
+           {"preconditioner", "interpolation"}, "preconditioner");
   P.passthrough("pressure_", "PETSc options of the pressure Poisson solver, e.g. -pressure_ksp_type cg "
                              "-pressure_pc_type gamg -pressure_ksp_rtol 1e-10");
 }
@@ -60,6 +67,7 @@ PetscErrorCode GasParams::parse(MPI_Comm, const Params &P, GasParams *out) {
   g.min_cell_diameters = P.get_real("gas_min_cell_diameters");
   g.dp_warn = P.get_real("gas_dp_warn");
   g.amg_rebuild_interval = P.get_int("gas_amg_rebuild_interval");
+  g.amg_reuse = P.get_choice("gas_amg_reuse") == "preconditioner" ? AmgReuse::Preconditioner : AmgReuse::Interpolation;
   *out = g;
   PetscFunctionReturn(PETSC_SUCCESS);
 }

@@ -125,6 +125,7 @@ PetscErrorCode GasSolver::setup(const Grid &grid, const GasParams &p, double gra
   upwind_ = p.convection == Convection::Upwind;
   dp_warn_ = p.dp_warn;
   amg_rebuild_ = p.amg_rebuild_interval;
+  amg_reuse_pc_ = p.amg_reuse == AmgReuse::Preconditioner;
   if (particle_diameter > 0)
     PetscCall(check_cell_size(grid, particle_diameter, p.allow_small_cells, p.min_cell_diameters));
   // The pressure system is scaled to units of one cell's inflow flux, so KSP tolerances and the reported mass
@@ -180,6 +181,8 @@ PetscErrorCode GasSolver::setup(const Grid &grid, const GasParams &p, double gra
   PetscCall(PetscObjectTypeCompare((PetscObject)pc, PCGAMG, &gamg_));
   PetscCall(PetscOptionsHasName(nullptr, "pressure_", "-pc_gamg_reuse_interpolation", &reuse_set));
   if (reuse_set) gamg_ = PETSC_FALSE; // the user decides
+  PetscCall(PetscOptionsHasName(nullptr, "pressure_", "-ksp_reuse_preconditioner", &reuse_set));
+  if (reuse_set || !gamg_) amg_reuse_pc_ = false; // the user's -pressure_ksp_reuse_preconditioner, or no schedule
 
   // Padded (ghost-framed) local copies: owned points plus kGhost layers, including outside the domain.
   I3 a, b;
@@ -687,10 +690,13 @@ PetscErrorCode GasSolver::step(double dt) {
   if (gamg_) {
     // A GAMG hierarchy carries the aggregates of the matrix it was built on. Rebuilding on a fixed step schedule
     // (and after setup/resume) keeps it fitted to the changing bed and makes a restart on a schedule step exact.
+    // Between rebuilds either the whole preconditioner is kept (gas_amg_reuse: preconditioner; PCSetUp is then
+    // skipped: no Galerkin products, docs/gas.md §7 has the counts) or only the aggregates.
     PC pc;
     PetscCall(KSPGetPC(ksp_, &pc));
     const bool rebuild = solves_ == 0 || nsteps_ % amg_rebuild_ == 0;
     PetscCall(PCGAMGSetReuseInterpolation(pc, rebuild ? PETSC_FALSE : PETSC_TRUE));
+    if (amg_reuse_pc_) PetscCall(KSPSetReusePreconditioner(ksp_, rebuild ? PETSC_FALSE : PETSC_TRUE));
     if (rebuild) amg_rows_ = asm_rows_, amg_step_ = nsteps_;
   }
   ++solves_;
@@ -755,6 +761,7 @@ PetscErrorCode GasSolver::resume_amg(long rebuild_step, const std::vector<double
   PC pc;
   PetscCall(KSPGetPC(ksp_, &pc));
   PetscCall(PCGAMGSetReuseInterpolation(pc, PETSC_FALSE));
+  if (amg_reuse_pc_) PetscCall(KSPSetReusePreconditioner(ksp_, PETSC_FALSE));
   PetscCall(KSPSetUp(ksp_));
   Vec b, x;
   PetscCall(VecDuplicate(rhs_, &b));

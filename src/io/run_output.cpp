@@ -83,7 +83,7 @@ PetscErrorCode check_finite(MPI_Comm comm, const dem::DemSystem &dem, gas::GasSo
 bool is_model_key(const std::string &k, bool gas_in_both) {
   static const char *not_model[] = {"dem_allow_unstable_step", "dem_skin", "dem_frozen", "gas_enabled",
                                     "gas_allow_unstable",      "gas_allow_small_cells", "gas_min_cell_diameters",
-                                    "gas_dp_warn",             "gas_amg_rebuild_interval"};
+                                    "gas_dp_warn",             "gas_amg_rebuild_interval", "gas_amg_reuse"};
   for (const char *n : not_model)
     if (k == n) return false;
   const std::string sec = key_section(k);

@@ -27,11 +27,13 @@ const std::string kCoupled = "-domain_lx 0.008 -domain_ly 0.008 -domain_lz 0.012
                              "-bed_count 600 -bed_zmax 0.006 -bed_seed 5 -bed_velocity_rms 0.2 -gas_enabled "
                              "-gas_inflow_velocity 0.3 -pressure_ksp_rtol 1e-12 ";
 // the scene of tests/data/checkpoint_v1_coupled.h5, written by fluidbed at commit 78a2cfa (format 1) on 1 rank at
-// t = 8 ms (80 flow steps): 150 particles settling under 100 g through gas at 0.05 m/s
+// t = 8 ms (80 flow steps): 150 particles settling under 100 g through gas at 0.05 m/s. That version kept only the
+// GAMG aggregates between rebuilds (gas_amg_reuse: interpolation): the run that never stopped must solve as it did.
+// (Any other pressure solve, within its tolerance, moves this collisional bed by up to 2e-5 m in 100 flow steps.)
 const std::string kFixtureScene = "-domain_lx 0.004 -domain_ly 0.004 -domain_lz 0.008 -grid_nx 3 -grid_ny 3 "
                                   "-grid_nz 6 -bed_count 150 -bed_zmax 0.004 -bed_seed 5 -bed_velocity_rms 0.2 "
                                   "-gas_enabled -gas_inflow_velocity 0.05 -pressure_ksp_rtol 1e-12 "
-                                  "-domain_gravity 100 ";
+                                  "-domain_gravity 100 -gas_amg_reuse interpolation ";
 
 #define EXPECT_MENTIONS(msg, text) EXPECT_NE((msg).find(text), std::string::npos) << "message: " << (msg)
 

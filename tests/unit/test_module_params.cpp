@@ -88,8 +88,9 @@ TEST(ModuleParams, GasChoicesAreEnums) {
   EXPECT_EQ(g.convection, gas::Convection::Upwind);
   EXPECT_EQ(g.flow_step, 1e-4);
   EXPECT_EQ(g.amg_rebuild_interval, 20);
+  EXPECT_EQ(g.amg_reuse, gas::AmgReuse::Preconditioner);
   ASSERT_EQ(parse_with("-gas_drag_scheme explicit -gas_wall_bc free_slip -gas_convection none "
-                       "-gas_pressure 16e5 -gas_amg_rebuild_interval 5",
+                       "-gas_pressure 16e5 -gas_amg_rebuild_interval 5 -gas_amg_reuse interpolation",
                        &g),
             "");
   EXPECT_FALSE(g.implicit_drag);
@@ -97,6 +98,7 @@ TEST(ModuleParams, GasChoicesAreEnums) {
   EXPECT_EQ(g.convection, gas::Convection::None);
   EXPECT_EQ(g.pressure, 16e5);
   EXPECT_EQ(g.amg_rebuild_interval, 5);
+  EXPECT_EQ(g.amg_reuse, gas::AmgReuse::Interpolation);
 }
 
 TEST(ModuleParams, DomainCouplingOutput) {

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include "test_gas_case.hpp"
 
@@ -144,16 +145,18 @@ TEST(GasGuards, PressureRangeStatistic) {
 // restart at step 3 is bitwise; at step 4 the resumed run builds its GAMG aggregates on step 4's matrix instead
 // of reusing step 3's, so it agrees to solver tolerance (rtol 1e-8: 1e-6 relative asserted).
 namespace {
+// A bed whose porosity moves every flow step s (the pressure matrix changes with it), and a fixed drag field.
+PetscErrorCode scene(GasCase &c, int s) {
+  return fb::testing::set_cells(c.grid.dm(), c.gas.porosity(), [&](int i, int j, int k) {
+    return 0.6 + 0.3 * std::sin(0.7 * i + 0.3 * j + 0.2 * k + 0.5 * s) * std::sin(0.1 * s + 0.05 * k);
+  });
+}
+PetscErrorCode faces(GasCase &c) {
+  return fb::testing::set_faces(c.gas.face_dm(), c.gas.drag_coefficient(),
+                                [](int cc, int i, int j, int k) { return 2000.0 + 100.0 * ((i + 2 * j + 3 * k + cc) % 7); });
+}
+
 void restart_case(int k, double *du_rel, double *dp_rel) {
-  auto scene = [](GasCase &c, int s) {
-    return fb::testing::set_cells(c.grid.dm(), c.gas.porosity(), [&](int i, int j, int k) {
-      return 0.6 + 0.3 * std::sin(0.7 * i + 0.3 * j + 0.2 * k + 0.5 * s) * std::sin(0.1 * s + 0.05 * k);
-    });
-  };
-  auto faces = [](GasCase &c) {
-    return fb::testing::set_faces(c.gas.face_dm(), c.gas.drag_coefficient(),
-                                  [](int cc, int i, int j, int k) { return 2000.0 + 100.0 * ((i + 2 * j + 3 * k + cc) % 7); });
-  };
   GasCase ref, a, b;
   const std::string opts = std::string(kOpts) + "-gas_amg_rebuild_interval 3";
   ASSERT_EQ(ref.make(opts), 0);
@@ -210,4 +213,129 @@ TEST(GasRestart, ResumeOffScheduleToSolverTolerance) {
   EXPECT_GE(du, 0.0);
   EXPECT_LT(du, 1e-6);
   EXPECT_LT(dp, 1e-6);
+}
+
+// gas_amg_reuse (docs/gas.md §7). Between two rebuilds, preconditioner keeps the whole GAMG hierarchy: its coarse
+// operators are the same objects with the same values (no Galerkin product), while interpolation recomputes them
+// every step. Either way every solve meets the KSP tolerance in the true residual ||b - A x||, not only CG's
+// recursive one: the reused hierarchy is fitted to an older matrix, and only the iteration count may show it.
+// The two runs' fields agree to the solver tolerance: each solve converges to rtol 1e-8 (|b| in units of one
+// cell's inflow flux) from another preconditioner, and 8 steps keep that below 1e-6 relative, the bound
+// GasRestart.ResumeOffScheduleToSolverTolerance uses for a resumed run that built its aggregates elsewhere.
+namespace {
+struct ReuseRun {
+  std::vector<int> its;
+  std::vector<bool> coarse_recomputed; // the first coarse level's operator is another matrix or other values
+  std::vector<double> true_res_over_tol;
+};
+
+// The operator of the level below the finest: what a Galerkin product recomputes.
+Mat coarse_operator(KSP ksp) {
+  PC pc;
+  KSPGetPC(ksp, &pc);
+  PetscInt nl = 0;
+  PCMGGetLevels(pc, &nl);
+  EXPECT_GE(nl, 2) << "GAMG built no coarse level on this grid";
+  if (nl < 2) return nullptr;
+  KSP smoother;
+  PCMGGetSmoother(pc, nl - 2, &smoother);
+  Mat Ac;
+  KSPGetOperators(smoother, &Ac, nullptr);
+  return Ac;
+}
+
+void reuse_run(GasCase &c, const std::string &opts, int steps, ReuseRun *r) {
+  ASSERT_EQ(c.make(std::string(kOpts) + "-gas_amg_rebuild_interval 4 " + opts), 0);
+  ASSERT_EQ(faces(c), 0);
+  Mat prev = nullptr, prev_copy = nullptr; // the last step's coarse operator, and a copy of its values
+  for (int s = 0; s < steps; ++s) {
+    ASSERT_EQ(scene(c, s), 0);
+    ASSERT_EQ(c.gas.step(1e-4), 0);
+    KSP ksp = c.gas.pressure_ksp();
+    r->its.push_back(c.gas.last_stats().ksp_iterations);
+    Mat Ac = coarse_operator(ksp);
+    ASSERT_NE(Ac, nullptr);
+    PetscBool same = PETSC_FALSE;
+    if (Ac == prev) MatEqual(Ac, prev_copy, &same);
+    r->coarse_recomputed.push_back(!same);
+    if (prev_copy) MatDestroy(&prev_copy);
+    MatDuplicate(Ac, MAT_COPY_VALUES, &prev_copy);
+    prev = Ac;
+    Mat A;
+    Vec b, x, res;
+    KSPGetOperators(ksp, &A, nullptr);
+    KSPGetRhs(ksp, &b);
+    KSPGetSolution(ksp, &x);
+    VecDuplicate(b, &res);
+    MatMult(A, x, res);
+    VecAYPX(res, -1.0, b); // b - A x
+    PetscReal rn, bn, rtol, atol;
+    VecNorm(res, NORM_2, &rn);
+    VecNorm(b, NORM_2, &bn);
+    VecDestroy(&res);
+    KSPGetTolerances(ksp, &rtol, &atol, nullptr, nullptr);
+    r->true_res_over_tol.push_back(rn / std::max(rtol * bn, atol));
+  }
+  MatDestroy(&prev_copy);
+}
+
+double rel_diff(Vec a, Vec b) {
+  Vec t;
+  VecDuplicate(a, &t);
+  VecWAXPY(t, -1.0, a, b);
+  PetscReal d, m;
+  VecNorm(t, NORM_INFINITY, &d);
+  VecNorm(a, NORM_INFINITY, &m);
+  VecDestroy(&t);
+  return d / m;
+}
+} // namespace
+
+TEST(GasAmgReuse, WholePreconditionerKeptBetweenRebuildsMeetsTheTolerance) {
+  const int steps = 8; // rebuilds at steps 0 and 4
+  GasCase pc_case, interp_case;
+  ReuseRun pcr, ir;
+  reuse_run(pc_case, "", steps, &pcr); // the default: gas_amg_reuse preconditioner
+  reuse_run(interp_case, "-gas_amg_reuse interpolation ", steps, &ir);
+  EXPECT_TRUE(pc_case.gas.amg_reuses_preconditioner());
+  EXPECT_FALSE(interp_case.gas.amg_reuses_preconditioner());
+  int its_pc = 0, its_i = 0;
+  for (int s = 0; s < steps; ++s) {
+    const bool rebuild = s % 4 == 0;
+    EXPECT_EQ(pcr.coarse_recomputed[s], rebuild) << "step " << s;
+    EXPECT_TRUE(ir.coarse_recomputed[s]) << "step " << s;
+    EXPECT_LE(pcr.true_res_over_tol[s], 1.0 + 1e-6) << "step " << s;
+    EXPECT_LE(ir.true_res_over_tol[s], 1.0 + 1e-6) << "step " << s;
+    its_pc += pcr.its[s], its_i += ir.its[s];
+    PetscPrintf(PETSC_COMM_WORLD, "step %d: its %d (preconditioner) %d (interpolation), |b-Ax|/tol %.3f %.3f\n", s,
+                pcr.its[s], ir.its[s], pcr.true_res_over_tol[s], ir.true_res_over_tol[s]);
+  }
+  // an older hierarchy may cost an iteration now and then, not a rise that eats the saved set-up
+  EXPECT_LE(its_pc, its_i + steps / 2);
+  const double du = rel_diff(interp_case.gas.velocity(), pc_case.gas.velocity());
+  const double dp = rel_diff(interp_case.gas.pressure(), pc_case.gas.pressure());
+  PetscPrintf(PETSC_COMM_WORLD, "preconditioner against interpolation reuse: |du|/|u| = %.2e, |dp|/|p| = %.2e\n", du,
+              dp);
+  EXPECT_LT(du, 1e-6);
+  EXPECT_LT(dp, 1e-6);
+}
+
+// An explicit -pressure_ksp_reuse_preconditioner is the user's: false recomputes the coarse operators every step as
+// interpolation does, true keeps the first hierarchy for good (PETSc's meaning), whatever gas_amg_reuse says.
+TEST(GasAmgReuse, UsersReusePreconditionerOptionWins) {
+  {
+    GasCase c;
+    ReuseRun r;
+    reuse_run(c, "-pressure_ksp_reuse_preconditioner false ", 6, &r);
+    EXPECT_FALSE(c.gas.amg_reuses_preconditioner());
+    for (int s = 0; s < 6; ++s) EXPECT_TRUE(r.coarse_recomputed[s]) << "step " << s;
+  }
+  {
+    GasCase c;
+    ReuseRun r;
+    reuse_run(c, "-pressure_ksp_reuse_preconditioner ", 6, &r);
+    EXPECT_FALSE(c.gas.amg_reuses_preconditioner());
+    for (int s = 0; s < 6; ++s) EXPECT_EQ(r.coarse_recomputed[s], s == 0) << "step " << s;
+    for (int s = 0; s < 6; ++s) EXPECT_LE(r.true_res_over_tol[s], 1.0 + 1e-6) << "step " << s;
+  }
 }

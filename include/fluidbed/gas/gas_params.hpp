@@ -8,6 +8,8 @@ namespace fb::gas {
 
 enum class WallBc { NoSlip, FreeSlip }; // gas_wall_bc
 enum class Convection { Upwind, None }; // gas_convection
+// gas_amg_reuse: what of the GAMG pressure preconditioner the steps between two rebuilds keep
+enum class AmgReuse { Preconditioner, Interpolation };
 
 struct GasParams {
   double pressure = 1e5;         // gas_pressure [Pa], absolute
@@ -25,6 +27,7 @@ struct GasParams {
   double min_cell_diameters = 1.5; // gas_min_cell_diameters
   double dp_warn = 0.01;           // gas_dp_warn
   long amg_rebuild_interval = 20;  // gas_amg_rebuild_interval [flow steps]
+  AmgReuse amg_reuse = AmgReuse::Preconditioner; // gas_amg_reuse
 
   static void declare(fb::Params &P); // gas_* keys and the pressure_ passthrough
   static PetscErrorCode parse(MPI_Comm comm, const fb::Params &P, GasParams *out);

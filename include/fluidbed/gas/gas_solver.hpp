@@ -85,11 +85,12 @@ public:
   PetscErrorCode cell_centred_velocity(Vec out);
   // Restart: after velocity(), pressure(), porosity() and porosity_old() have been loaded from a checkpoint,
   // continue as if the solver had done `steps_done` steps (porosity_old() is then kept, not reset). The step
-  // itself holds no other state (the pressure solve starts from p' = 0) except the GAMG aggregates, which are
-  // rebuilt every gas_amg_rebuild_interval steps: resumed on a multiple of it, the run continues bit for bit,
-  // elsewhere to solver tolerance.
+  // itself holds no other state (the pressure solve starts from p' = 0) except the GAMG preconditioner (its
+  // aggregates, and with gas_amg_reuse: preconditioner its coarse operators and smoothers too), which is rebuilt
+  // every gas_amg_rebuild_interval steps: resumed on a multiple of it, the run continues bit for bit, elsewhere to
+  // solver tolerance.
   void resume(long steps_done) { nsteps_ = steps_done, first_step_ = false; }
-  // The GAMG aggregates of a resumed run: built, as the uninterrupted run built them, from the pressure matrix of
+  // The GAMG hierarchy of a resumed run: built, as the uninterrupted run built it, from the pressure matrix of
   // the last rebuild step (amg_matrix(), 7 coefficients per owned cell: diagonal, -x, +x, -y, +y, -z, +z). With
   // it a restart from any step continues bit for bit (on the rank counts docs/gas.md names). No-op without GAMG.
   PetscErrorCode resume_amg(long rebuild_step, const std::vector<double> &matrix);
@@ -126,6 +127,7 @@ public:
   double inflow_ramp() const { return ramp_; }              // [s], 0: none
   double flow_step() const { return dt_default_; }
   long amg_rebuild_interval() const { return amg_rebuild_; } // gas_amg_rebuild_interval [flow steps]
+  bool amg_reuses_preconditioner() const { return amg_reuse_pc_; } // gas_amg_reuse: preconditioner in force
   bool implicit_drag() const { return implicit_; }
   Stats last_stats() const { return stats_; }
   Balance last_balance() const { return balance_; }
@@ -176,6 +178,7 @@ private:
   long amg_step_ = -1;                  // the step whose matrix built the aggregates
   std::vector<double> asm_rows_, amg_rows_; // the matrix as assembled this step, and at the last rebuild
   PetscBool gamg_ = PETSC_FALSE;         // default GAMG in use and its reuse left to us
+  bool amg_reuse_pc_ = true;             // gas_amg_reuse: preconditioner, and -pressure_ksp_reuse_preconditioner unset
   double flux_scale_ = 1; // 1/(U_ref A_z): pressure system and residuals in units of one cell's inflow flux
 
   // Ownership: cells [lo, hi), faces [lo, fhi) (fhi = hi + 1 on the last rank of a direction).
