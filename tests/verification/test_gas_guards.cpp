@@ -227,6 +227,7 @@ struct ReuseRun {
   std::vector<int> its;
   std::vector<bool> coarse_recomputed; // the first coarse level's operator is another matrix or other values
   std::vector<double> true_res_over_tol;
+  std::vector<double> fine_jacobi_error; // |D^-1 1 - 1/diag(A)|: the finest smoother's diagonal is the current one
 };
 
 // The operator of the level below the finest: what a Galerkin product recomputes.
@@ -275,6 +276,33 @@ void reuse_run(GasCase &c, const std::string &opts, int steps, ReuseRun *r) {
     VecDestroy(&res);
     KSPGetTolerances(ksp, &rtol, &atol, nullptr, nullptr);
     r->true_res_over_tol.push_back(rn / std::max(rtol * bn, atol));
+    // the finest level's smoother: Chebyshev with point Jacobi (GAMG's default), set up on this step's matrix
+    PC pc, fpc;
+    KSP fine;
+    PetscInt nl;
+    KSPGetPC(ksp, &pc);
+    PCMGGetLevels(pc, &nl);
+    PCMGGetSmoother(pc, nl - 1, &fine);
+    KSPGetPC(fine, &fpc);
+    PetscBool jac;
+    PetscObjectTypeCompare((PetscObject)fpc, PCJACOBI, &jac);
+    ASSERT_TRUE(jac);
+    Vec one, dinv, d;
+    VecDuplicate(b, &one);
+    VecDuplicate(b, &dinv);
+    VecDuplicate(b, &d);
+    VecSet(one, 1.0);
+    PCApply(fpc, one, dinv);
+    MatGetDiagonal(A, d);
+    VecReciprocal(d);
+    VecAXPY(d, -1.0, dinv);
+    PetscReal dd, dm;
+    VecNorm(d, NORM_INFINITY, &dd);
+    VecNorm(dinv, NORM_INFINITY, &dm);
+    r->fine_jacobi_error.push_back(dd / dm);
+    VecDestroy(&one);
+    VecDestroy(&dinv);
+    VecDestroy(&d);
   }
   MatDestroy(&prev_copy);
 }
@@ -306,6 +334,8 @@ TEST(GasAmgReuse, WholePreconditionerKeptBetweenRebuildsMeetsTheTolerance) {
     EXPECT_TRUE(ir.coarse_recomputed[s]) << "step " << s;
     EXPECT_LE(pcr.true_res_over_tol[s], 1.0 + 1e-6) << "step " << s;
     EXPECT_LE(ir.true_res_over_tol[s], 1.0 + 1e-6) << "step " << s;
+    EXPECT_LT(pcr.fine_jacobi_error[s], 1e-14) << "step " << s;
+    EXPECT_LT(ir.fine_jacobi_error[s], 1e-14) << "step " << s;
     its_pc += pcr.its[s], its_i += ir.its[s];
     PetscPrintf(PETSC_COMM_WORLD, "step %d: its %d (preconditioner) %d (interpolation), |b-Ax|/tol %.3f %.3f\n", s,
                 pcr.its[s], ir.its[s], pcr.true_res_over_tol[s], ir.true_res_over_tol[s]);
