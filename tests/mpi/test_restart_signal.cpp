@@ -91,6 +91,17 @@ TEST(RestartSignal, EndOfRunOffTheScheduleContinuesBitForBit) {
   expect_same_end(straight, dir);
 }
 
+// The same with gas_amg_reuse: interpolation (the coarse operators recomputed every step from the aggregates the
+// restart rebuilt), the mode before whole-preconditioner reuse became the default.
+TEST(RestartSignal, EndOfRunOffTheScheduleWithInterpolationReuse) {
+  const std::string straight = fb::testing::scratch_dir("interp_straight"), dir = fb::testing::scratch_dir("interp_stopped");
+  const std::string s = scene() + "-gas_amg_reuse interpolation ";
+  ASSERT_EQ(run_case(s + "-run_time 0.006 -output_dir " + straight), 0);
+  ASSERT_EQ(run_case(s + "-run_time 0.0037 -output_dir " + dir), 0);
+  ASSERT_EQ(run_case(s + "-run_time 0.006 -output_dir " + dir + " -restart " + dir), 0);
+  expect_same_end(straight, dir);
+}
+
 TEST(RestartSignal, CheckpointsOfTheFormerFormatStillRestart) {
   const std::string straight = fb::testing::scratch_dir("old_straight"), on = fb::testing::scratch_dir("old_on"),
                     off = fb::testing::scratch_dir("old_off");
