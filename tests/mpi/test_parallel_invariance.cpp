@@ -105,12 +105,16 @@ TEST(RebuildTest, GhostsDoNotTriggerRebuilds) {
     if (!P.owned[i]) P.f[2][i] = 1e6, ++ghosts; // [N]: ~1e12 m/s^2 for a 0.5 mm sphere
   long all_ghosts = 0;
   MPI_Allreduce(&ghosts, &all_ghosts, 1, MPI_LONG, MPI_SUM, PETSC_COMM_WORLD);
-  if (fb::testing::comm_size() > 1) EXPECT_GT(all_ghosts, 100);
+  if (fb::testing::comm_size() > 1) {
+    EXPECT_GT(all_ghosts, 100);
+  }
   const long r0 = S.dem.rebuilds();
   S.dem.kick_drift();
   PetscCallAbort(PETSC_COMM_WORLD, S.dem.update_neighbours());
   EXPECT_EQ(S.dem.rebuilds(), r0) << all_ghosts << " ghosts pushed far: their displacement triggered a rebuild";
   // and the owners' refresh put the ghosts back where their owners are (the forward exchange)
   for (size_t i = 0; i < P.n_local; ++i)
-    if (!P.owned[i]) ASSERT_LT(std::fabs(P.x[2][i]), 1.0) << "ghost " << P.id[i] << " not refreshed";
+    if (!P.owned[i]) {
+      ASSERT_LT(std::fabs(P.x[2][i]), 1.0) << "ghost " << P.id[i] << " not refreshed";
+    }
 }
