@@ -291,9 +291,13 @@ TEST(CheckpointFormat, AFileOfThePreviousVersionContinuesItsRun) {
                      nullptr, nullptr, PETSC_COMM_SELF),
             0);
   if (!rank0()) return;
-  // Bitwise on 1 rank with the physics of the version that wrote the file (a later change of the summation order
-  // moves it by round-off, which 20 flow steps of a settling bed keep below 1e-9 m); on 2 ranks the gas solve
-  // converges to rtol 1e-12 in another order: 1e-11 m, as tests/mpi/test_restart.cpp allows.
+  // On 1 rank the reference is the run that never stopped, with today's physics, and the file holds the state of
+  // the version that wrote it: a later round-off change (a new summation order) separates the two trajectories
+  // of this settling bed, and 20 flow steps amplify it (the 20 Dec order of the bins: 1.1e-6 m). So on 1 rank
+  // the run must continue physically, within 1e-5 m (2 % of a diameter; a restart that loses the contact
+  // history moves it by 1.6e-5 m, tried); that the former format restarts bit for bit is
+  // TheFormerFormatRestartsBitForBit's. On 2 ranks the reference is the 1-rank restart of the same file and the
+  // gas solve converges to rtol 1e-12 in another order: 1e-11 m, as tests/mpi/test_restart.cpp allows.
   const auto a = fb::testing::read_particle_state(fb::testing::latest_checkpoint(serial)),
              b = fb::testing::read_particle_state(fb::testing::latest_checkpoint(dir));
   ASSERT_EQ(a.size(), 150u * 35);
@@ -303,7 +307,7 @@ TEST(CheckpointFormat, AFileOfThePreviousVersionContinuesItsRun) {
     for (int c = 0; c < 3; ++c) dx = std::max(dx, std::fabs(a[35 * i + c] - b[35 * i + c]));
   printf("  restart of the previous version's checkpoint on %d rank(s): largest position difference %.3e m%s\n",
          fb::testing::comm_size(), dx, dx == 0 ? " (bit for bit)" : "");
-  EXPECT_LT(dx, one ? 1e-9 : 1e-11);
+  EXPECT_LT(dx, one ? 1e-5 : 1e-11);
 }
 
 TEST(CheckpointFormat, AnUnknownFormatIsRefusedNamingIt) {

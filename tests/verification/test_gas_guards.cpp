@@ -257,7 +257,11 @@ void reuse_run(GasCase &c, const std::string &opts, int steps, ReuseRun *r) {
     Mat Ac = coarse_operator(ksp);
     ASSERT_NE(Ac, nullptr);
     PetscBool same = PETSC_FALSE;
-    if (Ac == prev) MatEqual(Ac, prev_copy, &same);
+    // MatEqual is collective: call it only when every rank holds the same object as before (a new operator may
+    // come back at the old address on one rank only)
+    int kept = Ac == prev, all_kept = 0;
+    MPI_Allreduce(&kept, &all_kept, 1, MPI_INT, MPI_LAND, PetscObjectComm((PetscObject)Ac));
+    if (all_kept) MatEqual(Ac, prev_copy, &same);
     r->coarse_recomputed.push_back(!same);
     if (prev_copy) MatDestroy(&prev_copy);
     MatDuplicate(Ac, MAT_COPY_VALUES, &prev_copy);
