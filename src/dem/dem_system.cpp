@@ -77,16 +77,20 @@ PetscErrorCode DemSystem::initialize() {
 namespace {
 // The fused first half of a step (see DemSystem::kick_drift): one pass over the local particles. The arrays
 // are parameters so that GCC honours __restrict and vectorises the loop (it does not with local pointers here).
-template <bool Rotation>
-void kick_drift_pass(size_t n, double im, double dt, double dti, double mgx, double mgy, double mgz,
-                     double *__restrict X, double *__restrict Y, double *__restrict Z, double *__restrict VX,
-                     double *__restrict VY, double *__restrict VZ, double *__restrict WX, double *__restrict WY,
-                     double *__restrict WZ, const double *__restrict FX, const double *__restrict FY,
-                     const double *__restrict FZ, const double *__restrict TX, const double *__restrict TY,
-                     const double *__restrict TZ, const double *__restrict XR, const double *__restrict YR,
-                     const double *__restrict ZR, double *__restrict GX, double *__restrict GY,
-                     double *__restrict GZ, double *__restrict QX, double *__restrict QY, double *__restrict QZ,
-                     const uint8_t *__restrict OWN, double out[3]) {
+// Kick = true: first kick() of the previous step, v += hm (f - f_prev) and w += hi (t - t_prev), on the values the
+// pass then drifts (DemSystem::kick_and_kick_drift): the expressions of kick_pass and then of the drift, so the
+// results are those of the two passes, bit for bit, with the arrays read once. GX..QZ hold f_prev, t_prev on entry
+// (read by the kick) and m g, 0 on exit.
+template <bool Rotation, bool Kick>
+void kick_drift_pass(size_t n, double im, double dt, double dti, double hm, double hi, double mgx, double mgy,
+                     double mgz, double *__restrict X, double *__restrict Y, double *__restrict Z,
+                     double *__restrict VX, double *__restrict VY, double *__restrict VZ, double *__restrict WX,
+                     double *__restrict WY, double *__restrict WZ, const double *__restrict FX,
+                     const double *__restrict FY, const double *__restrict FZ, const double *__restrict TX,
+                     const double *__restrict TY, const double *__restrict TZ, const double *__restrict XR,
+                     const double *__restrict YR, const double *__restrict ZR, double *__restrict GX,
+                     double *__restrict GY, double *__restrict GZ, double *__restrict QX, double *__restrict QY,
+                     double *__restrict QZ, const uint8_t *__restrict OWN, double out[3]) {
   const double h = 0.5 * dt;
   // The maxima of non-negative doubles as the max of their bit patterns (the same order; an integer max
   // vectorises, a floating-point one does not without -ffinite-math-only); d2sum is not finite when a
@@ -94,49 +98,12 @@ void kick_drift_pass(size_t n, double im, double dt, double dti, double mgx, dou
   uint64_t v2max = 0, d2max = 0;
   double d2sum = 0;
   for (size_t i = 0; i < n; ++i) {
-    const double ax = FX[i] * im, ay = FY[i] * im, az = FZ[i] * im;
-    const double vx = VX[i], vy = VY[i], vz = VZ[i];
-    const double x = X[i] + dt * (vx + h * ax), y = Y[i] + dt * (vy + h * ay), z = Z[i] + dt * (vz + h * az);
-    X[i] = x, Y[i] = y, Z[i] = z;
-    const double ux = vx + dt * ax, uy = vy + dt * ay, uz = vz + dt * az;
-    VX[i] = ux, VY[i] = uy, VZ[i] = uz;
-    const double v2 = ux * ux + uy * uy + uz * uz;
-    const uint64_t v2b = std::bit_cast<uint64_t>(v2);
-    v2max = v2b > v2max ? v2b : v2max;
-    const double ex = x - XR[i], ey = y - YR[i], ez = z - ZR[i];
-    const double d2 = ex * ex + ey * ey + ez * ez;
-    const uint64_t d2b = OWN[i] ? std::bit_cast<uint64_t>(d2) : 0; // owned only: see kick_drift()
-    d2max = d2b > d2max ? d2b : d2max;
-    d2sum += d2;
-    if (Rotation) WX[i] += dti * TX[i], WY[i] += dti * TY[i], WZ[i] += dti * TZ[i];
-    GX[i] = mgx, GY[i] = mgy, GZ[i] = mgz;
-    QX[i] = 0.0, QY[i] = 0.0, QZ[i] = 0.0;
-  }
-  out[0] = std::bit_cast<double>(v2max), out[1] = std::bit_cast<double>(d2max), out[2] = d2sum;
-}
-// kick() of one step and kick_drift() of the next in one pass (DemSystem::kick_and_kick_drift): per particle the
-// expressions of kick_pass then of kick_drift_pass, on the same values, so the results are the same bits; the
-// arrays are read once instead of twice. FP holds a(n-1) m on entry (read by the kick) and m g on exit.
-template <bool Rotation>
-void kick_kick_drift_pass(size_t n, double im, double dt, double dti, double hm, double hi, double mgx, double mgy,
-                          double mgz, double *__restrict X, double *__restrict Y, double *__restrict Z,
-                          double *__restrict VX, double *__restrict VY, double *__restrict VZ, double *__restrict WX,
-                          double *__restrict WY, double *__restrict WZ, const double *__restrict FX,
-                          const double *__restrict FY, const double *__restrict FZ, const double *__restrict TX,
-                          const double *__restrict TY, const double *__restrict TZ, const double *__restrict XR,
-                          const double *__restrict YR, const double *__restrict ZR, double *__restrict GX,
-                          double *__restrict GY, double *__restrict GZ, double *__restrict QX, double *__restrict QY,
-                          double *__restrict QZ, const uint8_t *__restrict OWN, double out[3]) {
-  const double h = 0.5 * dt;
-  uint64_t v2max = 0, d2max = 0;
-  double d2sum = 0;
-  for (size_t i = 0; i < n; ++i) {
-    // kick(): v(n) = v* + dt/2 (a(n) - a(n-1))
     double vx = VX[i], vy = VY[i], vz = VZ[i];
-    vx += hm * (FX[i] - GX[i]), vy += hm * (FY[i] - GY[i]), vz += hm * (FZ[i] - GZ[i]);
     double wx = WX[i], wy = WY[i], wz = WZ[i];
-    if (Rotation) wx += hi * (TX[i] - QX[i]), wy += hi * (TY[i] - QY[i]), wz += hi * (TZ[i] - QZ[i]);
-    // kick_drift() of the next step, as kick_drift_pass
+    if (Kick) {
+      vx += hm * (FX[i] - GX[i]), vy += hm * (FY[i] - GY[i]), vz += hm * (FZ[i] - GZ[i]);
+      if (Rotation) wx += hi * (TX[i] - QX[i]), wy += hi * (TY[i] - QY[i]), wz += hi * (TZ[i] - QZ[i]);
+    }
     const double ax = FX[i] * im, ay = FY[i] * im, az = FZ[i] * im;
     const double x = X[i] + dt * (vx + h * ax), y = Y[i] + dt * (vy + h * ay), z = Z[i] + dt * (vz + h * az);
     X[i] = x, Y[i] = y, Z[i] = z;
@@ -177,43 +144,29 @@ void DemSystem::kick_drift() {
   // the rebuild test: a ghost moves here under a partial force (no ghost-ghost pairs, no held gas force), so
   // its value is not its owner's, and the rebuild steps would depend on the rank layout. The owned particles'
   // displacements are the same bits on any layout, so is their max.
-  const double im = 1.0 / cm_.mass, ii = 1.0 / cm_.inertia, dti = dt_ * ii;
-  const double mgx = cm_.mass * gravity_[0], mgy = cm_.mass * gravity_[1], mgz = cm_.mass * gravity_[2];
-  auto &P = P_;
-  double out[3];
-  (cm_.rotation ? kick_drift_pass<true> : kick_drift_pass<false>)(
-      P.n_local, im, dt_, dti, mgx, mgy, mgz, P.x[0].data(), P.x[1].data(), P.x[2].data(), P.v[0].data(),
-      P.v[1].data(), P.v[2].data(), P.w[0].data(), P.w[1].data(), P.w[2].data(), P.f[0].data(), P.f[1].data(),
-      P.f[2].data(), P.t[0].data(), P.t[1].data(), P.t[2].data(), P.x_ref[0].data(), P.x_ref[1].data(),
-      P.x_ref[2].data(), P.f_prev[0].data(), P.f_prev[1].data(), P.f_prev[2].data(), P.t_prev[0].data(),
-      P.t_prev[1].data(), P.t_prev[2].data(), P.owned.data(), out);
-  const double v2max = out[0];
-  disp2_max_ = out[1];
-  disp_bad_ = !(out[2] < 1e30);
-  vmax_ = std::sqrt(v2max);
-  for (int c = 0; c < 3; ++c) {
-    std::swap(P_.f[c], P_.f_prev[c]); // a(n) is kept for kick(); the new f holds m g
-    std::swap(P_.t[c], P_.t_prev[c]);
-  }
+  first_half(false);
 }
 
-void DemSystem::kick_and_kick_drift() {
+void DemSystem::kick_and_kick_drift() { first_half(true); }
+
+void DemSystem::first_half(bool with_kick) {
   const double im = 1.0 / cm_.mass, ii = 1.0 / cm_.inertia, dti = dt_ * ii;
   const double hm = 0.5 * dt_ / cm_.mass, hi = 0.5 * dt_ / cm_.inertia;
   const double mgx = cm_.mass * gravity_[0], mgy = cm_.mass * gravity_[1], mgz = cm_.mass * gravity_[2];
   auto &P = P_;
+  const auto pass = with_kick ? (cm_.rotation ? kick_drift_pass<true, true> : kick_drift_pass<false, true>)
+                              : (cm_.rotation ? kick_drift_pass<true, false> : kick_drift_pass<false, false>);
   double out[3];
-  (cm_.rotation ? kick_kick_drift_pass<true> : kick_kick_drift_pass<false>)(
-      P.n_local, im, dt_, dti, hm, hi, mgx, mgy, mgz, P.x[0].data(), P.x[1].data(), P.x[2].data(), P.v[0].data(),
-      P.v[1].data(), P.v[2].data(), P.w[0].data(), P.w[1].data(), P.w[2].data(), P.f[0].data(), P.f[1].data(),
-      P.f[2].data(), P.t[0].data(), P.t[1].data(), P.t[2].data(), P.x_ref[0].data(), P.x_ref[1].data(),
-      P.x_ref[2].data(), P.f_prev[0].data(), P.f_prev[1].data(), P.f_prev[2].data(), P.t_prev[0].data(),
-      P.t_prev[1].data(), P.t_prev[2].data(), P.owned.data(), out);
+  pass(P.n_local, im, dt_, dti, hm, hi, mgx, mgy, mgz, P.x[0].data(), P.x[1].data(), P.x[2].data(), P.v[0].data(),
+       P.v[1].data(), P.v[2].data(), P.w[0].data(), P.w[1].data(), P.w[2].data(), P.f[0].data(), P.f[1].data(),
+       P.f[2].data(), P.t[0].data(), P.t[1].data(), P.t[2].data(), P.x_ref[0].data(), P.x_ref[1].data(),
+       P.x_ref[2].data(), P.f_prev[0].data(), P.f_prev[1].data(), P.f_prev[2].data(), P.t_prev[0].data(),
+       P.t_prev[1].data(), P.t_prev[2].data(), P.owned.data(), out);
   disp2_max_ = out[1];
   disp_bad_ = !(out[2] < 1e30);
   vmax_ = std::sqrt(out[0]);
   for (int c = 0; c < 3; ++c) {
-    std::swap(P_.f[c], P_.f_prev[c]);
+    std::swap(P_.f[c], P_.f_prev[c]); // a(n) is kept for kick(); the new f holds m g
     std::swap(P_.t[c], P_.t_prev[c]);
   }
 }

@@ -138,6 +138,7 @@ private:
   double disp2_max_ = 0; // largest squared displacement from x_ref after kick_drift() (local particles)
   int disp_bad_ = 0;     // a non-finite position seen by kick_drift()
   void reset_forces();   // f = m g, t = 0 (kick_drift() does it in its pass)
+  void first_half(bool with_kick); // kick_drift(), after kick() when with_kick: one pass
   int n_sub_ = 1;
   double gravity_[3] = {0, 0, 0};
   bool walls_ = true, frozen_ = false;
