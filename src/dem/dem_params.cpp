@@ -49,6 +49,11 @@ void DemParams::declare(Params &P) {
   // the rest of the DEM
   P.real("dem_skin", "m", "Verlet-list skin: lists are rebuilt when a particle has moved half of it", 1.0e-4,
          Range::positive());
+  P.integer("dem_sort_plane_bins", "bins",
+            "Memory order of the particles (a tuning knob; results change at round-off): when a plane of the two "
+            "fastest-varying axes of the bin order holds more bins than this, the middle axis is cut into strips "
+            "that keep every particle's neighbours within about this many bins of it in memory (tall beds)",
+            512, Range::at_least(1));
   P.flag("dem_walls", "Contacts with the six walls of the box (false: particles must stay away from them)", true);
   P.real("dem_floor_height", "m",
          "Height of the particles' floor (the distributor) above the bottom of the box; -1: one gas cell when the "
@@ -94,6 +99,7 @@ PetscErrorCode DemParams::parse(MPI_Comm comm, const Params &P, DemParams *out) 
              "bed_source is 'file' but bed_file is empty: give the data file with -bed_file PATH");
 
   p.skin = P.get_real("dem_skin");
+  p.sort_plane_bins = (int)P.get_int("dem_sort_plane_bins");
   p.walls = P.get_flag("dem_walls");
   p.floor_height = P.get_real("dem_floor_height");
   p.frozen = P.get_flag("dem_frozen");

@@ -33,6 +33,7 @@ PetscErrorCode DemSystem::setup(MPI_Comm comm, const DemParams &p, const Grid &g
   PetscCall(map_.create_from_grid(grid, cutoff_));
   PetscCall(exchange_.setup(comm, &map_, cutoff_));
   nl_.configure(box_, cutoff_);
+  nl_.set_plane_bins(p.sort_plane_bins);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

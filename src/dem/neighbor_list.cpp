@@ -6,13 +6,6 @@
 
 namespace fb::dem {
 
-namespace {
-// The 13 bins after (0,0,0) in lexicographic order of the sort's axes (slowest, middle, fastest: see
-// NeighborList::set_axis_order): with the same bin they form the half stencil, visited in increasing bin index so
-// that each half list comes out sorted.
-constexpr int kForward[13][3] = {{0, 0, 1},  {0, 1, -1}, {0, 1, 0},  {0, 1, 1}, {1, -1, -1}, {1, -1, 0}, {1, -1, 1},
-                                 {1, 0, -1}, {1, 0, 0},  {1, 0, 1},  {1, 1, -1}, {1, 1, 0},  {1, 1, 1}};
-} // namespace
 
 void NeighborList::configure(const Box &box, double cut) {
   box_ = box;
@@ -38,6 +31,17 @@ void NeighborList::set_axis_order(const std::array<int, 3> &extent) {
   // fastest-varying axis first: the smallest extent, ties in x, y, z order (a stable sort of the axes)
   axis_ = {0, 1, 2};
   std::stable_sort(axis_.begin(), axis_.end(), [&](int a, int b) { return extent[a] < extent[b]; });
+  const int fast = std::max(1, extent[axis_[0]]), mid = std::max(1, extent[axis_[1]]);
+  strip_ = (long)fast * mid > plane_bins_ ? std::max(1, plane_bins_ / fast) : 1 << 30;
+}
+
+int32_t NeighborList::seq(const std::array<int, 3> &q) const {
+  // q in the sort's axes, local (from blo_). The strip of q's middle coordinate, clipped to the local bins: the
+  // strips before it hold (start - blo) rows of bn_[0] x bn_[2] bins each.
+  const int g1 = q[1] + blo_[1], s0 = std::max(g1 / strip_ * strip_, blo_[1]);
+  const int s1 = (int)std::min<long>((long)(g1 / strip_) * strip_ + strip_, blo_[1] + bn_[1]);
+  const int w = s1 - s0;
+  return (int32_t)((size_t)(s0 - blo_[1]) * bn_[0] * bn_[2] + ((size_t)q[2] * w + (g1 - s0)) * bn_[0] + q[0]);
 }
 
 void NeighborList::sort(ParticleStore &P, std::vector<int32_t> &new_of_old) {
@@ -58,12 +62,17 @@ void NeighborList::sort(ParticleStore &P, std::vector<int32_t> &new_of_old) {
   blo_ = lo;
   for (int d = 0; d < 3; ++d) bn_[d] = hi[d] - lo[d] + 1;
   const size_t nb = (size_t)bn_[0] * bn_[1] * bn_[2];
+  bin_q_.resize(nb);
   auto local_bin = [&](size_t i) {
-    return (int32_t)((gbin_[i][0] - blo_[0]) + bn_[0] * ((gbin_[i][1] - blo_[1]) + bn_[1] * (gbin_[i][2] - blo_[2])));
+    return seq({gbin_[i][0] - blo_[0], gbin_[i][1] - blo_[1], gbin_[i][2] - blo_[2]});
   };
   // counting sort by bin, then by id inside each bin (bins hold a few particles)
   count_.assign(nb + 1, 0);
-  for (size_t i = 0; i < n; ++i) ++count_[local_bin(i) + 1];
+  for (size_t i = 0; i < n; ++i) {
+    const int32_t lb = local_bin(i);
+    ++count_[lb + 1];
+    bin_q_[lb] = {gbin_[i][0] - blo_[0], gbin_[i][1] - blo_[1], gbin_[i][2] - blo_[2]};
+  }
   for (size_t b = 0; b < nb; ++b) count_[b + 1] += count_[b];
   bin_start_.assign(count_.begin(), count_.end());
   order_.resize(n);
@@ -93,26 +102,60 @@ void NeighborList::build(const ParticleStore &P) {
   const double *X = P.x_ref[0].data(), *Y = P.x_ref[1].data(), *Z = P.x_ref[2].data();
   const uint8_t *own = P.owned.data();
   offset.resize(n + 1);
-  nbr.clear();
-  auto consider = [&](size_t a, int32_t b) {
-    if (!(own[a] | own[b])) return;
-    double dx = X[b] - X[a], dy = Y[b] - Y[a], dz = Z[b] - Z[a];
-    if (dx * dx + dy * dy + dz * dz < c2) nbr.push_back((uint32_t)b);
-  };
-  for (size_t a = 0; a < n; ++a) {
-    offset[a] = (int32_t)nbr.size();
-    const int32_t lb = bin_of_[a];
-    for (int32_t b = (int32_t)a + 1; b < bin_start_[lb + 1]; ++b) consider(a, b);
-    const int ix = lb % bn_[0], iy = (lb / bn_[0]) % bn_[1], iz = lb / (bn_[0] * bn_[1]);
-    for (const auto &o : kForward) {
-      int jx = ix + o[2], jy = iy + o[1], jz = iz + o[0];
-      if (jx < 0 || jy < 0 || jz < 0 || jx >= bn_[0] || jy >= bn_[1] || jz >= bn_[2]) continue;
-      int32_t nbi = jx + bn_[0] * (jy + bn_[1] * jz);
-      for (int32_t b = bin_start_[nbi]; b < bin_start_[nbi + 1]; ++b) consider(a, b);
+  size_t fill = 0; // entries so far; nbr is kept at least as long as what is written (no push_back)
+  // The candidates b of a run [s, e) of consecutive particles, kept when closer than the cut-off and one of a and
+  // b is owned. Written without a branch on the outcome (the entry is stored, and counted only if kept): the
+  // outcome is close to random, and a branch on it mispredicted about every other candidate.
+  auto scan = [&](size_t a, int32_t s, int32_t e) {
+    if (fill + (size_t)(e - s) > nbr.size()) nbr.resize(std::max(2 * nbr.size(), fill + (size_t)(e - s) + 1024));
+    uint32_t *__restrict out = nbr.data();
+    const double xa = X[a], ya = Y[a], za = Z[a];
+    size_t m = fill;
+    const uint32_t mine = own[a];
+    for (int32_t b = s; b < e; ++b) {
+      const double dx = X[b] - xa, dy = Y[b] - ya, dz = Z[b] - za;
+      out[m] = (uint32_t)b;
+      m += (dx * dx + dy * dy + dz * dz < c2) & (mine | own[b]);
     }
+    fill = m;
+  };
+  // The half stencil of a bin: its neighbour bins later in the order, visited in the order so that each half
+  // list comes out sorted. Without strips these are the 13 bins after it lexicographically; at a strip's edge
+  // the neighbours in the next strip are all later and those in the previous one all earlier. Bins next to each
+  // other in the order are one run of particles (the three of a row along the fastest axis).
+  int32_t fwd[26], run_s[27], run_e[27];
+  int nr = 0;
+  int32_t cur = -1;
+  for (size_t a = 0; a < n; ++a) {
+    offset[a] = (int32_t)fill;
+    const int32_t lb = bin_of_[a];
+    if (lb != cur) {
+      cur = lb;
+      int nf = 0;
+      const std::array<int, 3> q = bin_q_[lb];
+      for (int o2 = -1; o2 <= 1; ++o2)
+        for (int o1 = -1; o1 <= 1; ++o1)
+          for (int o0 = -1; o0 <= 1; ++o0) {
+            const std::array<int, 3> j{q[0] + o0, q[1] + o1, q[2] + o2};
+            if (j[0] < 0 || j[1] < 0 || j[2] < 0 || j[0] >= bn_[0] || j[1] >= bn_[1] || j[2] >= bn_[2]) continue;
+            const int32_t sj = seq(j);
+            if (sj > lb) fwd[nf++] = sj;
+          }
+      std::sort(fwd, fwd + nf);
+      // runs of particle indices: the own bin's rest first (its start set per particle below)
+      nr = 1, run_e[0] = bin_start_[lb + 1];
+      for (int k = 0; k < nf; ++k) {
+        const int32_t s = bin_start_[fwd[k]], e = bin_start_[fwd[k] + 1];
+        if (s == run_e[nr - 1]) run_e[nr - 1] = e;
+        else run_s[nr] = s, run_e[nr] = e, ++nr;
+      }
+    }
+    run_s[0] = (int32_t)a + 1;
+    for (int k = 0; k < nr; ++k) scan(a, run_s[k], run_e[k]);
   }
-  offset[n] = (int32_t)nbr.size();
-  nbr.insert(nbr.end(), kPad, 0u);
+  offset[n] = (int32_t)fill;
+  nbr.resize(fill + kPad);
+  std::fill(nbr.begin() + (ptrdiff_t)fill, nbr.end(), 0u);
   // the springs once the count is known (restore_history() fills them); grown without copying the old ones,
   // with room for a later list somewhat longer (capacity never written is not resident memory)
   const size_t ns = 3 * (size_t)offset[n];

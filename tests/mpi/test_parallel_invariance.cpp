@@ -34,10 +34,11 @@ bool identical(const std::vector<fb::testing::ParticleState> &a, const std::vect
   return true;
 }
 
-void run_and_compare(const std::string &layout, long steps) {
-  DemScene serial(kScene, PETSC_COMM_SELF);
+// model: options of both runs (the serial reference's too), layout: of the parallel run only
+void run_and_compare(const std::string &layout, long steps, const std::string &model = "") {
+  DemScene serial(kScene + model, PETSC_COMM_SELF);
   PetscCallAbort(PETSC_COMM_WORLD, serial.create_from_case());
-  DemScene parallel(kScene + layout, PETSC_COMM_WORLD);
+  DemScene parallel(kScene + model + layout, PETSC_COMM_WORLD);
   PetscCallAbort(PETSC_COMM_WORLD, parallel.create_from_case());
   long contact_steps = 0; // pair contacts summed over the steps: the scene must really collide
   for (long s = 0; s < steps; ++s) {
@@ -70,6 +71,15 @@ TEST(ParallelInvariance, VerticalLayoutIsBitwiseSerial) {
   run_and_compare("-da_processors_x 1 -da_processors_y 1 -da_processors_z " +
                       std::to_string(fb::testing::comm_size()),
                   3000);
+}
+
+TEST(ParallelInvariance, StripOrderIsBitwiseSerial) {
+  // the bins' order with strips (NeighborList::set_axis_order): z (10 bins of the bed) varies fastest, then x
+  // (16). A plane of 40 bins cuts the 16 columns of x into strips of 4; the ranks are stacked in x, so the cuts
+  // and the ghost layers cross the strips
+  run_and_compare("-da_processors_x " + std::to_string(fb::testing::comm_size()) +
+                      " -da_processors_y 1 -da_processors_z 1",
+                  3000, "-dem_sort_plane_bins 40 ");
 }
 
 TEST(Migration, CountIdsAndHistoryConservedAcrossRanks) {

@@ -49,6 +49,7 @@ struct DemParams {
   TimeStepParams time_step;
   BedParams bed;
   double skin = 1.0e-4;       // dem_skin [m]
+  int sort_plane_bins = 512;  // dem_sort_plane_bins (NeighborList::set_axis_order)
   bool walls = true;          // dem_walls
   double floor_height = -1.0; // dem_floor_height [m]; -1: floor(gas_enabled, ...) decides
   bool frozen = false;        // dem_frozen

@@ -40,7 +40,14 @@ public:
   // order must be the same on every rank) varying fastest and the largest slowest. A pair of neighbour bins is
   // then at most one row of the two shorter axes apart in memory: in a shallow, wide bed (the benchmark's, 42 x
   // 42 x 9 bins) a partner across the slowest axis is 9 x 42 bins away instead of 42 x 42.
+  // When the plane of the two faster axes holds more than set_plane_bins() bins (dem_sort_plane_bins; a tall bed
+  // of the seed's size: 42 x 42 x 87 bins), neighbours across the slowest axis would be a whole plane apart, more
+  // than the L2 cache holds of a sweep. The middle axis is then cut into strips of plane_bins / (fastest extent)
+  // bins (at multiples of the width in global bins: the same on every rank), visited one after the other: the
+  // order is lexicographic in (strip, slowest, middle, fastest). Only particles at a strip's edge then have
+  // partners far away in memory.
   void set_axis_order(const std::array<int, 3> &extent);
+  void set_plane_bins(int bins) { plane_bins_ = bins > 0 ? bins : 1; }
   // Sorts the store by (bin of x_ref in that order, id); new_of_old[i] is the new index of old particle i.
   void sort(ParticleStore &P, std::vector<int32_t> &new_of_old);
   // Builds the half list (after sort()): pairs closer than the cut-off with at least one owned particle.
@@ -72,6 +79,11 @@ private:
   std::array<int, 3> nbin_{1, 1, 1};
   std::array<double, 3> inv_bin_{1, 1, 1};
   std::array<int, 3> axis_{0, 1, 2}; // the sort's axes, fastest-varying first (set_axis_order)
+  int plane_bins_ = 512; // set_plane_bins
+  int strip_ = 1 << 30; // width of the middle axis' strips, in global bins (set_axis_order)
+  // the position of local bin q (in the sort's axes) in the order
+  int32_t seq(const std::array<int, 3> &q) const;
+  std::vector<std::array<int, 3>> bin_q_; // local bin coordinates by position in the order
   // local bin box of the current sort, in the sort's axes
   std::array<int, 3> blo_{0, 0, 0}, bn_{1, 1, 1};
   std::vector<int32_t> bin_start_; // local bins + 1
