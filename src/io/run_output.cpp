@@ -83,7 +83,8 @@ PetscErrorCode check_finite(MPI_Comm comm, const dem::DemSystem &dem, gas::GasSo
 bool is_model_key(const std::string &k, bool gas_in_both) {
   static const char *not_model[] = {"dem_allow_unstable_step", "dem_skin", "dem_frozen", "gas_enabled",
                                     "gas_allow_unstable",      "gas_allow_small_cells", "gas_min_cell_diameters",
-                                    "gas_dp_warn",             "gas_amg_rebuild_interval", "gas_amg_reuse"};
+                                    "gas_dp_warn",             "gas_amg_rebuild_interval", "gas_amg_reuse",
+                                    "dem_sort_plane_bins"};
   for (const char *n : not_model)
     if (k == n) return false;
   const std::string sec = key_section(k);
@@ -387,6 +388,9 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
                           gas_ ? "the gas starts from uniform inflow" : "the gas state is not used"));
   // The model must be the checkpoint's: every changed key is named, and refused unless -restart_accept lists it.
   // (Keys a checkpoint does not hold, from an older fluidbed, are not compared.)
+  // numerical keys a restart may change, at the price of round-off: the lists' skin and order, the pressure
+  // preconditioner's schedule
+  std::string roundoff_changed;
   {
     std::vector<std::pair<std::string, std::string>> saved;
     if (h5::link_exists(f, "/parameters")) PetscCall(h5::read_string_attributes(f, "/parameters", &saved));
@@ -405,6 +409,13 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
                unknown.c_str(), unknown.find(',') == std::string::npos ? "is" : "are",
                P_->origin("restart_accept").c_str());
     const bool gas_in_both = file_gas && gas_;
+    for (const auto &[k, now] : P_->values_as_text()) {
+      auto it = was.find(k);
+      const bool dem_key = k == "dem_skin" || k == "dem_sort_plane_bins";
+      const bool gas_key = k == "gas_amg_reuse" || k == "gas_amg_rebuild_interval";
+      if ((dem_key || (gas_in_both && gas_key)) && it != was.end() && !same_value(it->second, now))
+        roundoff_changed += (roundoff_changed.empty() ? "" : ", ") + k + " " + it->second + " -> " + now;
+    }
     for (const auto &[k, now] : P_->values_as_text()) {
       auto it = was.find(k);
       if (it == was.end() || !is_model_key(k, gas_in_both) || same_value(it->second, now)) continue;
@@ -483,11 +494,13 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
   // (docs/gas.md: on 3 or more a GAMG restart agrees to solver tolerance)
   const bool gamg = gas_ && gas_->uses_gamg();
   const bool exact = ranks == size && file_gas == (gas_ != nullptr) &&
+                     roundoff_changed.empty() &&
                      (!gas_ || !gamg || ((amg_restored || on_schedule) && size <= 2));
   std::string why;
   if (!exact)
     why = ranks != size ? " (another rank count)"
           : file_gas != (gas_ != nullptr) ? " (the gas phase switched)"
+          : !roundoff_changed.empty() ? " (" + roundoff_changed + ")"
           : size > 2 ? " (GAMG on 3 or more ranks, docs/gas.md)"
                      : " (a checkpoint from before amg_matrix, off the gas_amg_rebuild_interval schedule)";
   PetscCall(PetscPrintf(comm_, "restart: %s at t = %.6f s, step %lld, %lld particles (written on %lld ranks, read on %d): %s%s\n",

@@ -156,6 +156,7 @@ json::Value run_summary_json(const RunSummary &s, const std::vector<StageTime> &
   } else doc.set("bed", Value());
 
   doc.set("partition", Value::object().set("map", s.metis_map ? "metis" : "dmda").set("rebalances", s.rebalances));
+  if (s.restarted) doc.set("restart", Value::object().set("bit_for_bit", s.restart_bit_for_bit));
 
   // the -log_view stages: "Summary of Stages" (avg over ranks) and the slowest rank; the total is "Time (sec)"
   Value stage_obj = Value::object();

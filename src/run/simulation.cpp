@@ -478,6 +478,8 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   rs.dp_over_p = with_gas ? gas.last_stats().dp_over_p : 0.0;
   rs.metis_map = balancer.metis_map();
   rs.rebalances = balancer.rebalances();
+  rs.restarted = restarted;
+  rs.restart_bit_for_bit = restarted && output.bit_for_bit();
   PetscCall(write_run_summary(comm, rs, &rs.summary_path));
   PetscCall(PetscPrintf(comm, "  summary: %s\n", rs.summary_path.c_str()));
   if (summary) *summary = rs;

@@ -89,6 +89,26 @@ TEST(Restart, OnAnotherRankCount) {
   EXPECT_LT(dx, 1e-11);
 }
 
+TEST(Restart, ChangedRoundOffKeysAreNotCalledBitForBit) {
+  // dem_skin, dem_sort_plane_bins, gas_amg_reuse and gas_amg_rebuild_interval may change on a restart (no
+  // restart_accept), but then the trajectory moves at round-off, and the restart must not claim bit for bit
+  const std::string dir = fb::testing::scratch_dir("roundoff_keys");
+  ASSERT_EQ(run_case(kCoupled + "-run_time 0.002 -output_dir " + dir), 0); // 20 flow steps: on the schedule
+  auto restart = [&](const std::string &extra) {
+    fb::run::RunSummary s;
+    const std::string to = fb::testing::scratch_dir("roundoff_keys_to");
+    EXPECT_EQ(run_case(kCoupled + "-run_time 0.0025 -output_dir " + to + " -restart " + dir + " " + extra, &s), 0);
+    EXPECT_TRUE(s.restarted) << extra;
+    return s.restart_bit_for_bit;
+  };
+  EXPECT_TRUE(restart(""));
+  EXPECT_FALSE(restart("-gas_amg_reuse interpolation"));
+  EXPECT_FALSE(restart("-gas_amg_rebuild_interval 10"));
+  EXPECT_FALSE(restart("-dem_skin 1.2e-4"));
+  EXPECT_FALSE(restart("-dem_sort_plane_bins 40"));
+  EXPECT_TRUE(restart("-gas_amg_reuse preconditioner")); // the default, given: no change
+}
+
 TEST(Restart, SignalWritesCheckpointAndStops) {
   const std::string dir = fb::testing::scratch_dir("signal"), straight = fb::testing::scratch_dir("signal_straight");
   run::RunHooks hooks;

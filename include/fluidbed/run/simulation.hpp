@@ -42,6 +42,9 @@ struct RunSummary {
   double dp_over_p = 0;                    // (max p - min p) / p over the domain at the last flow step
   bool metis_map = false;
   long rebalances = 0;
+  // a restart, and whether it continues its checkpoint's run bit for bit (the line "restart: ... continues bit
+  // for bit"; not when a round-off key such as dem_skin or gas_amg_reuse changed, or on another rank count)
+  bool restarted = false, restart_bit_for_bit = false;
 };
 
 // case_file may be empty (all keys as options). Collective over comm.
