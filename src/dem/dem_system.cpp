@@ -10,9 +10,29 @@
 
 namespace fb::dem {
 
+namespace {
+// Events for -log_view: where a DEM step spends its time. DemSkinTest is the step's reduction of the largest
+// displacement: on several ranks its time is mostly waiting for the slowest rank, the load imbalance's measure.
+PetscLogEvent ev_integrate = -1, ev_skin, ev_rebuild, ev_forward, ev_walls, ev_pairs;
+PetscErrorCode register_events() {
+  PetscFunctionBeginUser;
+  if (ev_integrate >= 0) PetscFunctionReturn(PETSC_SUCCESS);
+  PetscClassId cid;
+  PetscCall(PetscClassIdRegister("fluidbed DEM", &cid));
+  PetscCall(PetscLogEventRegister("DemIntegrate", cid, &ev_integrate));
+  PetscCall(PetscLogEventRegister("DemSkinTest", cid, &ev_skin));
+  PetscCall(PetscLogEventRegister("DemRebuild", cid, &ev_rebuild));
+  PetscCall(PetscLogEventRegister("DemGhostForward", cid, &ev_forward));
+  PetscCall(PetscLogEventRegister("DemWalls", cid, &ev_walls));
+  PetscCall(PetscLogEventRegister("DemPairs", cid, &ev_pairs));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+} // namespace
+
 PetscErrorCode DemSystem::setup(MPI_Comm comm, const DemParams &p, const Grid &grid, double gravity, double floor,
                                 double flow_step) {
   PetscFunctionBeginUser;
+  PetscCall(register_events());
   comm_ = comm;
   PetscCallMPI(MPI_Comm_rank(comm, &rank_));
   PetscCall(cm_.setup(comm, p.contact));
@@ -151,6 +171,7 @@ void DemSystem::kick_drift() {
 void DemSystem::kick_and_kick_drift() { first_half(true); }
 
 void DemSystem::first_half(bool with_kick) {
+  PetscCallVoid(PetscLogEventBegin(ev_integrate, 0, 0, 0, 0));
   const double im = 1.0 / cm_.mass, ii = 1.0 / cm_.inertia, dti = dt_ * ii;
   const double hm = 0.5 * dt_ / cm_.mass, hi = 0.5 * dt_ / cm_.inertia;
   const double mgx = cm_.mass * gravity_[0], mgy = cm_.mass * gravity_[1], mgz = cm_.mass * gravity_[2];
@@ -170,6 +191,7 @@ void DemSystem::first_half(bool with_kick) {
     std::swap(P_.f[c], P_.f_prev[c]); // a(n) is kept for kick(); the new f holds m g
     std::swap(P_.t[c], P_.t_prev[c]);
   }
+  PetscCallVoid(PetscLogEventEnd(ev_integrate, 0, 0, 0, 0));
 }
 
 PetscErrorCode DemSystem::steps(long n, long *pair_contacts) {
@@ -188,12 +210,14 @@ PetscErrorCode DemSystem::steps(long n, long *pair_contacts) {
 }
 
 void DemSystem::kick() {
+  PetscCallVoid(PetscLogEventBegin(ev_integrate, 0, 0, 0, 0));
   const size_t n = P_.n_local;
   const double hm = 0.5 * dt_ / cm_.mass, hi = 0.5 * dt_ / cm_.inertia;
   for (int c = 0; c < 3; ++c) {
     kick_pass(n, hm, P_.v[c].data(), P_.f[c].data(), P_.f_prev[c].data());
     if (cm_.rotation) kick_pass(n, hi, P_.w[c].data(), P_.t[c].data(), P_.t_prev[c].data());
   }
+  PetscCallVoid(PetscLogEventEnd(ev_integrate, 0, 0, 0, 0));
 }
 
 PetscErrorCode DemSystem::update_neighbours() {
@@ -201,13 +225,19 @@ PetscErrorCode DemSystem::update_neighbours() {
   // The largest displacement since the last rebuild came from kick_drift()'s pass; a non-finite position fails
   // its "< 1e30" test and stops the run.
   double local[2] = {disp2_max_, (double)disp_bad_}, global[2];
+  PetscCall(PetscLogEventBegin(ev_skin, 0, 0, 0, 0));
   PetscCallMPI(MPI_Allreduce(local, global, 2, MPI_DOUBLE, MPI_MAX, comm_));
+  PetscCall(PetscLogEventEnd(ev_skin, 0, 0, 0, 0));
   PetscCheck(global[1] == 0.0, comm_, PETSC_ERR_NOT_CONVERGED,
              "a particle position is not finite: the DEM is unstable. Lower the DEM step (raise "
              "dem_steps_per_collision, now %.3g steps per collision) or check the initial state and forces",
              cm_.pp.t_contact / dt_);
   if (global[0] > 0.25 * skin_ * skin_) PetscCall(rebuild(true));
-  else PetscCall(exchange_.forward(P_));
+  else {
+    PetscCall(PetscLogEventBegin(ev_forward, 0, 0, 0, 0));
+    PetscCall(exchange_.forward(P_));
+    PetscCall(PetscLogEventEnd(ev_forward, 0, 0, 0, 0));
+  }
   vmax_ = std::max(vmax_, exchange_.ghost_vmax()); // the ghosts' speeds as their owners have them
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -223,8 +253,12 @@ void DemSystem::reset_forces() {
 
 void DemSystem::add_contact_forces() {
   tally_.clear();
+  PetscCallVoid(PetscLogEventBegin(ev_walls, 0, 0, 0, 0));
   if (walls_) add_wall_forces(P_, near_wall_, near_xi_.data(), box_, cm_, dt_, vmax_, tally_);
+  PetscCallVoid(PetscLogEventEnd(ev_walls, 0, 0, 0, 0));
+  PetscCallVoid(PetscLogEventBegin(ev_pairs, 0, 0, 0, 0));
   add_pair_forces(P_, nl_, cm_, dt_, vmax_, tally_);
+  PetscCallVoid(PetscLogEventEnd(ev_pairs, 0, 0, 0, 0));
 }
 
 PetscErrorCode DemSystem::step() {
@@ -238,6 +272,7 @@ PetscErrorCode DemSystem::step() {
 
 PetscErrorCode DemSystem::rebuild(bool reset_reference) {
   PetscFunctionBeginUser;
+  PetscCall(PetscLogEventBegin(ev_rebuild, 0, 0, 0, 0));
   nl_.save_history(P_, records_, &near_wall_, near_xi_.data());
   // drop the ghosts (owned particles keep their order and records)
   size_t k = 0;
@@ -255,6 +290,7 @@ PetscErrorCode DemSystem::rebuild(bool reset_reference) {
 #if !defined(NDEBUG)
   PetscCall(check_ids("after a rebuild (Debug build checks every rebuild)"));
 #endif
+  PetscCall(PetscLogEventEnd(ev_rebuild, 0, 0, 0, 0));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
