@@ -107,7 +107,12 @@ void NeighborList::build(const ParticleStore &P) {
   // b is owned. Written without a branch on the outcome (the entry is stored, and counted only if kept): the
   // outcome is close to random, and a branch on it mispredicted about every other candidate.
   auto scan = [&](size_t a, int32_t s, int32_t e) {
-    if (fill + (size_t)(e - s) > nbr.size()) nbr.resize(std::max(2 * nbr.size(), fill + (size_t)(e - s) + 1024));
+    // grown to what may be written only: reserved capacity is not resident memory, resized (zeroed) entries are
+    const size_t need = fill + (size_t)(e - s);
+    if (need > nbr.size()) {
+      if (need > nbr.capacity()) nbr.reserve(std::max(2 * nbr.capacity(), need + 1024));
+      nbr.resize(need);
+    }
     uint32_t *__restrict out = nbr.data();
     const double xa = X[a], ya = Y[a], za = Z[a];
     size_t m = fill;
