@@ -24,8 +24,7 @@ using fb::testing::DemScene;
 
 namespace {
 // the rank-invariance test's scene: 1500 particles falling and colliding in a 10 mm box
-const std::string kScene = "-domain_lx 0.01 -domain_ly 0.01 -domain_lz 0.01 -grid_nx 8 -grid_ny 8 -grid_nz 8 "
-                           "-bed_count 1500 -bed_zmax 0.006 -bed_seed 3 -bed_velocity_rms 0.3 ";
+const std::string kScene = fb::testing::kCollidingBed;
 std::string vertical() {
   return "-da_processors_x 1 -da_processors_y 1 -da_processors_z " + std::to_string(fb::testing::comm_size()) + " ";
 }

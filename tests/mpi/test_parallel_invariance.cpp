@@ -16,8 +16,7 @@ using fb::testing::DemScene;
 namespace {
 // 1500 particles falling and colliding in a 10 x 10 x 10 mm box with random velocities of 0.3 m/s: contacts,
 // friction, walls, many list rebuilds and migrations in the steps run.
-const std::string kScene = "-domain_lx 0.01 -domain_ly 0.01 -domain_lz 0.01 -grid_nx 8 -grid_ny 8 -grid_nz 8 "
-                           "-bed_count 1500 -bed_zmax 0.006 -bed_seed 3 -bed_velocity_rms 0.3 ";
+const std::string kScene = fb::testing::kCollidingBed;
 
 bool identical(const std::vector<fb::testing::ParticleState> &a, const std::vector<fb::testing::ParticleState> &b,
                std::string *where) {

@@ -15,9 +15,8 @@ using fb::testing::run_case;
 
 namespace {
 // 1500 particles dropped into a fluidized 10 mm box: the pressure drop moves at every flow step.
-const std::string kCoupled = "-domain_lx 0.01 -domain_ly 0.01 -domain_lz 0.01 -grid_nx 8 -grid_ny 8 -grid_nz 8 "
-                             "-bed_count 1500 -bed_zmax 0.006 -bed_seed 3 -bed_velocity_rms 0.3 "
-                             "-gas_enabled -gas_inflow_velocity 0.3 -pressure_ksp_rtol 1e-12 ";
+const std::string kCoupled =
+    fb::testing::kCollidingBed + "-gas_enabled -gas_inflow_velocity 0.3 -pressure_ksp_rtol 1e-12 ";
 
 struct Series {
   std::vector<std::string> header;

@@ -18,8 +18,7 @@ namespace fs = std::filesystem;
 
 namespace {
 // 1500 particles with random velocities in a 10 mm box: collisions, friction, rebuilds in every interval.
-const std::string kGranular = "-domain_lx 0.01 -domain_ly 0.01 -domain_lz 0.01 -grid_nx 8 -grid_ny 8 -grid_nz 8 "
-                              "-bed_count 1500 -bed_zmax 0.006 -bed_seed 3 -bed_velocity_rms 0.3 ";
+const std::string kGranular = fb::testing::kCollidingBed;
 // the same bed fluidized (flow step 1e-4 s; checkpoints on the 20-step preconditioner schedule)
 const std::string kCoupled = kGranular + "-gas_enabled -gas_inflow_velocity 0.3 -pressure_ksp_rtol 1e-12 ";
 

@@ -11,6 +11,11 @@
 
 namespace fb::testing {
 
+// The tests' colliding bed: 1500 particles inserted below 6 mm in a 10 mm box (16 list bins a side) with random
+// velocities of 0.3 m/s, falling and colliding, with friction, walls, and many list rebuilds and migrations.
+inline const std::string kCollidingBed = "-domain_lx 0.01 -domain_ly 0.01 -domain_lz 0.01 -grid_nx 8 -grid_ny 8 "
+                                         "-grid_nz 8 -bed_count 1500 -bed_zmax 0.006 -bed_seed 3 -bed_velocity_rms 0.3 ";
+
 // A fresh PETSc options database for the lifetime of the object, filled from a string such as
 // "-dem_diameter 5e-4 -bed_count 100"; the previous database is restored on destruction.
 class ScopedOptions {

@@ -14,8 +14,7 @@ using fb::testing::DemScene;
 
 namespace {
 // the invariance scene's bed (1500 particles in a 10 mm box, 16 bins a side), after 200 steps of falling
-const std::string kScene = "-domain_lx 0.01 -domain_ly 0.01 -domain_lz 0.01 -grid_nx 8 -grid_ny 8 -grid_nz 8 "
-                           "-bed_count 1500 -bed_zmax 0.006 -bed_seed 3 -bed_velocity_rms 0.3 ";
+const std::string kScene = fb::testing::kCollidingBed;
 
 struct Listed {
   std::set<std::pair<int64_t, int64_t>> pairs; // (smaller id, larger id)

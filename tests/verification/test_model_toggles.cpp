@@ -13,8 +13,7 @@ using namespace fb;
 using fb::testing::run_case;
 
 namespace {
-const std::string kScene = "-domain_lx 0.01 -domain_ly 0.01 -domain_lz 0.01 -grid_nx 8 -grid_ny 8 -grid_nz 8 "
-                           "-bed_count 1500 -bed_zmax 0.006 -bed_seed 3 -bed_velocity_rms 0.3 -run_time 0.004 ";
+const std::string kScene = fb::testing::kCollidingBed + "-run_time 0.004 ";
 } // namespace
 
 TEST(ModelToggles, FrictionlessContactsSpinNothing) {
