@@ -33,7 +33,7 @@ exec 3>&1 # what the user reads (the plan, the dry-run lines); stdout inside $(s
 dry=0 sched="" out=runs rpn=32 maxwall=24:00:00 tpc=5.0e6 eff=0.6 account="" partition="" bin=build/bin/fluidbed
 opts="" pbs_select="" mpiexec=mpiexec repeats=1 mode="" cases="01,02,04,08,16" ranks="" case_file="" maps="dmda,metis" run_time="" restart=""
 # The seed cases: METIS map, rebalanced when the particle imbalance passes 1.1 (docs/partition.md)
-seed_opts="-partition_map metis -partition_rebalance_threshold 1.1 -partition_check_interval 100"
+seed_opts="-partition_map metis -partition_weight cost -partition_rebalance_threshold 1.1 -partition_check_interval 100"
 
 die() { echo "submit.sh: $*" >&2; exit 2; }
 need() { [ $# -ge 2 ] || die "$1 needs a value"; }
@@ -180,7 +180,7 @@ case "$mode" in
       for m in $(ranks_list "$maps"); do
         [ "$m" = dmda ] || [ "$m" = metis ] || die "--maps takes dmda and/or metis, not '$m'"
         popts="-run_time $T -output_interval 0 -checkpoint_interval 0 -run_progress_interval 0 -log_view -partition_map $m"
-        [ "$m" = metis ] && popts="$popts -partition_rebalance_threshold 1.1 -partition_check_interval 50"
+        [ "$m" = metis ] && popts="$popts -partition_weight cost -partition_rebalance_threshold 1.1 -partition_check_interval 50"
         id=$(submit "${mode}_${name}_np${np}_$m$suffix" "$np" "$(job_time "$est")" "$case_file" \
           "$out/$mode/${name}_np${np}_$m$suffix" "$popts $extra $opts" "")
         [ "$dry" -eq 1 ] || [ "$sched" = local ] || echo "$mode ${name} np$np $m: job $id"
