@@ -92,8 +92,8 @@ void NeighborList::sort(ParticleStore &P, std::vector<int32_t> &new_of_old) {
     new_of_old[order_[k]] = (int32_t)k;
     bin_of_[k] = local_bin(order_[k]);
   }
-  // apply the permutation in place, array by array (no second store: one byte per particle of scratch)
-  P.permute(order_, done_);
+  // apply the permutation array by array (no second store: one array of scratch)
+  P.permute(order_, permute_scratch_);
 }
 
 void NeighborList::build(const ParticleStore &P) {

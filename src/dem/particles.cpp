@@ -1,30 +1,19 @@
 #include "fluidbed/dem/particles.hpp"
 
+#include <cstring>
+
 namespace fb::dem {
 
 namespace {
-// a[W k .. W k + W) = old a[W o[k] ..), in place, by following the permutation's cycles.
-template <int W, class T>
-void permute_in_place(T *a, const int32_t *o, size_t n, std::vector<uint8_t> &done) {
-  done.assign(n, 0);
-  for (size_t k0 = 0; k0 < n; ++k0) {
-    if (done[k0]) continue;
-    done[k0] = 1;
-    if ((size_t)o[k0] == k0) continue;
-    T tmp[W];
-    for (int c = 0; c < W; ++c) tmp[c] = a[W * k0 + c];
-    size_t k = k0;
-    for (;;) {
-      const size_t s = (size_t)o[k];
-      if (s == k0) {
-        for (int c = 0; c < W; ++c) a[W * k + c] = tmp[c];
-        break;
-      }
-      for (int c = 0; c < W; ++c) a[W * k + c] = a[W * s + c];
-      done[s] = 1;
-      k = s;
-    }
-  }
+// a[k] = old a[o[k]] for k in [lo, hi), through the scratch buffer tmp: a gather (independent loads, which the
+// core overlaps) and a streaming copy back. Following the permutation's cycles in place instead makes every load
+// wait for the one before (the next slot is the value just read); with the ghosts dropped, the migrants appended
+// and the new ghosts sorted in among the owned particles, a 2-rank rebuild's cycles are long and that walk cost
+// as much as the whole 1-rank sort.
+template <class T> void permute_window(T *__restrict a, const int32_t *__restrict o, size_t lo, size_t hi, void *tmp_raw) {
+  T *__restrict tmp = static_cast<T *>(tmp_raw);
+  for (size_t k = lo; k < hi; ++k) tmp[k - lo] = a[o[k]];
+  std::memcpy(a + lo, tmp, (hi - lo) * sizeof(T));
 }
 } // namespace
 
@@ -60,15 +49,23 @@ void ParticleStore::copy(size_t d, size_t s) {
   for (auto &c : fluid) c[d] = c[s];
 }
 
-void ParticleStore::permute(const std::vector<int32_t> &o, std::vector<uint8_t> &done) {
+void ParticleStore::permute(const std::vector<int32_t> &o, std::vector<uint8_t> &scratch) {
   const size_t n = n_local;
   const int32_t *op = o.data();
-  permute_in_place<1>(id.data(), op, n, done);
-  permute_in_place<1>(owned.data(), op, n, done);
-  permute_in_place<1>(rec_begin.data(), op, n, done);
-  permute_in_place<1>(rec_count.data(), op, n, done);
+  // only the window between the first and the last moved slot is touched: a rebuild between which the particles
+  // kept their bins (most of them, on one rank) leaves long stretches in place
+  size_t lo = 0, hi = n;
+  while (lo < n && (size_t)op[lo] == lo) ++lo;
+  while (hi > lo && (size_t)op[hi - 1] == hi - 1) --hi;
+  if (lo == hi) return;
+  scratch.resize((hi - lo) * sizeof(double));
+  void *tmp = scratch.data(); // operator new's alignment serves every element type here
+  permute_window(id.data(), op, lo, hi, tmp);
+  permute_window(owned.data(), op, lo, hi, tmp);
+  permute_window(rec_begin.data(), op, lo, hi, tmp);
+  permute_window(rec_count.data(), op, lo, hi, tmp);
   for (auto *a : {&x, &v, &w, &f, &t, &f_prev, &t_prev, &x_ref})
-    for (auto &c : *a) permute_in_place<1>(c.data(), op, n, done);
-  for (auto &c : fluid) permute_in_place<1>(c.data(), op, n, done);
+    for (auto &c : *a) permute_window(c.data(), op, lo, hi, tmp);
+  for (auto &c : fluid) permute_window(c.data(), op, lo, hi, tmp);
 }
 } // namespace fb::dem

@@ -91,7 +91,7 @@ private:
   // scratch, grow-only
   std::vector<std::array<int, 3>> gbin_;
   std::vector<int32_t> order_, count_, fill_;
-  std::vector<uint8_t> done_; // the in-place permutation's marks
+  std::vector<uint8_t> permute_scratch_; // ParticleStore::permute's scratch
 };
 
 } // namespace fb::dem

@@ -56,9 +56,10 @@ struct ParticleStore {
   void reserve(size_t n);
   // Copies particle s into slot d of this store (both indices local).
   void copy(size_t d, size_t s);
-  // Reorders every per-particle array in place: new slot k gets old particle old_of_new[k] (a permutation of
-  // 0..n_local-1). done is scratch (one byte per particle): no second copy of the store is needed.
-  void permute(const std::vector<int32_t> &old_of_new, std::vector<uint8_t> &done);
+  // Reorders every per-particle array: new slot k gets old particle old_of_new[k] (a permutation of
+  // 0..n_local-1), array by array through scratch (grown to 8 bytes per particle of the moved window): no second
+  // copy of the store is needed.
+  void permute(const std::vector<int32_t> &old_of_new, std::vector<uint8_t> &scratch);
   size_t size() const { return n_local; }
 };
 
