@@ -55,18 +55,21 @@ double BlockMap::dist2_to_block(const double p[3], int i, int j, int k) const {
 
 void BlockMap::compute_neighbours() {
   std::vector<char> is_nb(size, 0);
+  interior.assign(owner.size(), 0);
   for (int k = 0; k < nb[2]; ++k)
     for (int j = 0; j < nb[1]; ++j)
       for (int i = 0; i < nb[0]; ++i) {
         if (owner[index(i, j, k)] != rank) continue;
+        bool inside = true;
         for (int dk = -1; dk <= 1; ++dk)
           for (int dj = -1; dj <= 1; ++dj)
             for (int di = -1; di <= 1; ++di) {
               int a = i + di, b = j + dj, c = k + dk;
               if (a < 0 || b < 0 || c < 0 || a >= nb[0] || b >= nb[1] || c >= nb[2]) continue;
               int o = owner[index(a, b, c)];
-              if (o != rank) is_nb[o] = 1;
+              if (o != rank) is_nb[o] = 1, inside = false;
             }
+        interior[index(i, j, k)] = inside;
       }
   neighbours.clear();
   for (int r = 0; r < size; ++r)

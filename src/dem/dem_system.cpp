@@ -13,7 +13,10 @@ namespace fb::dem {
 namespace {
 // Events for -log_view: where a DEM step spends its time. DemSkinTest is the step's reduction of the largest
 // displacement: on several ranks its time is mostly waiting for the slowest rank, the load imbalance's measure.
+// Inside DemRebuild: DemMigrate (particles to their new owners), DemGhostSetup (the ghost layer sent anew),
+// DemSort (the bins' order and the permutation of the store) and DemListBuild (the half list).
 PetscLogEvent ev_integrate = -1, ev_skin, ev_rebuild, ev_forward, ev_walls, ev_pairs;
+PetscLogEvent ev_migrate, ev_ghost_setup, ev_sort, ev_list;
 PetscErrorCode register_events() {
   PetscFunctionBeginUser;
   if (ev_integrate >= 0) PetscFunctionReturn(PETSC_SUCCESS);
@@ -25,6 +28,10 @@ PetscErrorCode register_events() {
   PetscCall(PetscLogEventRegister("DemGhostForward", cid, &ev_forward));
   PetscCall(PetscLogEventRegister("DemWalls", cid, &ev_walls));
   PetscCall(PetscLogEventRegister("DemPairs", cid, &ev_pairs));
+  PetscCall(PetscLogEventRegister("DemMigrate", cid, &ev_migrate));
+  PetscCall(PetscLogEventRegister("DemGhostSetup", cid, &ev_ghost_setup));
+  PetscCall(PetscLogEventRegister("DemSort", cid, &ev_sort));
+  PetscCall(PetscLogEventRegister("DemListBuild", cid, &ev_list));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 } // namespace
@@ -316,8 +323,12 @@ PetscErrorCode DemSystem::relist() {
                            cm_.pp.t_contact / dt_);
   // the lowest id that left, named the same on every rank
   PetscCall(collective_check(comm_, out_id == INT64_MAX, out_id, msg, PETSC_ERR_NOT_CONVERGED));
+  PetscCall(PetscLogEventBegin(ev_migrate, 0, 0, 0, 0));
   PetscCall(exchange_.migrate(P_, records_));
+  PetscCall(PetscLogEventEnd(ev_migrate, 0, 0, 0, 0));
+  PetscCall(PetscLogEventBegin(ev_ghost_setup, 0, 0, 0, 0));
   PetscCall(exchange_.exchange_ghosts(P_));
+  PetscCall(PetscLogEventEnd(ev_ghost_setup, 0, 0, 0, 0));
   { // the bins' order follows the bed's shape over all ranks (NeighborList::set_axis_order)
     std::array<int, 3> lo, hi;
     nl_.bin_extents(P_, lo, hi);
@@ -325,9 +336,13 @@ PetscErrorCode DemSystem::relist() {
     PetscCallMPI(MPI_Allreduce(m, g, 6, MPI_INT, MPI_MAX, comm_));
     nl_.set_axis_order({g[3] + g[0] + 1, g[4] + g[1] + 1, g[5] + g[2] + 1});
   }
+  PetscCall(PetscLogEventBegin(ev_sort, 0, 0, 0, 0));
   nl_.sort(P_, new_of_old_);
   exchange_.renumber(new_of_old_);
+  PetscCall(PetscLogEventEnd(ev_sort, 0, 0, 0, 0));
+  PetscCall(PetscLogEventBegin(ev_list, 0, 0, 0, 0));
   nl_.build(P_);
+  PetscCall(PetscLogEventEnd(ev_list, 0, 0, 0, 0));
   nl_.restore_history(P_, records_);
   // the wall contacts possible before the next rebuild: owned particles within a radius, half a skin and the
   // contact-window margin of a wall (the others move less than half a skin, and their wall springs are dropped:

@@ -3,6 +3,7 @@
 // cut-off wide) and a block -> rank map says who owns the particles in each block. The first map is the
 // ownership of the gas DMDA (so both partitions coincide); any other map (METIS) can replace it.
 #include <array>
+#include <cstdint>
 #include <vector>
 
 #include "fluidbed/core/grid.hpp"
@@ -24,6 +25,9 @@ public:
   Box box;
   std::vector<int> owner;             // block -> rank, replicated on every rank
   std::vector<int> neighbours;        // ranks owning a block adjacent (26-neighbourhood) to one of mine, sorted
+  // 1 for a block of mine whose 26 neighbours are all mine too (or outside the box): its particles are nobody's
+  // ghosts, and the ghost search skips them (on one rank every block)
+  std::vector<uint8_t> interior;
 
   int n_blocks() const { return nb[0] * nb[1] * nb[2]; }
   int index(int i, int j, int k) const { return i + nb[0] * (j + nb[1] * k); }
