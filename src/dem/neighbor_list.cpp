@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
 
 namespace fb::dem {
 
@@ -35,13 +38,24 @@ void NeighborList::set_axis_order(const std::array<int, 3> &extent) {
   strip_ = (long)fast * mid > plane_bins_ ? std::max(1, plane_bins_ / fast) : 1 << 30;
 }
 
+// For each local row q1 of the middle axis, its strip: where the strip starts (local) and how many rows it holds,
+// clipped to the local bins, and the position in the order of the strip's first bin (the strips before it hold
+// (start - blo) rows of bn_[0] x bn_[2] bins each). A table per sort, so that seq() needs no division: it runs
+// 27 times per bin in the list build and 3 times per particle in the sort.
+void NeighborList::strip_tables() {
+  strip_s0_.resize(bn_[1]), strip_w_.resize(bn_[1]), strip_base_.resize(bn_[1]);
+  for (int r = 0; r < bn_[1]; ++r) {
+    const int g1 = r + blo_[1], s0 = std::max(g1 / strip_ * strip_, blo_[1]);
+    const int s1 = (int)std::min<long>((long)(g1 / strip_) * strip_ + strip_, blo_[1] + bn_[1]);
+    strip_s0_[r] = s0 - blo_[1], strip_w_[r] = s1 - s0;
+    strip_base_[r] = (size_t)(s0 - blo_[1]) * bn_[0] * bn_[2];
+  }
+}
+
 int32_t NeighborList::seq(const std::array<int, 3> &q) const {
-  // q in the sort's axes, local (from blo_). The strip of q's middle coordinate, clipped to the local bins: the
-  // strips before it hold (start - blo) rows of bn_[0] x bn_[2] bins each.
-  const int g1 = q[1] + blo_[1], s0 = std::max(g1 / strip_ * strip_, blo_[1]);
-  const int s1 = (int)std::min<long>((long)(g1 / strip_) * strip_ + strip_, blo_[1] + bn_[1]);
-  const int w = s1 - s0;
-  return (int32_t)((size_t)(s0 - blo_[1]) * bn_[0] * bn_[2] + ((size_t)q[2] * w + (g1 - s0)) * bn_[0] + q[0]);
+  // q in the sort's axes, local (from blo_)
+  const int r = q[1];
+  return (int32_t)(strip_base_[r] + ((size_t)q[2] * strip_w_[r] + (r - strip_s0_[r])) * bn_[0] + q[0]);
 }
 
 void NeighborList::sort(ParticleStore &P, std::vector<int32_t> &new_of_old) {
@@ -61,6 +75,7 @@ void NeighborList::sort(ParticleStore &P, std::vector<int32_t> &new_of_old) {
   if (n == 0) lo = hi = {0, 0, 0};
   blo_ = lo;
   for (int d = 0; d < 3; ++d) bn_[d] = hi[d] - lo[d] + 1;
+  strip_tables();
   const size_t nb = (size_t)bn_[0] * bn_[1] * bn_[2];
   bin_q_.resize(nb);
   auto local_bin = [&](size_t i) {
@@ -108,7 +123,7 @@ void NeighborList::build(const ParticleStore &P) {
   // outcome is close to random, and a branch on it mispredicted about every other candidate.
   auto scan = [&](size_t a, int32_t s, int32_t e) {
     // grown to what may be written only: reserved capacity is not resident memory, resized (zeroed) entries are
-    const size_t need = fill + (size_t)(e - s);
+    const size_t need = fill + (size_t)(e - s) + 8; // (+8: the vector path below stores whole groups)
     if (need > nbr.size()) {
       if (need > nbr.capacity()) nbr.reserve(std::max(2 * nbr.capacity(), need + 1024));
       nbr.resize(need);
@@ -117,7 +132,35 @@ void NeighborList::build(const ParticleStore &P) {
     const double xa = X[a], ya = Y[a], za = Z[a];
     size_t m = fill;
     const uint32_t mine = own[a];
-    for (int32_t b = s; b < e; ++b) {
+    int32_t b = s;
+#if defined(__AVX512F__) && defined(__AVX512VL__) && defined(__AVX512BW__)
+    // Eight candidates at a time, the run's last ones under a mask (a run is a few bins of consecutive particles,
+    // mostly shorter than eight): the positions are plain loads, and the kept indices are compressed in a
+    // register and stored whole (the lanes past the kept ones land in the room the resize above made, and are
+    // overwritten or cut off). r2 as GCC contracts the scalar expression below, fma(dz, dz, fma(dx, dx, dy dy)):
+    // the same comparisons, the same list.
+    {
+      const __m512d vxa = _mm512_set1_pd(xa), vya = _mm512_set1_pd(ya), vza = _mm512_set1_pd(za);
+      const __m512d vc2 = _mm512_set1_pd(c2);
+      const __m256i iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+      for (; b < e; b += 8) {
+        const __mmask8 in = e - b >= 8 ? (__mmask8)0xff : (__mmask8)((1u << (e - b)) - 1);
+        const __m512d dx = _mm512_sub_pd(_mm512_maskz_loadu_pd(in, X + b), vxa);
+        const __m512d dy = _mm512_sub_pd(_mm512_maskz_loadu_pd(in, Y + b), vya);
+        const __m512d dz = _mm512_sub_pd(_mm512_maskz_loadu_pd(in, Z + b), vza);
+        const __m512d r2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dx, dx, _mm512_mul_pd(dy, dy)));
+        __mmask8 keep = _mm512_mask_cmp_pd_mask(in, r2, vc2, _CMP_LT_OQ);
+        if (!mine) {
+          const __m128i o = _mm_maskz_loadu_epi8((__mmask16)in, own + b);
+          keep &= _mm_test_epi8_mask(o, o);
+        }
+        const __m256i idx = _mm256_add_epi32(iota, _mm256_set1_epi32(b));
+        _mm256_storeu_si256((__m256i *)(out + m), _mm256_maskz_compress_epi32(keep, idx));
+        m += (size_t)std::popcount((unsigned)keep);
+      }
+    }
+#endif
+    for (; b < e; ++b) {
       const double dx = X[b] - xa, dy = Y[b] - ya, dz = Z[b] - za;
       out[m] = (uint32_t)b;
       m += (dx * dx + dy * dy + dz * dz < c2) & (mine | own[b]);

@@ -83,6 +83,9 @@ private:
   int strip_ = 1 << 30; // width of the middle axis' strips, in global bins (set_axis_order)
   // the position of local bin q (in the sort's axes) in the order
   int32_t seq(const std::array<int, 3> &q) const;
+  void strip_tables();                           // seq()'s tables, per sort
+  std::vector<int32_t> strip_s0_, strip_w_;      // by local middle row: its strip's first row (local), its rows
+  std::vector<size_t> strip_base_;               // and the position of the strip's first bin in the order
   std::vector<std::array<int, 3>> bin_q_; // local bin coordinates by position in the order
   // local bin box of the current sort, in the sort's axes
   std::array<int, 3> blo_{0, 0, 0}, bn_{1, 1, 1};
