@@ -180,7 +180,9 @@ case "$mode" in
       for m in $(ranks_list "$maps"); do
         [ "$m" = dmda ] || [ "$m" = metis ] || die "--maps takes dmda and/or metis, not '$m'"
         popts="-run_time $T -output_interval 0 -checkpoint_interval 0 -run_progress_interval 0 -log_view -partition_map $m"
-        [ "$m" = metis ] && popts="$popts -partition_weight cost -partition_rebalance_threshold 1.1 -partition_check_interval 50"
+        # metis: rebalanced by cost; dmda: the DMDA map as it is, whatever the case file asks (a reference point)
+        if [ "$m" = metis ]; then popts="$popts -partition_weight cost -partition_rebalance_threshold 1.1 -partition_check_interval 50"
+        else popts="$popts -partition_rebalance_threshold 0"; fi
         id=$(submit "${mode}_${name}_np${np}_$m$suffix" "$np" "$(job_time "$est")" "$case_file" \
           "$out/$mode/${name}_np${np}_$m$suffix" "$popts $extra $opts" "")
         [ "$dry" -eq 1 ] || [ "$sched" = local ] || echo "$mode ${name} np$np $m: job $id"
