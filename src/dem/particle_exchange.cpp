@@ -8,7 +8,7 @@
 namespace fb::dem {
 
 namespace {
-constexpr int kTagCount = 7101, kTagGhost = 7102, kTagForward = 7103;
+constexpr int kTagCount = 7101, kTagGhost = 7102, kTagForward = 7103, kTagMigCount = 7104, kTagMigrate = 7105;
 constexpr int kFixed = 1 + 3 * 8 + 1; // id, x v w f t f_prev t_prev x_ref, record count (wall springs included)
 constexpr int kGhost = 13;                // id, x_ref, x, v, w
 constexpr int kForwardWidth = 9;          // x, v, w
@@ -43,13 +43,33 @@ PetscErrorCode ParticleExchange::migrate(ParticleStore &P, ContactRecords &rec) 
   const int nf = (int)P.fluid.size();
   dest_.resize(n);
   std::fill(scount_.begin(), scount_.end(), 0);
+  const auto &nbs = map_->neighbours;
+  const size_t nn = nbs.size();
+  std::vector<int> &is_nb = slot_; // rank -> 1 for a neighbour rank (exchange_ghosts reuses it)
+  is_nb.assign(size_, 0);
+  for (int q : nbs) is_nb[q] = 1;
+  int far = 0; // a destination that is not a neighbour rank
   for (size_t i = 0; i < n; ++i) {
     int o = map_->owner_of(P.x_ref[0][i], P.x_ref[1][i], P.x_ref[2][i]);
     dest_[i] = o;
-    if (o != rank_) scount_[o] += kFixed + nf + 4 * P.rec_count[i];
+    if (o != rank_) scount_[o] += kFixed + nf + 4 * P.rec_count[i], far |= !is_nb[o];
   }
-  // collective: every rank takes part even with nothing to move
-  PetscCallMPI(MPI_Alltoall(scount_.data(), 1, MPI_INT, rcount_.data(), 1, MPI_INT, comm_));
+  // Between rebuilds a particle moves less than half a skin, less than a block, so it can only go to the owner
+  // of a block next to its old one: a neighbour rank. Then the counts and the payloads go point to point with
+  // the neighbours, O(neighbours) per rank; after a new map (or a restart) a particle may go anywhere, and the
+  // counts go all-to-all, O(ranks). One reduction of a flag decides, the same on every rank.
+  int any_far = far;
+  if (size_ > 1) PetscCallMPI(MPI_Allreduce(&far, &any_far, 1, MPI_INT, MPI_MAX, comm_));
+  if (any_far) PetscCallMPI(MPI_Alltoall(scount_.data(), 1, MPI_INT, rcount_.data(), 1, MPI_INT, comm_));
+  else {
+    std::fill(rcount_.begin(), rcount_.end(), 0);
+    if (req_.size() < 2 * nn) req_.resize(2 * nn);
+    for (size_t q = 0; q < nn; ++q)
+      PetscCallMPI(MPI_Irecv(&rcount_[nbs[q]], 1, MPI_INT, nbs[q], kTagMigCount, comm_, &req_[q]));
+    for (size_t q = 0; q < nn; ++q)
+      PetscCallMPI(MPI_Isend(&scount_[nbs[q]], 1, MPI_INT, nbs[q], kTagMigCount, comm_, &req_[nn + q]));
+    PetscCallMPI(MPI_Waitall((int)(2 * nn), req_.data(), MPI_STATUSES_IGNORE));
+  }
 
   int s = 0, r = 0;
   for (int q = 0; q < size_; ++q) sdispl_[q] = s, s += scount_[q], rdispl_[q] = r, r += rcount_[q];
@@ -72,8 +92,18 @@ PetscErrorCode ParticleExchange::migrate(ParticleStore &P, ContactRecords &rec) 
     }
     at[dest_[i]] += k;
   }
-  PetscCallMPI(MPI_Alltoallv(msend_.data(), scount_.data(), sdispl_.data(), MPI_DOUBLE, mrecv_.data(),
-                             rcount_.data(), rdispl_.data(), MPI_DOUBLE, comm_));
+  if (any_far)
+    PetscCallMPI(MPI_Alltoallv(msend_.data(), scount_.data(), sdispl_.data(), MPI_DOUBLE, mrecv_.data(),
+                               rcount_.data(), rdispl_.data(), MPI_DOUBLE, comm_));
+  else { // the arrivals land where Alltoallv puts them: by source rank, increasing (neighbours are sorted)
+    for (size_t q = 0; q < nn; ++q)
+      PetscCallMPI(MPI_Irecv(mrecv_.data() + rdispl_[nbs[q]], rcount_[nbs[q]], MPI_DOUBLE, nbs[q], kTagMigrate, comm_,
+                             &req_[q]));
+    for (size_t q = 0; q < nn; ++q)
+      PetscCallMPI(MPI_Isend(msend_.data() + sdispl_[nbs[q]], scount_[nbs[q]], MPI_DOUBLE, nbs[q], kTagMigrate, comm_,
+                             &req_[nn + q]));
+    PetscCallMPI(MPI_Waitall((int)(2 * nn), req_.data(), MPI_STATUSES_IGNORE));
+  }
   // keep the stayers in order, then append the arrivals (their order is fixed later by the sort)
   size_t k = 0;
   for (size_t i = 0; i < n; ++i)

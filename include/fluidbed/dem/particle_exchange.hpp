@@ -18,7 +18,8 @@ class ParticleExchange {
 public:
   PetscErrorCode setup(MPI_Comm comm, const BlockMap *map, double cutoff);
   // P holds owned particles only (n_local == n_owned). Sends each one whose block has another owner, with its
-  // records, and appends the arrivals. Destinations may be any rank (a new map), so counts go all-to-all.
+  // records, and appends the arrivals. Point to point with the neighbour ranks when every destination is one
+  // (a rebuild: particles moved less than a block); all-to-all when one is not (a new map, a restart).
   PetscErrorCode migrate(ParticleStore &P, ContactRecords &rec);
   // Appends the ghosts this rank needs after its owned particles and remembers who gets what.
   PetscErrorCode exchange_ghosts(ParticleStore &P);
