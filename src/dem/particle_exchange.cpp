@@ -148,12 +148,11 @@ PetscErrorCode ParticleExchange::exchange_ghosts(ParticleStore &P) {
   for (size_t q = 0; q < nn; ++q) slot[nbs[q]] = (int)q, send_idx_[q].clear();
   std::vector<int32_t> &last = last_;
   last.assign(nn, -1);
-  // (a map whose owners were set without BlockMap's own methods has no interior flags: every block is searched)
-  const uint8_t *interior = map_->interior.size() == map_->owner.size() ? map_->interior.data() : nullptr;
+  const uint8_t *interior = map_->interior.data(); // set with the owners (BlockMap::compute_neighbours)
   for (size_t i = 0; i < n; ++i) {
     const double p[3] = {P.x_ref[0][i], P.x_ref[1][i], P.x_ref[2][i]};
     const int bi = map_->coord(0, p[0]), bj = map_->coord(1, p[1]), bk = map_->coord(2, p[2]);
-    if (interior && interior[map_->index(bi, bj, bk)]) continue;
+    if (interior[map_->index(bi, bj, bk)]) continue;
     for (int dk = -1; dk <= 1; ++dk)
       for (int dj = -1; dj <= 1; ++dj)
         for (int di = -1; di <= 1; ++di) {

@@ -12,8 +12,7 @@ namespace {
 // Relative cost of one listed pair against one particle's own work per DEM step in the cost model
 // (partition_weight: cost). From the DEM events of the 1-rank coupled bench run (docs/partition.md): a particle's
 // integration, its share of the rebuilds, the walls and the coupling ~18.6 ns per DEM step, a listed pair in the
-// pair kernel ~8.3 ns. (1.0 before: on 2 ranks it balanced the pair times at the particles' expense, and the
-// integration and the coupling, which go with the particles, then waited.)
+// pair kernel ~8.3 ns. (It was 1.0; on 2 ranks the two measured the same within the host's noise.)
 constexpr double kPairCost = 0.45;
 // A METIS map replaces the one in force only when it lowers the imbalance by at least this fraction: a map that
 // the block granularity cannot improve is not redone at every check.
