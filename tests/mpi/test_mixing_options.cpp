@@ -111,6 +111,33 @@ TEST(MixingOptions, AMisspeltOptionNamesTheOneItResembles) {
   EXPECT_EQ(two.find("-mixing_frobnicate (did you mean"), std::string::npos) << two;
 }
 
+// An option outside -mixing_* that nothing reads was ignored without a word (the analysis ran on): a misspelt
+// PETSc option, or one of another program's.
+TEST(MixingOptions, AnOptionNothingReadsIsRefused) {
+  std::string m = error_of("-ksp_monitr");
+  EXPECT_NE(m.find("option -ksp_monitr (on the command line) is not read by anything in this run. Did you mean "
+                   "-ksp_monitor?"),
+            std::string::npos)
+      << m;
+  m = error_of("-bogus 1");
+  EXPECT_NE(m.find("option -bogus 1 (on the command line) is not read by anything"), std::string::npos) << m;
+  EXPECT_EQ(error_of("-log_view -mixing_windows 3"), "(no error)"); // PETSc's own are read at the end
+  // the fit's solver options are read later, at the first fit: the first check leaves them, the second does not
+  Options o;
+  {
+    ScopedOptions so("-mixing_fit_tao_max_it 50");
+    char prog[] = "fluidbed-mixing", dir[] = "runA";
+    char *argv[] = {prog, dir, nullptr};
+    EXPECT_EQ(options_from_command_line(PETSC_COMM_WORLD, 2, argv, &o), 0);
+    const PetscErrorCode ierr = expect_petsc_error([&] { return check_unused_options(PETSC_COMM_WORLD, true); });
+    EXPECT_NE(ierr, 0);
+    EXPECT_NE(last_error_message().find("option -mixing_fit_tao_max_it 50 (on the command line) is not read"),
+              std::string::npos)
+        << last_error_message();
+  }
+  EXPECT_EQ(o.runs, std::vector<std::string>{"runA"});
+}
+
 TEST(MixingOptions, AValueOutOfRangeNamesTheRange) {
   std::string m = error_of("-mixing_bubble_threshold 1.5");
   EXPECT_NE(m.find("-mixing_bubble_threshold 1.5 is out of range: it must satisfy 0 < mixing_bubble_threshold < 1"),

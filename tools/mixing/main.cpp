@@ -24,6 +24,9 @@ int main(int argc, char **argv) {
     if (!help_only) {
       std::vector<fb::analysis::mixing::RunResult> results;
       PetscCall(fb::analysis::mixing::run_tool(comm, opt, &results));
+      // the fit's solver options are read at the first fit: one misspelt there did nothing, and the exit status
+      // says so (the results are written, with the solver's defaults)
+      PetscCall(fb::analysis::mixing::check_unused_options(comm, true));
     }
     PetscFunctionReturn(PETSC_SUCCESS);
   });

@@ -207,7 +207,11 @@ PetscErrorCode write_summary_csv(MPI_Comm comm, const std::vector<RunResult> &ru
 PetscErrorCode run_tool(MPI_Comm comm, const Options &opt, std::vector<RunResult> *results);
 // Fills Options from -run DIR (repeatable, or comma-separated), leading positional DIRs and the -mixing_* options
 // (declared and read by MixingParams, mixing_params.hpp: -help lists them; one out of range or misspelt is an
-// error naming it).
+// error naming it, and so is any other option nothing reads).
 PetscErrorCode options_from_command_line(MPI_Comm comm, int argc, char **argv, Options *opt);
+// Refuses an option nothing reads (-mixing_outdir, -bogus), naming the nearest one that is read: with solvers =
+// false every option but those of the fit's TAO solver (-mixing_fit_*, read at the first fit), with true those
+// too. options_from_command_line() makes the first check, the executable the second after the analysis.
+PetscErrorCode check_unused_options(MPI_Comm comm, bool solvers);
 
 } // namespace fb::analysis::mixing
