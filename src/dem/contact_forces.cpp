@@ -5,9 +5,6 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
-#if defined(__AVX2__) && defined(__FMA__)
-#include <immintrin.h>
-#endif
 
 namespace fb::dem {
 
@@ -116,49 +113,35 @@ void walls(ParticleStore &P, const std::vector<int32_t> &near, double *wall_xi, 
   }
 }
 
-// The distance filter of one chunk of a half list (m <= 64 entries from nb): every entry's dx, dy, dz and r2 go
-// to the buffers at the entry's position in the chunk; returned is the mask of the entries within reach
-// (r2 < dc2, bit k for entry k), and in *zap the mask of those out of reach whose spring is flagged as held.
-// Branch-free: in the agitated bed 70 % of the entries are gaps, and a branch on the filter mispredicted 40 % of
-// the time. With AVX2 four entries at a time (gathers of the partners' positions; the list is padded so that a
-// group may read past its end); r2 is formed as fma(dz, dz, fma(dx, dx, dy dy)), which is how GCC contracts the
-// scalar dx dx + dy dy + dz dz, so a candidate's r2, and everything computed from it, is the same bit for bit
-// as the scalar path's in an FMA build. Without AVX2 and FMA the scalar loop is the path.
-inline uint64_t filter_chunk(const double *__restrict X, const double *__restrict Y, const double *__restrict Z,
-                             const uint32_t *__restrict nb, int m, double xa, double ya, double za, double dc2,
-                             double *__restrict cdx, double *__restrict cdy, double *__restrict cdz,
-                             double *__restrict cr2, uint64_t *zap) {
-  uint64_t hits = 0, held = 0;
-#if defined(__AVX2__) && defined(__FMA__)
-  const __m256d vxa = _mm256_set1_pd(xa), vya = _mm256_set1_pd(ya), vza = _mm256_set1_pd(za);
-  const __m256d vdc2 = _mm256_set1_pd(dc2);
-  const __m128i vidx = _mm_set1_epi32((int)NeighborList::kIndex);
-  // the masked gather (all lanes on) has a defined source; GCC 12 warns about the unmasked one's
-  const __m256d all = _mm256_castsi256_pd(_mm256_set1_epi64x(-1)), zero = _mm256_setzero_pd();
-  auto gather = [&](const double *base, __m128i b) { return _mm256_mask_i32gather_pd(zero, base, b, all, 8); };
-  for (int k = 0; k < m; k += 4) {
-    const __m128i raw = _mm_loadu_si128((const __m128i *)(nb + k));
-    const __m128i b = _mm_and_si128(raw, vidx);
-    const __m256d dx = _mm256_sub_pd(gather(X, b), vxa);
-    const __m256d dy = _mm256_sub_pd(gather(Y, b), vya);
-    const __m256d dz = _mm256_sub_pd(gather(Z, b), vza);
-    const __m256d r2 = _mm256_fmadd_pd(dz, dz, _mm256_fmadd_pd(dx, dx, _mm256_mul_pd(dy, dy)));
-    _mm256_storeu_pd(cdx + k, dx), _mm256_storeu_pd(cdy + k, dy), _mm256_storeu_pd(cdz + k, dz);
-    _mm256_storeu_pd(cr2 + k, r2);
-    hits |= (uint64_t)_mm256_movemask_pd(_mm256_cmp_pd(r2, vdc2, _CMP_LT_OQ)) << k;
-    held |= (uint64_t)_mm_movemask_ps(_mm_castsi128_ps(raw)) << k; // the sign bit is kHeld
-  }
+// A pair's squared distance, formed the same way in the filter and in both kernels' evaluations (their results
+// must be the same bits): with FMA as fma(dz, dz, fma(dx, dx, dy dy)), written out so that the compiler's
+// contraction of dx dx + dy dy + dz dz, which may differ from one loop to another, does not decide it.
+inline double distance2(double dx, double dy, double dz) {
+#if defined(__FMA__)
+  return std::fma(dz, dz, std::fma(dx, dx, dy * dy));
 #else
+  return dx * dx + dy * dy + dz * dz;
+#endif
+}
+
+// The distance filter of one chunk of a half list (m <= 64 entries from nb): the mask of the entries within reach
+// (r2 < dc2, bit k for entry k), and in *zap the mask of those out of reach whose spring is flagged as held. The
+// kernels recompute a candidate's dx, dy, dz and r2 from the same expressions (the same bits) rather than store
+// every entry's. Branch-free: in the agitated bed 70 % of the entries are gaps, and a branch on the filter
+// mispredicted 40 % of the time. Scalar: on this Zen 4 host it is 2-4 % faster than four entries at a time with
+// AVX2 gathers, and equal to eight with AVX-512 (docs/benchmark.md, round 8).
+inline uint64_t filter_mask(const double *__restrict X, const double *__restrict Y, const double *__restrict Z,
+                            const uint32_t *__restrict nb, int m, double xa, double ya, double za, double dc2,
+                            uint64_t *zap) {
+  uint64_t hits = 0, held = 0;
   for (int k = 0; k < m; ++k) {
     const uint32_t raw = nb[k];
     const int32_t b = (int32_t)(raw & NeighborList::kIndex);
     const double dx = X[b] - xa, dy = Y[b] - ya, dz = Z[b] - za;
-    const double r2 = dx * dx + dy * dy + dz * dz;
-    cdx[k] = dx, cdy[k] = dy, cdz[k] = dz, cr2[k] = r2;
+    const double r2 = distance2(dx, dy, dz);
     hits |= (uint64_t)(r2 < dc2) << k;
     held |= (uint64_t)(raw >> 31) << k;
   }
-#endif
   const uint64_t valid = m >= 64 ? ~0ull : (1ull << m) - 1;
   *zap = held & ~hits & valid;
   return hits & valid;
@@ -166,8 +149,12 @@ inline uint64_t filter_chunk(const double *__restrict X, const double *__restric
 
 // The pair kernel, scalar path. Forces on a from its own list are summed in registers in list order, the
 // reaction on each partner b is added when a is visited; both orders are the global (bin, id) order (see
-// neighbor_list.hpp).
+// neighbor_list.hpp). GCC's basic-block vectoriser is kept out of it, as out of the batched kernel's stage (3):
+// it would pack a pair's x, y, z into vectors and contract the arithmetic otherwise than the batch's evaluation.
 template <bool Tangential, bool Rotation>
+#if defined(__GNUC__) && !defined(__clang__)
+__attribute__((optimize("no-tree-slp-vectorize")))
+#endif
 void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt, double vmax, ForceTally &tally) {
   const size_t n = P.n_local;
   const double d = cm.d, R = cm.R, dc = pair_reach(d, vmax, dt), dc2 = dc * dc;
@@ -184,8 +171,6 @@ void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt
   long contacts = 0;
   double max_delta = 0;
   constexpr int kChunk = 64;
-  static_assert(kChunk % NeighborList::kPad == 0 && NeighborList::kPad >= 4, "a vector group stays in the chunk");
-  double cdx[kChunk], cdy[kChunk], cdz[kChunk], cr2[kChunk];
   for (size_t a = 0; a < n; ++a) {
     const int32_t e0 = off[a], e1 = off[a + 1];
     if (e0 == e1) continue;
@@ -193,12 +178,11 @@ void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt
     const double vxa = VX[a], vya = VY[a], vza = VZ[a];
     const double wxa = WX[a], wya = WY[a], wza = WZ[a];
     double fxa = 0, fya = 0, fza = 0, txa = 0, tya = 0, tza = 0;
-    // Two passes over each chunk of a's list: the filter (filter_chunk) computes every distance and marks the
+    // Two passes over each chunk of a's list: the filter (filter_mask) computes every distance and marks the
     // candidates, then they are evaluated in list order, so the sums are the same as one pass's, bit for bit.
     for (int32_t c_begin = e0; c_begin < e1; c_begin += kChunk) {
       uint64_t zap;
-      const uint64_t hits = filter_chunk(X, Y, Z, nb + c_begin, std::min(e1 - c_begin, kChunk), xa, ya, za, dc2, cdx,
-                                         cdy, cdz, cr2, &zap);
+      const uint64_t hits = filter_mask(X, Y, Z, nb + c_begin, std::min(e1 - c_begin, kChunk), xa, ya, za, dc2, &zap);
       // out of reach: no history. Only a pair that just separated holds one (rare); the flag says so without
       // reading the spring
       if (Tangential)
@@ -213,7 +197,8 @@ void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt
       const int32_t e = c_begin + k;
       const int32_t b = (int32_t)(nb[e] & kIndex);
       double *__restrict xi = SP + 3 * (size_t)e;
-      const double dx = cdx[k], dy = cdy[k], dz = cdz[k], r2 = cr2[k];
+      const double dx = X[b] - xa, dy = Y[b] - ya, dz = Z[b] - za;
+      const double r2 = distance2(dx, dy, dz);
       const double r = std::sqrt(r2), inv = 1.0 / r;
       const double nx = dx * inv, ny = dy * inv, nz = dz * inv; // from a to b
       const double delta = d - r;
@@ -368,8 +353,6 @@ void pairs_batched(ParticleStore &P, NeighborList &nl, const ContactModel &cm, d
   long contacts = 0;
   double max_delta = 0;
   constexpr int kChunk = 64;
-  static_assert(kChunk % NeighborList::kPad == 0 && NeighborList::kPad >= 4, "a vector group stays in the chunk");
-  double cdx[kChunk], cdy[kChunk], cdz[kChunk], cr2[kChunk];
   static thread_local PairBatch B; // 35 KB: not on the stack
   const ForceArrays Fo{FX, FY, FZ, TX, TY, TZ};
   int fill = 0, na = 0;
@@ -395,8 +378,7 @@ void pairs_batched(ParticleStore &P, NeighborList &nl, const ContactModel &cm, d
     const double wxa = WX[a], wya = WY[a], wza = WZ[a];
     for (int32_t c_begin = e0; c_begin < e1; c_begin += kChunk) {
       uint64_t zap;
-      const uint64_t hits = filter_chunk(X, Y, Z, nb + c_begin, std::min(e1 - c_begin, kChunk), xa, ya, za, dc2, cdx,
-                                         cdy, cdz, cr2, &zap);
+      const uint64_t hits = filter_mask(X, Y, Z, nb + c_begin, std::min(e1 - c_begin, kChunk), xa, ya, za, dc2, &zap);
       if (Tangential)
         for (uint64_t z = zap; z; z &= z - 1) {
           const int32_t e = c_begin + std::countr_zero(z);
@@ -416,7 +398,8 @@ void pairs_batched(ParticleStore &P, NeighborList &nl, const ContactModel &cm, d
         const int32_t b = (int32_t)(nb[e] & kIndex);
         const double *xi = SP + 3 * (size_t)e;
         B.e[fill] = e, B.b[fill] = b, B.seg[fill] = na;
-        B.dx[fill] = cdx[k], B.dy[fill] = cdy[k], B.dz[fill] = cdz[k], B.r2[fill] = cr2[k];
+        const double dx = X[b] - xa, dy = Y[b] - ya, dz = Z[b] - za;
+        B.dx[fill] = dx, B.dy[fill] = dy, B.dz[fill] = dz, B.r2[fill] = distance2(dx, dy, dz);
         B.vx[fill] = vxa - VX[b], B.vy[fill] = vya - VY[b], B.vz[fill] = vza - VZ[b];
         if (Rotation) B.wx[fill] = wxa + WX[b], B.wy[fill] = wya + WY[b], B.wz[fill] = wza + WZ[b];
         if (Tangential) B.sx[fill] = xi[0], B.sy[fill] = xi[1], B.sz[fill] = xi[2];

@@ -202,8 +202,7 @@ void NeighborList::build(const ParticleStore &P) {
     for (int k = 0; k < nr; ++k) scan(a, run_s[k], run_e[k]);
   }
   offset[n] = (int32_t)fill;
-  nbr.resize(fill + kPad);
-  std::fill(nbr.begin() + (ptrdiff_t)fill, nbr.end(), 0u);
+  nbr.resize(fill);
   // the springs once the count is known (restore_history() fills them); grown without copying the old ones,
   // with room for a later list somewhat longer (capacity never written is not resident memory)
   const size_t ns = 3 * (size_t)offset[n];

@@ -66,9 +66,6 @@ public:
   // from b is -xi). The kernel's distance filter then streams 4 bytes per entry and reads a spring only for a
   // pair in reach or flagged; an entry is 28 bytes (a 32-byte entry held index, padding and spring together).
   static constexpr uint32_t kHeld = 1u << 31, kIndex = kHeld - 1;
-  // nbr holds kPad entries (partner 0) after the last list, so that the kernel's vector filter may read a group
-  // of entries past a list's end.
-  static constexpr int kPad = 8;
   std::vector<uint32_t> nbr;
   std::vector<double> spring;
   int32_t partner(size_t e) const { return (int32_t)(nbr[e] & kIndex); }
