@@ -353,7 +353,7 @@ void pairs_batched(ParticleStore &P, NeighborList &nl, const ContactModel &cm, d
   long contacts = 0;
   double max_delta = 0;
   constexpr int kChunk = 64;
-  static thread_local PairBatch B; // 35 KB: not on the stack
+  static thread_local PairBatch B; // 68 KB: not on the stack
   const ForceArrays Fo{FX, FY, FZ, TX, TY, TZ};
   int fill = 0, na = 0;
   // a particle whose candidates do not fit in the batch (a list of more than one chunk) is split over two

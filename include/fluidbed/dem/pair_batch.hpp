@@ -10,7 +10,7 @@
 
 namespace fb::dem {
 
-constexpr int kBatch = 128; // candidates per batch (a PairBatch: 35 KB)
+constexpr int kBatch = 256; // candidates per batch (a PairBatch: 68 KB; 128 was 2-4 % slower, 512 much slower)
 constexpr int kLanes = 8;   // padding unit: a multiple of every vector width the loop is compiled for
 static_assert(kBatch % kLanes == 0 && kBatch >= 64 + kLanes, "a chunk's candidates fit in a batch");
 
