@@ -733,6 +733,15 @@ PetscErrorCode run_tool(MPI_Comm comm, const Options &opt, std::vector<RunResult
 }
 
 // ---------------------------------------------------------------------------------------------------------------
+PetscErrorCode check_unused_options(MPI_Comm comm, bool solvers) {
+  PetscFunctionBeginUser;
+  Params P; // the declarations only: check_unused() knows what is read from them
+  P.options_only("fluidbed-mixing");
+  MixingParams::declare(P);
+  PetscCall(P.check_unused(comm, solvers));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 PetscErrorCode options_from_command_line(MPI_Comm comm, int argc, char **argv, Options *opt) {
   PetscFunctionBeginUser;
   // Run directories: leading positional arguments, and the value of every -run (comma lists allowed).
@@ -760,16 +769,7 @@ PetscErrorCode options_from_command_line(MPI_Comm comm, int argc, char **argv, O
   MixingParams::declare(P);
   PetscCall(P.read(comm));
   PetscCall(MixingParams::parse(comm, P, opt));
-  PetscCall(P.check_unused(comm, false)); // a misspelt PETSc option (-ksp_monitr) or one of another program
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
-PetscErrorCode check_unused_options(MPI_Comm comm, bool solvers) {
-  PetscFunctionBeginUser;
-  Params P; // the declarations only: check_unused() knows what is read from them
-  P.options_only("fluidbed-mixing");
-  MixingParams::declare(P);
-  PetscCall(P.check_unused(comm, solvers));
+  PetscCall(check_unused_options(comm, false)); // a misspelt PETSc option (-ksp_monitr) or another program's
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
