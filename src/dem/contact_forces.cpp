@@ -147,6 +147,25 @@ inline uint64_t filter_mask(const double *__restrict X, const double *__restrict
   return hits & valid;
 }
 
+// The filter over a chunk of consecutive entries of any owners (own[k]: entry k's owner), for the batched kernel:
+// the same dx, dy, dz and r2 as filter_mask's, the owner's position read per entry.
+inline uint64_t filter_mask_flat(const double *__restrict X, const double *__restrict Y, const double *__restrict Z,
+                                 const uint32_t *__restrict nb, const int32_t *__restrict own, int m, double dc2,
+                                 uint64_t *zap) {
+  uint64_t hits = 0, held = 0;
+  for (int k = 0; k < m; ++k) {
+    const uint32_t raw = nb[k];
+    const int32_t b = (int32_t)(raw & NeighborList::kIndex), a = own[k];
+    const double dx = X[b] - X[a], dy = Y[b] - Y[a], dz = Z[b] - Z[a];
+    const double r2 = distance2(dx, dy, dz);
+    hits |= (uint64_t)(r2 < dc2) << k;
+    held |= (uint64_t)(raw >> 31) << k;
+  }
+  const uint64_t valid = m >= 64 ? ~0ull : (1ull << m) - 1;
+  *zap = held & ~hits & valid;
+  return hits & valid;
+}
+
 // The pair kernel, scalar path. Forces on a from its own list are summed in registers in list order, the
 // reaction on each partner b is added when a is visited; both orders are the global (bin, id) order (see
 // neighbor_list.hpp). GCC's basic-block vectoriser is kept out of it, as out of the batched kernel's stage (3):
@@ -294,7 +313,9 @@ bool accumulate(PairBatch &B, int na, bool split, double carry[6], double R, For
   double *__restrict SX = B.sum[0], *__restrict SY = B.sum[1], *__restrict SZ = B.sum[2];
   double *__restrict SU = B.sum[3], *__restrict SV = B.sum[4], *__restrict SW = B.sum[5];
   for (int k = 0; k < na; ++k) SX[k] = SY[k] = SZ[k] = SU[k] = SV[k] = SW[k] = 0.0;
+  // the carry is used once: zeroed here, set again below if this batch splits its last particle
   if (na) SX[0] = carry[0], SY[0] = carry[1], SZ[0] = carry[2], SU[0] = carry[3], SV[0] = carry[4], SW[0] = carry[5];
+  carry[0] = carry[1] = carry[2] = carry[3] = carry[4] = carry[5] = 0.0;
   const int m = na ? B.a_end[na - 1] : 0;
   for (int i = 0; i < m; ++i) {
     const int32_t e = B.e[i], b = B.b[i], k = B.seg[i];
@@ -338,7 +359,6 @@ bool accumulate(PairBatch &B, int na, bool split, double carry[6], double R, For
 template <bool Tangential, bool Rotation>
 void pairs_batched(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt, double vmax,
                    ForceTally &tally) {
-  const size_t n = P.n_local;
   const double d = cm.d, R = cm.R, dc = pair_reach(d, vmax, dt), dc2 = dc * dc;
   const ContactCoefficients c = cm.pp;
   const double *__restrict X = P.x[0].data(), *__restrict Y = P.x[1].data(), *__restrict Z = P.x[2].data();
@@ -360,6 +380,7 @@ void pairs_batched(ParticleStore &P, NeighborList &nl, const ContactModel &cm, d
   // batches: its sum so far is carried, and added to it once, as in the scalar path
   bool split = false, carried = false;
   double carry[6] = {0, 0, 0, 0, 0, 0};
+  int32_t prev = -1; // the owner of the batch's last segment (-1: none open)
   // stage (3) of the batch so far: its particles' forces in list order
   auto flush = [&]() {
     const int m = (fill + kLanes - 1) / kLanes * kLanes;
@@ -369,49 +390,52 @@ void pairs_batched(ParticleStore &P, NeighborList &nl, const ContactModel &cm, d
     evaluate_pair_batch<Tangential, Rotation>(B, m, d, R, c, dt);
     carried = accumulate<Tangential, Rotation>(B, na, split, carry, R, Fo, nb, SP, &contacts, &max_delta);
     fill = 0, na = 0, split = false;
+    // a carried particle keeps segment 0 of the next batch (also if no further candidate of it comes: its sum is
+    // then added there); otherwise every owner to come is new
+    if (carried) B.a[0] = prev, B.a_end[0] = 0, na = 1;
+    else prev = -1;
   };
-  for (size_t a = 0; a < n; ++a) {
-    const int32_t e0 = off[a], e1 = off[a + 1];
-    if (e0 == e1) continue;
-    const double xa = X[a], ya = Y[a], za = Z[a];
-    const double vxa = VX[a], vya = VY[a], vza = VZ[a];
-    const double wxa = WX[a], wya = WY[a], wza = WZ[a];
-    for (int32_t c_begin = e0; c_begin < e1; c_begin += kChunk) {
-      uint64_t zap;
-      const uint64_t hits = filter_mask(X, Y, Z, nb + c_begin, std::min(e1 - c_begin, kChunk), xa, ya, za, dc2, &zap);
-      if (Tangential)
-        for (uint64_t z = zap; z; z &= z - 1) {
-          const int32_t e = c_begin + std::countr_zero(z);
-          double *xi = SP + 3 * (size_t)e;
-          xi[0] = xi[1] = xi[2] = 0.0;
-          nb[e] &= kIndex;
-        }
-      if (!hits) continue;
-      if (fill + std::popcount(hits) > kBatch) { // a's candidates so far are summed, the sum carried
-        B.a[na] = (int32_t)a, B.a_end[na] = fill, ++na;
-        split = true;
-        flush();
+  // The list is walked in chunks of kChunk consecutive entries whatever their owners (the owner of each entry is
+  // the list's `owner` array): no loop per particle, whose exits (a few entries, a few candidates each) mispredict
+  // about once per particle in the filter and again in the copy. A new segment of the batch starts where the owner
+  // changes, without a branch. The candidates and their order are those of a walk per particle, and the sums do
+  // not depend on where a batch ends (see flush), so the results are the same bits.
+  const int32_t *__restrict own = nl.owner.data();
+  const int32_t total = (int32_t)nl.n_pairs();
+  for (int32_t c_begin = 0; c_begin < total; c_begin += kChunk) {
+    const int m = std::min(total - c_begin, kChunk);
+    uint64_t zap;
+    const uint64_t hits = filter_mask_flat(X, Y, Z, nb + c_begin, own + c_begin, m, dc2, &zap);
+    if (Tangential)
+      for (uint64_t z = zap; z; z &= z - 1) {
+        const int32_t e = c_begin + std::countr_zero(z);
+        double *xi = SP + 3 * (size_t)e;
+        xi[0] = xi[1] = xi[2] = 0.0;
+        nb[e] &= kIndex;
       }
-      for (uint64_t h = hits; h; h &= h - 1) {
-        const int k = std::countr_zero(h);
-        const int32_t e = c_begin + k;
-        const int32_t b = (int32_t)(nb[e] & kIndex);
-        const double *xi = SP + 3 * (size_t)e;
-        B.e[fill] = e, B.b[fill] = b, B.seg[fill] = na;
-        const double dx = X[b] - xa, dy = Y[b] - ya, dz = Z[b] - za;
-        B.dx[fill] = dx, B.dy[fill] = dy, B.dz[fill] = dz, B.r2[fill] = distance2(dx, dy, dz);
-        B.vx[fill] = vxa - VX[b], B.vy[fill] = vya - VY[b], B.vz[fill] = vza - VZ[b];
-        if (Rotation) B.wx[fill] = wxa + WX[b], B.wy[fill] = wya + WY[b], B.wz[fill] = wza + WZ[b];
-        if (Tangential) B.sx[fill] = xi[0], B.sy[fill] = xi[1], B.sz[fill] = xi[2];
-        ++fill;
-      }
+    for (uint64_t h = hits; h; h &= h - 1) {
+      const int32_t e = c_begin + std::countr_zero(h);
+      const int32_t b = (int32_t)(nb[e] & kIndex), a = own[e];
+      na += a != prev, prev = a;
+      const int k = na - 1;
+      B.a[k] = a, B.a_end[k] = fill + 1;
+      const double *xi = SP + 3 * (size_t)e;
+      B.e[fill] = e, B.b[fill] = b, B.seg[fill] = k;
+      const double dx = X[b] - X[a], dy = Y[b] - Y[a], dz = Z[b] - Z[a];
+      B.dx[fill] = dx, B.dy[fill] = dy, B.dz[fill] = dz, B.r2[fill] = distance2(dx, dy, dz);
+      B.vx[fill] = VX[a] - VX[b], B.vy[fill] = VY[a] - VY[b], B.vz[fill] = VZ[a] - VZ[b];
+      if (Rotation) B.wx[fill] = WX[a] + WX[b], B.wy[fill] = WY[a] + WY[b], B.wz[fill] = WZ[a] + WZ[b];
+      if (Tangential) B.sx[fill] = xi[0], B.sy[fill] = xi[1], B.sz[fill] = xi[2];
+      ++fill;
     }
-    if (fill || carried) {
-      B.a[na] = (int32_t)a, B.a_end[na] = fill, ++na, carried = false;
-      if (fill > kBatch - 64 || na == kBatch) flush();
+    // room for the next chunk's candidates (at most kChunk) and as many segments; the last segment's particle is
+    // split when its list goes on past this chunk
+    if (fill + kChunk >= kBatch) {
+      split = prev >= 0 && off[prev + 1] > c_begin + m;
+      flush();
     }
   }
-  if (fill || na) flush();
+  if (fill || na) split = false, flush();
   tally.pair_contacts += contacts;
   if (max_delta / d > tally.max_overlap) tally.max_overlap = max_delta / d;
 }

@@ -80,3 +80,11 @@ TEST(PairKernels, BatchedEqualsScalarWithListsLongerThanAChunk) {
   // skin 1.5 mm (3 d): a particle's half list is longer than the kernel's 64-entry chunk
   EXPECT_GT(run_both(kScene + "-dem_skin 1.5e-3 ", 400, 100), 64);
 }
+
+TEST(PairKernels, BatchedEqualsScalarInADenseBed) {
+  // 2500 particles packed by 40 g into a bed with ~0.3 contacts per particle-step (2.5 M contact-steps in 3000
+  // steps, 25 times the colliding bed's rate): the kernel walks the list in chunks of any owners, so nearly every
+  // batch ends inside a particle's list, carries its partial sums into the next, and must use that carry once
+  // (a stale carry made this test fail; the sparse scenes above did not show it)
+  run_both(fb::testing::kCollidingBed + "-bed_count 2500 -bed_zmax 0.0085 -bed_velocity_rms 0.05 -domain_gravity 400 ", 3000, 500);
+}
