@@ -147,15 +147,20 @@ inline uint64_t filter_mask(const double *__restrict X, const double *__restrict
   return hits & valid;
 }
 
-// The filter over a chunk of consecutive entries of any owners (own[k]: entry k's owner), for the batched kernel:
-// the same dx, dy, dz and r2 as filter_mask's, the owner's position read per entry.
+// The filter over a chunk of m consecutive entries of any owners, for the batched kernel: the same dx, dy, dz and
+// r2 as filter_mask's, the owner's position read per entry. On entry own[k] is the last particle whose list starts
+// at entry k (-1: none does), base the owner of the entry before the chunk; the owner of entry k is the largest of
+// them up to k (the offsets are sorted), left in own[k] for the copy.
 inline uint64_t filter_mask_flat(const double *__restrict X, const double *__restrict Y, const double *__restrict Z,
-                                 const uint32_t *__restrict nb, const int32_t *__restrict own, int m, double dc2,
-                                 uint64_t *zap) {
+                                 const uint32_t *__restrict nb, int32_t base, int m, double dc2,
+                                 int32_t *__restrict own, uint64_t *zap) {
   uint64_t hits = 0, held = 0;
+  int32_t a = base;
   for (int k = 0; k < m; ++k) {
+    a = std::max(a, own[k]);
+    own[k] = a;
     const uint32_t raw = nb[k];
-    const int32_t b = (int32_t)(raw & NeighborList::kIndex), a = own[k];
+    const int32_t b = (int32_t)(raw & NeighborList::kIndex);
     const double dx = X[b] - X[a], dy = Y[b] - Y[a], dz = Z[b] - Z[a];
     const double r2 = distance2(dx, dy, dz);
     hits |= (uint64_t)(r2 < dc2) << k;
@@ -395,17 +400,25 @@ void pairs_batched(ParticleStore &P, NeighborList &nl, const ContactModel &cm, d
     if (carried) B.a[0] = prev, B.a_end[0] = 0, na = 1;
     else prev = -1;
   };
-  // The list is walked in chunks of kChunk consecutive entries whatever their owners (the owner of each entry is
-  // the list's `owner` array): no loop per particle, whose exits (a few entries, a few candidates each) mispredict
-  // about once per particle in the filter and again in the copy. A new segment of the batch starts where the owner
-  // changes, without a branch. The candidates and their order are those of a walk per particle, and the sums do
-  // not depend on where a batch ends (see flush), so the results are the same bits.
-  const int32_t *__restrict own = nl.owner.data();
+  // The list is walked in chunks of kChunk consecutive entries whatever their owners: no loop per particle, whose
+  // exits (a few entries, a few candidates each) mispredict about once per particle in the filter and again in the
+  // copy. The owners of a chunk's entries come from the list offsets (a loop per chunk over the lists that start
+  // in it, one store each), so nothing is stored per entry. A new segment of the batch starts where the owner changes, without a
+  // branch. The candidates and their order are those of a walk per particle, and the sums do not depend on where
+  // a batch ends (see flush), so the results are the same bits.
   const int32_t total = (int32_t)nl.n_pairs();
+  int32_t next = 0;  // the first particle whose list start is not yet counted
+  int32_t base = -1; // the owner of the entry before the chunk: the last particle whose list starts before it
+  alignas(64) int32_t own[kChunk];
   for (int32_t c_begin = 0; c_begin < total; c_begin += kChunk) {
     const int m = std::min(total - c_begin, kChunk);
+    // the lists that start in the chunk, each at its first entry (a later, larger one overwrites an empty list's
+    // mark); off[n] = total >= c_begin + m ends the scan
+    std::fill(own, own + kChunk, -1);
+    for (const int32_t c_end = c_begin + m; off[next] < c_end; ++next) own[off[next] - c_begin] = next;
     uint64_t zap;
-    const uint64_t hits = filter_mask_flat(X, Y, Z, nb + c_begin, own + c_begin, m, dc2, &zap);
+    const uint64_t hits = filter_mask_flat(X, Y, Z, nb + c_begin, base, m, dc2, own, &zap);
+    base = next - 1;
     if (Tangential)
       for (uint64_t z = zap; z; z &= z - 1) {
         const int32_t e = c_begin + std::countr_zero(z);
@@ -415,7 +428,7 @@ void pairs_batched(ParticleStore &P, NeighborList &nl, const ContactModel &cm, d
       }
     for (uint64_t h = hits; h; h &= h - 1) {
       const int32_t e = c_begin + std::countr_zero(h);
-      const int32_t b = (int32_t)(nb[e] & kIndex), a = own[e];
+      const int32_t b = (int32_t)(nb[e] & kIndex), a = own[e - c_begin];
       na += a != prev, prev = a;
       const int k = na - 1;
       B.a[k] = a, B.a_end[k] = fill + 1;

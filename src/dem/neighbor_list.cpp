@@ -203,8 +203,6 @@ void NeighborList::build(const ParticleStore &P) {
   }
   offset[n] = (int32_t)fill;
   nbr.resize(fill);
-  owner.resize(fill);
-  for (size_t a = 0; a < n; ++a) std::fill(owner.begin() + offset[a], owner.begin() + offset[a + 1], (int32_t)a);
   // the springs once the count is known (restore_history() fills them); grown without copying the old ones,
   // with room for a later list somewhat longer (capacity never written is not resident memory)
   const size_t ns = 3 * (size_t)offset[n];

@@ -68,9 +68,6 @@ public:
   static constexpr uint32_t kHeld = 1u << 31, kIndex = kHeld - 1;
   std::vector<uint32_t> nbr;
   std::vector<double> spring;
-  // entry e's owner a (offset[a] <= e < offset[a + 1]): the batched kernel walks the list in chunks of entries
-  // of any owners
-  std::vector<int32_t> owner;
   int32_t partner(size_t e) const { return (int32_t)(nbr[e] & kIndex); }
   size_t n_pairs() const { return offset.empty() ? 0 : (size_t)offset.back(); }
 
