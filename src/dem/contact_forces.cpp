@@ -283,8 +283,9 @@ void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt
 }
 
 // The pair kernel, batched path: the same contacts in three stages over a batch of the candidate pairs of
-// consecutive particles. (1) The filter as above; each candidate's dx, dy, dz, r2, relative velocity v_a - v_b,
-// w_a + w_b and spring are copied into the batch's arrays (structure of arrays). (2) One loop over the batch
+// consecutive particles. (1) The filter (filter_mask_flat) over chunks of the list; each candidate's dx, dy, dz,
+// r2, relative velocity v_a - v_b, w_a + w_b and spring are copied into the batch's arrays (structure of
+// arrays). (2) One loop over the batch
 // evaluates every candidate's contact (the square roots and divisions, the contact window, the normal and
 // tangential forces, the Coulomb cap) without branches: the branches become selects, so the compiler
 // vectorises it (`omp simd`: 4 candidates per AVX2 instruction). The batch is padded to a multiple of kLanes
@@ -403,9 +404,9 @@ void pairs_batched(ParticleStore &P, NeighborList &nl, const ContactModel &cm, d
   // The list is walked in chunks of kChunk consecutive entries whatever their owners: no loop per particle, whose
   // exits (a few entries, a few candidates each) mispredict about once per particle in the filter and again in the
   // copy. The owners of a chunk's entries come from the list offsets (a loop per chunk over the lists that start
-  // in it, one store each), so nothing is stored per entry. A new segment of the batch starts where the owner changes, without a
-  // branch. The candidates and their order are those of a walk per particle, and the sums do not depend on where
-  // a batch ends (see flush), so the results are the same bits.
+  // in it, one store each), so nothing is stored per entry. A new segment of the batch starts where the owner
+  // changes, without a branch. The candidates and their order are those of a walk per particle, and the sums do
+  // not depend on where a batch ends (see accumulate), so the results are the same bits.
   const int32_t total = (int32_t)nl.n_pairs();
   int32_t next = 0;  // the first particle whose list start is not yet counted
   int32_t base = -1; // the owner of the entry before the chunk: the last particle whose list starts before it
