@@ -5,6 +5,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <vector>
 
 namespace fb::dem {
 
@@ -152,8 +153,8 @@ inline uint64_t filter_mask(const double *__restrict X, const double *__restrict
 // at entry k (-1: none does), base the owner of the entry before the chunk; the owner of entry k is the largest of
 // them up to k (the offsets are sorted), left in own[k] for the copy.
 inline uint64_t filter_mask_flat(const double *__restrict X, const double *__restrict Y, const double *__restrict Z,
-                                 const uint32_t *__restrict nb, int32_t base, int m, double dc2,
-                                 int32_t *__restrict own, uint64_t *zap) {
+                                 const double *__restrict HS, const uint32_t *__restrict nb, int32_t base, int m,
+                                 double d1, int32_t *__restrict own, uint64_t *zap) {
   uint64_t hits = 0, held = 0;
   int32_t a = base;
   for (int k = 0; k < m; ++k) {
@@ -162,8 +163,8 @@ inline uint64_t filter_mask_flat(const double *__restrict X, const double *__res
     const uint32_t raw = nb[k];
     const int32_t b = (int32_t)(raw & NeighborList::kIndex);
     const double dx = X[b] - X[a], dy = Y[b] - Y[a], dz = Z[b] - Z[a];
-    const double r2 = distance2(dx, dy, dz);
-    hits |= (uint64_t)(r2 < dc2) << k;
+    const double r2 = distance2(dx, dy, dz), reach = d1 + HS[a] + HS[b];
+    hits |= (uint64_t)(r2 < reach * reach) << k;
     held |= (uint64_t)(raw >> 31) << k;
   }
   const uint64_t valid = m >= 64 ? ~0ull : (1ull << m) - 1;
@@ -365,7 +366,9 @@ bool accumulate(PairBatch &B, int na, bool split, double carry[6], double R, For
 template <bool Tangential, bool Rotation>
 void pairs_batched(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt, double vmax,
                    ForceTally &tally) {
-  const double d = cm.d, R = cm.R, dc = pair_reach(d, vmax, dt), dc2 = dc * dc;
+  (void)vmax; // the filter uses each pair's own speeds
+  const size_t n = P.n_local;
+  const double d = cm.d, R = cm.R;
   const ContactCoefficients c = cm.pp;
   const double *__restrict X = P.x[0].data(), *__restrict Y = P.x[1].data(), *__restrict Z = P.x[2].data();
   const double *__restrict VX = P.v[0].data(), *__restrict VY = P.v[1].data(), *__restrict VZ = P.v[2].data();
@@ -408,6 +411,17 @@ void pairs_batched(ParticleStore &P, NeighborList &nl, const ContactModel &cm, d
   // changes, without a branch. The candidates and their order are those of a walk per particle, and the sums do
   // not depend on where a batch ends (see accumulate), so the results are the same bits.
   const int32_t total = (int32_t)nl.n_pairs();
+  // Each pair's own reach: its window can open only if the gap is below |v_n| dt / 2 <= (|v_a| + |v_b|) dt / 2
+  // (see pair_reach; the rotational part of the contact-point velocity is normal to n), so the filter passes
+  // r < d + (|v_a| + |v_b|) dt / 2, with pair_reach's margins, instead of every pair within the rank's fastest
+  // speed. In a bed at rest most candidates within v_max dt of touching had an empty window (docs/benchmark.md,
+  // round 8). A pair this leaves out has no contact in this step: it is treated as one out of reach (its
+  // spring, if held, zeroed), as the evaluation of its empty window would, so the results are the same bits.
+  static thread_local std::vector<double> half_reach; // grow-only: no allocation per step
+  if (half_reach.size() < n) half_reach.resize(n + n / 8);
+  double *__restrict HS = half_reach.data();
+  scaled_speeds(VX, VY, VZ, n, 0.5 * 1.0001 * dt, HS);
+  const double d1 = d + 1e-15 * d;
   int32_t next = 0;  // the first particle whose list start is not yet counted
   int32_t base = -1; // the owner of the entry before the chunk: the last particle whose list starts before it
   alignas(64) int32_t own[kChunk];
@@ -418,7 +432,7 @@ void pairs_batched(ParticleStore &P, NeighborList &nl, const ContactModel &cm, d
     std::fill(own, own + kChunk, -1);
     for (const int32_t c_end = c_begin + m; off[next] < c_end; ++next) own[off[next] - c_begin] = next;
     uint64_t zap;
-    const uint64_t hits = filter_mask_flat(X, Y, Z, nb + c_begin, base, m, dc2, own, &zap);
+    const uint64_t hits = filter_mask_flat(X, Y, Z, HS, nb + c_begin, base, m, d1, own, &zap);
     base = next - 1;
     if (Tangential)
       for (uint64_t z = zap; z; z &= z - 1) {

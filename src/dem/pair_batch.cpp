@@ -71,6 +71,12 @@ void evaluate_pair_batch(PairBatch &B, int m, double d, double R, const ContactC
 }
 
 
+void scaled_speeds(const double *__restrict vx, const double *__restrict vy, const double *__restrict vz, size_t n,
+                   double c, double *__restrict hs) {
+#pragma omp simd
+  for (size_t i = 0; i < n; ++i) hs[i] = c * std::sqrt(vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);
+}
+
 template void evaluate_pair_batch<true, true>(PairBatch &, int, double, double, const ContactCoefficients &, double);
 template void evaluate_pair_batch<true, false>(PairBatch &, int, double, double, const ContactCoefficients &, double);
 template void evaluate_pair_batch<false, false>(PairBatch &, int, double, double, const ContactCoefficients &, double);

@@ -4,6 +4,7 @@
 // (src/dem/pair_batch.cpp) because it is compiled with flags the scalar path must not get: with
 // -fno-trapping-math GCC also if-converts branches of the scalar kernel and contracts them differently, which
 // would change its last bits.
+#include <cstddef>
 #include <cstdint>
 
 #include "fluidbed/dem/contact_model.hpp"
@@ -35,5 +36,9 @@ struct PairBatch {
 // the spring after the step. Instantiated for (true, true), (true, false) and (false, false).
 template <bool Tangential, bool Rotation>
 void evaluate_pair_batch(PairBatch &B, int m, double d, double R, const ContactCoefficients &c, double dt);
+
+// hs[i] = c |v_i| for i < n (the batched kernel's per-particle reach), vectorised: this file's flags let the
+// square root be a vector instruction.
+void scaled_speeds(const double *vx, const double *vy, const double *vz, size_t n, double c, double *hs);
 
 } // namespace fb::dem
