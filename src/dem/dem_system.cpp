@@ -104,7 +104,10 @@ PetscErrorCode DemSystem::initialize() {
 
 namespace {
 // The fused first half of a step (see DemSystem::kick_drift): one pass over the local particles. The arrays
-// are parameters so that GCC honours __restrict and vectorises the loop (it does not with local pointers here).
+// are parameters so that GCC honours __restrict (it does not with local pointers here). GCC leaves the loop
+// scalar (the owned-only max and the sum of the check are reductions it does not vectorise); a variant it did
+// vectorise, same bits, was up to 5 % faster at 28,600 particles and 8-10 % slower at 286,000, where the pass
+// streams its 39 arrays from memory (docs/benchmark.md, round 9).
 // Kick = true: first kick() of the previous step, v += hm (f - f_prev) and w += hi (t - t_prev), on the values the
 // pass then drifts (DemSystem::kick_and_kick_drift): the expressions of kick_pass and then of the drift, so the
 // results are those of the two passes, bit for bit, with the arrays read once. GX..QZ hold f_prev, t_prev on entry
