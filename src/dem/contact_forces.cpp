@@ -172,6 +172,18 @@ inline uint64_t filter_mask_flat(const double *__restrict X, const double *__res
   return hits & valid;
 }
 
+// The entries of a chunk (from entry c_begin) out of reach whose spring is flagged as held (zap, from the filter):
+// the spring zeroed and the flag cleared. Only a pair that just separated holds one (rare); the flag says so
+// without reading the spring.
+inline void clear_history(uint64_t zap, int32_t c_begin, uint32_t *__restrict nb, double *__restrict SP) {
+  for (uint64_t z = zap; z; z &= z - 1) {
+    const int32_t e = c_begin + std::countr_zero(z);
+    double *xi = SP + 3 * (size_t)e;
+    xi[0] = xi[1] = xi[2] = 0.0;
+    nb[e] &= NeighborList::kIndex;
+  }
+}
+
 // The pair kernel, scalar path. Forces on a from its own list are summed in registers in list order, the
 // reaction on each partner b is added when a is visited; both orders are the global (bin, id) order (see
 // neighbor_list.hpp). GCC's basic-block vectoriser is kept out of it, as out of the batched kernel's stage (3):
@@ -208,15 +220,7 @@ void pairs(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt
     for (int32_t c_begin = e0; c_begin < e1; c_begin += kChunk) {
       uint64_t zap;
       const uint64_t hits = filter_mask(X, Y, Z, nb + c_begin, std::min(e1 - c_begin, kChunk), xa, ya, za, dc2, &zap);
-      // out of reach: no history. Only a pair that just separated holds one (rare); the flag says so without
-      // reading the spring
-      if (Tangential)
-        for (uint64_t z = zap; z; z &= z - 1) {
-          const int32_t e = c_begin + std::countr_zero(z);
-          double *xi = SP + 3 * (size_t)e;
-          xi[0] = xi[1] = xi[2] = 0.0;
-          nb[e] &= kIndex;
-        }
+      if (Tangential) clear_history(zap, c_begin, nb, SP); // out of reach: no history
       for (uint64_t h = hits; h; h &= h - 1) {
       const int k = std::countr_zero(h);
       const int32_t e = c_begin + k;
@@ -364,9 +368,7 @@ bool accumulate(PairBatch &B, int na, bool split, double carry[6], double R, For
 }
 
 template <bool Tangential, bool Rotation>
-void pairs_batched(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt, double vmax,
-                   ForceTally &tally) {
-  (void)vmax; // the filter uses each pair's own speeds
+void pairs_batched(ParticleStore &P, NeighborList &nl, const ContactModel &cm, double dt, ForceTally &tally) {
   const size_t n = P.n_local;
   const double d = cm.d, R = cm.R;
   const ContactCoefficients c = cm.pp;
@@ -434,13 +436,7 @@ void pairs_batched(ParticleStore &P, NeighborList &nl, const ContactModel &cm, d
     uint64_t zap;
     const uint64_t hits = filter_mask_flat(X, Y, Z, HS, nb + c_begin, base, m, d1, own, &zap);
     base = next - 1;
-    if (Tangential)
-      for (uint64_t z = zap; z; z &= z - 1) {
-        const int32_t e = c_begin + std::countr_zero(z);
-        double *xi = SP + 3 * (size_t)e;
-        xi[0] = xi[1] = xi[2] = 0.0;
-        nb[e] &= kIndex;
-      }
+    if (Tangential) clear_history(zap, c_begin, nb, SP);
     for (uint64_t h = hits; h; h &= h - 1) {
       const int32_t e = c_begin + std::countr_zero(h);
       const int32_t b = (int32_t)(nb[e] & kIndex), a = own[e - c_begin];
@@ -495,9 +491,9 @@ void add_pair_forces(ParticleStore &P, NeighborList &nl, const ContactModel &cm,
     return;
   }
   if (cm.tangential) {
-    if (cm.rotation) pairs_batched<true, true>(P, nl, cm, dt, vmax, tally);
-    else pairs_batched<true, false>(P, nl, cm, dt, vmax, tally);
-  } else pairs_batched<false, false>(P, nl, cm, dt, vmax, tally);
+    if (cm.rotation) pairs_batched<true, true>(P, nl, cm, dt, tally);
+    else pairs_batched<true, false>(P, nl, cm, dt, tally);
+  } else pairs_batched<false, false>(P, nl, cm, dt, tally);
 }
 
 } // namespace fb::dem

@@ -34,9 +34,10 @@ Compared compare(const std::vector<fb::testing::ParticleState> &a, const std::ve
   return c;
 }
 
-// Steps the scene with each kernel, alternating, and compares the states every `every` steps. Returns the
-// longest half list seen (at the step checks).
-int run_both(const std::string &options, long steps, long every) {
+// Steps the scene with each kernel, alternating, and compares the states every `every` steps; the scene must
+// have more than min_contact_steps pair contacts summed over the steps (it collides, or is as dense as meant).
+// Returns the longest half list seen (at the step checks).
+int run_both(const std::string &options, long steps, long every, long min_contact_steps = 5000) {
   DemScene batched(options), scalar(options);
   PetscCallAbort(PETSC_COMM_WORLD, batched.create_from_case());
   PetscCallAbort(PETSC_COMM_WORLD, scalar.create_from_case());
@@ -69,7 +70,7 @@ int run_both(const std::string &options, long steps, long every) {
     printf("  %d ranks: %ld steps, batched and scalar kernels compared; %ld rebuilds, %ld contact-steps, longest "
            "half list %d\n",
            fb::testing::comm_size(), steps, st.rebuilds, all_contact_steps, all_longest);
-  EXPECT_GT(all_contact_steps, 5000); // the scene collides
+  EXPECT_GT(all_contact_steps, min_contact_steps);
   return all_longest;
 }
 } // namespace
@@ -86,5 +87,7 @@ TEST(PairKernels, BatchedEqualsScalarInADenseBed) {
   // steps, 25 times the colliding bed's rate): the kernel walks the list in chunks of any owners, so nearly every
   // batch ends inside a particle's list, carries its partial sums into the next, and must use that carry once
   // (a stale carry made this test fail; the sparse scenes above did not show it)
-  run_both(fb::testing::kCollidingBed + "-bed_count 2500 -bed_zmax 0.0085 -bed_velocity_rms 0.05 -domain_gravity 400 ", 3000, 500);
+  // (measured 2.52 M on 1 rank, 2.59 M on 2; below 1 M the bed would no longer be the dense one this is about)
+  run_both(fb::testing::kCollidingBed + "-bed_count 2500 -bed_zmax 0.0085 -bed_velocity_rms 0.05 -domain_gravity 400 ",
+           3000, 500, 1000000);
 }
