@@ -110,25 +110,44 @@ PetscErrorCode metis_partition_blocks(const BlockLoads &L, int nparts, std::vect
           if (k < nb2 - 1) adjncy.push_back(idx(i, j, k + 1)), adjwgt.push_back(traffic(L.face[2][b]));
         }
     xadj[n] = (idx_t)adjncy.size();
-    idx_t nv = n, ncon = 1, np = nparts, objval = 0;
-    std::vector<idx_t> part(n, 0);
-    idx_t options[METIS_NOPTIONS];
-    int status = METIS_ERROR;
-    for (int contig = 1; contig >= 0 && status != METIS_OK; --contig) {
-      METIS_SetDefaultOptions(options);
-      options[METIS_OPTION_SEED] = 4711; // fixed: the same loads give the same map on every run
-      options[METIS_OPTION_NUMBERING] = 0;
-      options[METIS_OPTION_CONTIG] = contig; // compact parts; without it only if METIS cannot make them contiguous
-      options[METIS_OPTION_MINCONN] = 1;     // fewer neighbour ranks
-      options[METIS_OPTION_UFACTOR] = 30;    // 3 % load imbalance allowed (METIS's k-way default)
-      status = METIS_PartGraphKway(&nv, &ncon, xadj.data(), adjncy.data(), vwgt.data(), nullptr, adjwgt.data(), &np,
-                                   nullptr, nullptr, options, &objval, part.data());
+    // Two load tolerances (METIS_OPTION_UFACTOR, in 1/1000), the better map kept (the lower imbalance; at a tie
+    // the smaller edge cut): 0.5 % and METIS's k-way default 3 %. The default alone was what limited the balance
+    // on 2 ranks of the coupled bench (every map 1.03-1.04 over 4000 blocks of ~7 particles), not the blocks: at
+    // 0.5 % those maps come out at 1.01 and the run is faster. Where a block is a large share of a part (64 parts
+    // of a small bed) the tight tolerance can make METIS's refinement worse (1.40 against 1.27), so both are
+    // tried: a METIS call on the block graph is milliseconds (docs/partition.md, "The load tolerance").
+    auto metis = [&](idx_t ufactor, std::vector<idx_t> &part, idx_t *objval) {
+      idx_t nv = n, ncon = 1, np = nparts;
+      idx_t options[METIS_NOPTIONS];
+      int status = METIS_ERROR;
+      for (int contig = 1; contig >= 0 && status != METIS_OK; --contig) {
+        METIS_SetDefaultOptions(options);
+        options[METIS_OPTION_SEED] = 4711; // fixed: the same loads give the same map on every run
+        options[METIS_OPTION_NUMBERING] = 0;
+        options[METIS_OPTION_CONTIG] = contig; // compact parts; without it only if METIS cannot make them contiguous
+        options[METIS_OPTION_MINCONN] = 1;     // fewer neighbour ranks
+        options[METIS_OPTION_UFACTOR] = ufactor;
+        status = METIS_PartGraphKway(&nv, &ncon, xadj.data(), adjncy.data(), vwgt.data(), nullptr, adjwgt.data(),
+                                     &np, nullptr, nullptr, options, objval, part.data());
+      }
+      return status;
+    };
+    double best_imbalance = 0;
+    bool first = true;
+    for (idx_t ufactor : {5, 30}) {
+      std::vector<idx_t> part(n, 0);
+      idx_t objval = 0;
+      const int status = metis(ufactor, part, &objval);
+      PetscCheck(status == METIS_OK, PETSC_COMM_SELF, PETSC_ERR_LIB,
+                 "METIS_PartGraphKway failed (status %d) on %d blocks into %d parts: %s", status, n, nparts,
+                 status == METIS_ERROR_MEMORY ? "out of memory" : "invalid input or an internal METIS error");
+      std::vector<int> candidate(part.begin(), part.end());
+      const double imb = partition_imbalance(L, candidate, nparts);
+      if (first || imb < best_imbalance || (imb == best_imbalance && (long)objval < res.edgecut)) {
+        owner = std::move(candidate);
+        best_imbalance = imb, res.edgecut = (long)objval, first = false;
+      }
     }
-    PetscCheck(status == METIS_OK, PETSC_COMM_SELF, PETSC_ERR_LIB,
-               "METIS_PartGraphKway failed (status %d) on %d blocks into %d parts: %s", status, n, nparts,
-               status == METIS_ERROR_MEMORY ? "out of memory" : "invalid input or an internal METIS error");
-    owner.assign(part.begin(), part.end());
-    res.edgecut = (long)objval;
   }
   if (current && (int)current->size() == n && nparts > 1) owner = relabel(L, owner, *current, nparts);
   res.imbalance = partition_imbalance(L, owner, nparts);

@@ -119,14 +119,14 @@ TEST(MetisPartition, DeterministicBalancedAndRelabelled) {
     ASSERT_EQ(parallel::metis_partition_blocks(L, P, b, nullptr, &rb), 0);
     EXPECT_EQ(a, b) << "METIS must be reproducible (fixed seed), " << P << " parts";
     EXPECT_EQ(ra.parts_used, P);
-    // METIS allows 3 %; beyond that only the granularity of the blocks (the bottom blocks hold ~1/3 of a part's
-    // mean work at 64 parts) may stand in the way
+    // METIS is allowed 0.5 % or one block's share of a part (METIS_OPTION_UFACTOR); beyond that only the granularity of the blocks (the bottom
+    // blocks hold ~1/3 of a part's mean work at 64 parts) may stand in the way
     double heaviest = 0;
     for (double w : L.work) heaviest = std::max(heaviest, w);
-    const double bound = 1.04 + heaviest / (L.total_work() / P);
+    const double bound = 1.01 + heaviest / (L.total_work() / P);
     EXPECT_LT(ra.imbalance, bound) << P << " parts";
     if (P <= 8) {
-      EXPECT_LT(ra.imbalance, 1.05) << P << " parts";
+      EXPECT_LT(ra.imbalance, 1.02) << P << " parts";
     }
     EXPECT_DOUBLE_EQ(parallel::partition_imbalance(L, a, P), ra.imbalance);
     // relabelled against itself the map is unchanged; against a permutation of itself it returns the permutation
