@@ -9,7 +9,8 @@ dem: {diameter: 0.5e-3, density: 925, kn: 200, e_n: 0.8, e_t: 0.6, friction: 0.1
 bed: {count: 28600, insertion: lattice, zmax: 0.045}
 gas: {enabled: true, pressure: 1.0e5, inflow_velocity: 0.265}
 run: {time: 0.25, progress_interval: 30}
-# On several ranks the particles go on a METIS map, rebalanced by cost (particles + listed pairs) when it passes
-# 1.1 max/mean: the bubbling bed carries its contacts from rank to rank, and a particle-count map left 2-2.5x
-# more pair work on one of 2 ranks than on the other (docs/partition.md). One rank ignores this.
-partition: {map: metis, weight: cost, rebalance_threshold: 1.1, check_interval: 50}
+# On several ranks the particles go on a METIS map, rebalanced by particle count when it passes 1.02 max/mean
+# (checked every 10 flow steps): the bubbling bed carries particles from rank to rank within milliseconds. The
+# pair kernel's time on a rank follows its particles, not its listed pairs (docs/partition.md, "Which work"), so
+# the count balances it better than the cost model. One rank ignores this.
+partition: {map: metis, weight: particles, rebalance_threshold: 1.02, check_interval: 10}

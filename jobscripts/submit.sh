@@ -32,8 +32,8 @@ exec 3>&1 # what the user reads (the plan, the dry-run lines); stdout inside $(s
 
 dry=0 sched="" out=runs rpn=32 maxwall=24:00:00 tpc=5.0e6 eff=0.6 account="" partition="" bin=build/bin/fluidbed
 opts="" pbs_select="" mpiexec=mpiexec repeats=1 mode="" cases="01,02,04,08,16" ranks="" case_file="" maps="dmda,metis" run_time="" restart=""
-# The seed cases: METIS map, rebalanced when the particle imbalance passes 1.1 (docs/partition.md)
-seed_opts="-partition_map metis -partition_weight cost -partition_rebalance_threshold 1.1 -partition_check_interval 100"
+# The seed cases: METIS map, rebalanced when the particle imbalance passes 1.05 (docs/partition.md)
+seed_opts="-partition_map metis -partition_weight particles -partition_rebalance_threshold 1.05 -partition_check_interval 50"
 
 die() { echo "submit.sh: $*" >&2; exit 2; }
 need() { [ $# -ge 2 ] || die "$1 needs a value"; }
@@ -180,8 +180,8 @@ case "$mode" in
       for m in $(ranks_list "$maps"); do
         [ "$m" = dmda ] || [ "$m" = metis ] || die "--maps takes dmda and/or metis, not '$m'"
         popts="-run_time $T -output_interval 0 -checkpoint_interval 0 -run_progress_interval 0 -log_view -partition_map $m"
-        # metis: rebalanced by cost; dmda: the DMDA map as it is, whatever the case file asks (a reference point)
-        if [ "$m" = metis ]; then popts="$popts -partition_weight cost -partition_rebalance_threshold 1.1 -partition_check_interval 50"
+        # metis: rebalanced by particle count; dmda: the DMDA map as it is, whatever the case file asks (a reference)
+        if [ "$m" = metis ]; then popts="$popts -partition_weight particles -partition_rebalance_threshold 1.02 -partition_check_interval 10"
         else popts="$popts -partition_rebalance_threshold 0"; fi
         id=$(submit "${mode}_${name}_np${np}_$m$suffix" "$np" "$(job_time "$est")" "$case_file" \
           "$out/$mode/${name}_np${np}_$m$suffix" "$popts $extra $opts" "")

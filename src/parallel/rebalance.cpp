@@ -295,7 +295,8 @@ PetscErrorCode PartitionBalancer::rebalance(long step, bool force) {
   else
     PetscCall(PetscPrintf(comm_,
                           "partition: step %ld: imbalance %.3f above %.3f, but a METIS map would give %.3f: map kept "
-                          "(the block granularity limits the balance; finer grid cells would help)\n",
+                          "(a new map must gain 2 %%; if maps stay this far from 1, the blocks are too coarse: finer "
+                          "grid cells would help)\n",
                           step, ev.before, threshold_, ev.predicted));
   events_.push_back(ev);
   PetscFunctionReturn(PETSC_SUCCESS);
