@@ -55,9 +55,6 @@ inline void node_offsets(const parallel::GridBox &b, long off[8]) {
   for (int n = 0; n < 8; ++n) off[n] = (n & 1) + nx * ((n >> 1) & 1) + nxy * (n >> 2);
 }
 
-// 8 doubles, one per node of a kernel, for GCC's elementwise vector arithmetic (IEEE per lane, as scalars)
-typedef double V8 __attribute__((vector_size(64)));
-
 PetscLogEvent ev_deposit = -1, ev_interp;
 } // namespace
 
@@ -263,26 +260,18 @@ PetscErrorCode GasParticleCoupling::particle_drag(bool deposit_to_faces) {
     // The particle sees u_p = sum w eps_f u_f / eps_p (gather_superficial), so the gas's implicit coefficient
     // on face f is the same weight times eps_f / eps_p: the momentum the gas loses, sum V_cell (B u - Bv),
     // stays exactly what the particles gain.
+    // per node: B += w c eps_f / (eps_p V_cell), Bv += w c v / V_cell, with the particle's factors found once
+    const double cb = c / (eps * vcell_);
     for (int comp = 0; comp < 3; ++comp) {
       const KernelWeights &kw = pk.face[comp];
       weights8(kw, w);
       const long base = 3 * fb_.index(kw.i0[0], kw.i0[1], kw.i0[2]) + comp;
-      const double vc = S.v[comp][i], de = eps * vcell_;
-      // The 16 divisions of a kernel as vector operations over its 8 nodes (each lane the expression of one
-      // node, the same bits), then the sums node by node. (Written as loops, GCC sinks the divisions into the
-      // nodes' branches below, one scalar division each.) A node without weight may lie outside the box (the
-      // kernel's clamp): its lane reads the lower node instead (always in the box, finite) and is not added.
-      long q[8];
-      V8 wv, ev;
-      for (int n = 0; n < 8; ++n) {
-        q[n] = w[n] != 0.0 ? base + 3 * foff[n] : base;
-        wv[n] = w[n], ev[n] = ef[q[n]];
-      }
-      const V8 wc = wv * c, b = wc * ev / de, bv = wc * vc / vcell_;
+      const double cv = c * S.v[comp][i] / vcell_;
       for (int n = 0; n < 8; ++n) {
         if (w[n] == 0.0) continue;
-        Bp[q[n]] += b[n];
-        Bvp[q[n]] += bv[n];
+        const long q = base + 3 * foff[n];
+        Bp[q] += w[n] * ef[q] * cb;
+        Bvp[q] += w[n] * cv;
       }
     }
   }

@@ -111,8 +111,9 @@ namespace {
 // Kick = true: first kick() of the previous step, v += hm (f - f_prev) and w += hi (t - t_prev), on the values the
 // pass then drifts (DemSystem::kick_and_kick_drift): the expressions of kick_pass and then of the drift, so the
 // results are those of the two passes, bit for bit, with the arrays read once. GX..QZ hold f_prev, t_prev on entry
-// (read by the kick) and m g, 0 on exit.
-template <bool Rotation, bool Kick>
+// (read by the kick) and m g, 0 on exit; Weight = false leaves GX..GZ as they are (the gas pass writes them,
+// DemSystem::set_weight_written_by_gas).
+template <bool Rotation, bool Kick, bool Weight>
 void kick_drift_pass(size_t n, double im, double dt, double dti, double hm, double hi, double mgx, double mgy,
                      double mgz, double *__restrict X, double *__restrict Y, double *__restrict Z,
                      double *__restrict VX, double *__restrict VY, double *__restrict VZ, double *__restrict WX,
@@ -149,7 +150,7 @@ void kick_drift_pass(size_t n, double im, double dt, double dti, double hm, doub
     d2max = d2b > d2max ? d2b : d2max;
     d2sum += d2;
     if (Rotation) WX[i] = wx + dti * TX[i], WY[i] = wy + dti * TY[i], WZ[i] = wz + dti * TZ[i];
-    GX[i] = mgx, GY[i] = mgy, GZ[i] = mgz;
+    if (Weight) GX[i] = mgx, GY[i] = mgy, GZ[i] = mgz;
     QX[i] = 0.0, QY[i] = 0.0, QZ[i] = 0.0;
   }
   out[0] = std::bit_cast<double>(v2max), out[1] = std::bit_cast<double>(d2max), out[2] = d2sum;
@@ -186,8 +187,14 @@ void DemSystem::first_half(bool with_kick) {
   const double hm = 0.5 * dt_ / cm_.mass, hi = 0.5 * dt_ / cm_.inertia;
   const double mgx = cm_.mass * gravity_[0], mgy = cm_.mass * gravity_[1], mgz = cm_.mass * gravity_[2];
   auto &P = P_;
-  const auto pass = with_kick ? (cm_.rotation ? kick_drift_pass<true, true> : kick_drift_pass<false, true>)
-                              : (cm_.rotation ? kick_drift_pass<true, false> : kick_drift_pass<false, false>);
+  using Pass = decltype(&kick_drift_pass<true, true, true>);
+  // [rotation][kick][weight]
+  static constexpr Pass passes[2][2][2] = {
+      {{kick_drift_pass<false, false, false>, kick_drift_pass<false, false, true>},
+       {kick_drift_pass<false, true, false>, kick_drift_pass<false, true, true>}},
+      {{kick_drift_pass<true, false, false>, kick_drift_pass<true, false, true>},
+       {kick_drift_pass<true, true, false>, kick_drift_pass<true, true, true>}}};
+  const Pass pass = passes[cm_.rotation][with_kick][!weight_by_gas_];
   double out[3];
   pass(P.n_local, im, dt_, dti, hm, hi, mgx, mgy, mgz, P.x[0].data(), P.x[1].data(), P.x[2].data(), P.v[0].data(),
        P.v[1].data(), P.v[2].data(), P.w[0].data(), P.w[1].data(), P.w[2].data(), P.f[0].data(), P.f[1].data(),

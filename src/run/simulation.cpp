@@ -338,6 +338,7 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   if (with_gas) {
     PetscCall(gas.setup(grid, C.gas, gravity, dem.model().d)); // the cells are checked against the particles
     PetscCall(coupling.setup(C.coupling, gravity, grid, gas, dem));
+    dem.set_weight_written_by_gas(true); // every sub-step's held gas pass starts f (advance_macro_step)
   }
   // A macro step is one flow step with its DEM sub-steps, or one DEM step in a granular scene.
   const int n_sub = with_gas ? dem.substeps() : 1;

@@ -57,6 +57,10 @@ public:
   PetscErrorCode initialize();
 
   void kick_drift();
+  // A coupled run's held gas pass writes f = m g + F_gas for every local particle before the contacts
+  // (GasParticleCoupling::add_particle_forces): kick_drift() then leaves f to it instead of writing m g that the
+  // pass would read back (one stream fewer in each pass, the same bits).
+  void set_weight_written_by_gas(bool on) { weight_by_gas_ = on; }
   PetscErrorCode update_neighbours();
   void add_contact_forces(); // walls and pairs, onto what kick_drift() set (a coupled step adds the gas's first)
   void kick();
@@ -141,6 +145,7 @@ private:
   void first_half(bool with_kick); // kick_drift(), after kick() when with_kick: one pass
   int n_sub_ = 1;
   double gravity_[3] = {0, 0, 0};
+  bool weight_by_gas_ = false; // set_weight_written_by_gas()
   bool walls_ = true, frozen_ = false;
   int64_t n_global_ = 0;
   long rebuilds_ = 0;
