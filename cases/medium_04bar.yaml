@@ -43,3 +43,6 @@ output:
   interval: 0.01
 checkpoint:
   interval: 0.5
+# On several ranks: a METIS map rebalanced by particle count above 1.02, checked every 10 flow steps (the bubbling
+# bed moves its particles between ranks; docs/partition.md). One rank ignores this.
+partition: {map: metis, weight: particles, rebalance_threshold: 1.02, check_interval: 10}
