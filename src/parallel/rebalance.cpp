@@ -1,6 +1,7 @@
 #include "fluidbed/parallel/rebalance.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <array>
 #include <utility>
 
@@ -286,18 +287,28 @@ PetscErrorCode PartitionBalancer::rebalance(long step, bool force) {
   ev.kept_at = kept_at_;
   if (ev.applied) map_step_ = step;
   const char *what = cost_ ? "cost" : "particles";
-  if (ev.applied)
+  // One line per applied map. A map not worth applying is said once; after that such checks are only counted,
+  // and the next applied map's line gives their number: a check every 10 flow steps would otherwise put
+  // thousands of lines in a 10 s run's log. The checkpoint's history keeps every decision.
+  if (ev.applied) {
+    char since[96] = "";
+    if (kept_unsaid_ > 0) std::snprintf(since, sizeof since, " (%ld checks kept the map since the last line)", kept_unsaid_);
+    kept_unsaid_ = 0;
     PetscCall(PetscPrintf(comm_,
                           "partition: step %ld: %s map, imbalance %.3f -> %.3f (max/mean %s per rank), %ld particles "
-                          "migrated, neighbour ranks <= %d, edge cut %ld, %.3g s\n",
+                          "migrated, neighbour ranks <= %d, edge cut %ld, %.3g s%s\n",
                           step, events_.empty() ? "first METIS" : "METIS rebalance", ev.before, ev.after, what, ev.migrated,
-                          ev.max_neighbours, ev.edgecut, ev.seconds));
-  else
+                          ev.max_neighbours, ev.edgecut, ev.seconds, since));
+  } else if (!kept_said_) {
+    kept_said_ = true;
     PetscCall(PetscPrintf(comm_,
                           "partition: step %ld: imbalance %.3f above %.3f, but a METIS map would give %.3f: map kept "
                           "(a new map must gain 2 %%; if maps stay this far from 1, the blocks are too coarse: finer "
-                          "grid cells would help)\n",
+                          "grid cells would help). Later such checks are counted, not printed\n",
                           step, ev.before, threshold_, ev.predicted));
+  } else {
+    ++kept_unsaid_;
+  }
   events_.push_back(ev);
   PetscFunctionReturn(PETSC_SUCCESS);
 }

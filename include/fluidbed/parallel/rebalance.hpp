@@ -93,6 +93,8 @@ private:
   bool metis_ = false, cost_ = false;
   double threshold_ = 0;
   double kept_at_ = 0; // imbalance at which the last METIS map was not worth applying (0: none)
+  bool kept_said_ = false; // a kept map was reported once (rebalance())
+  long kept_unsaid_ = 0;   // kept maps since the last line
   long interval_ = 100;
   std::vector<Event> events_;
   std::vector<double> work_;
