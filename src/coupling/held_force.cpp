@@ -37,8 +37,8 @@ void GasParticleCoupling::add_particle_forces() {
   // contacts add to it after, as they did to m g; m g + F is the sum the former f += F formed, the same bits.
   // Every local particle, owned and ghost alike, as the integration passes of the DEM do. A ghost's held data
   // are zeros (its slot is value-initialised when the ghosts are received at a rebuild, and interpolate() writes
-  // owned particles only), so its term is +0 and leaves its force as it is; skipping the ghosts would not save
-  // their bytes, which are interleaved with the owned particles' in the same stream.
+  // owned particles only), so its term is +0 and its force m g; skipping the ghosts would not save their bytes,
+  // which are interleaved with the owned particles' in the same stream.
   using H = dem::HeldGas;
   const double m = dem_->model().mass, *g = dem_->gravity();
   const double mg[3] = {m * g[0], m * g[1], m * g[2]}; // as DemSystem::first_half forms them

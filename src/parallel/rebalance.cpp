@@ -1,8 +1,8 @@
 #include "fluidbed/parallel/rebalance.hpp"
 
 #include <algorithm>
-#include <cstdio>
 #include <array>
+#include <cstdio>
 #include <utility>
 
 #include "fluidbed/h5/h5.hpp"
