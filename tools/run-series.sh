@@ -39,6 +39,7 @@ if [ "${1:-}" = "--status" ]; then
   root=${2:?usage: tools/run-series.sh --status OUT_ROOT}
   for d in "$root"/*/; do
     n=$(basename "$d"); [ "$n" = bin ] && continue
+    [ -f "$root/$n.log" ] || continue # a case has its log beside it; an analysis directory has none
     if [ -f "$d/done" ]; then echo "$n: done"
     elif [ -f "$d/checkpoint.latest" ]; then
       echo "$n: stopped, $(grep -o 't %*[0-9.]* s ([ 0-9.]* %)' "$root/$n.log" 2>/dev/null | tail -1)"
