@@ -155,7 +155,9 @@ PetscErrorCode GasSolver::setup(const Grid &grid, const GasParams &p, double gra
   PetscCall(DMCreateLocalVector(cell_, &cell_loc_));
   PetscCall(DMCreateLocalVector(face_, &face_loc_));
 
-  PetscCall(DMCreateMatrix(pdm_, &A_));
+  PetscCall(DMSetMatrixPreallocateSkip(pdm_, PETSC_TRUE)); // sizes and the local-to-global map; set_matrix_pattern
+  PetscCall(DMCreateMatrix(pdm_, &A_));                     // gives the nonzeros
+  PetscCall(set_matrix_pattern());
   PetscCall(MatSetOption(A_, MAT_SYMMETRIC, PETSC_TRUE));
   PetscCall(MatSetOption(A_, MAT_SYMMETRY_ETERNAL, PETSC_TRUE));
   PetscCall(MatSetOption(A_, MAT_SPD, PETSC_TRUE));
@@ -167,6 +169,10 @@ PetscErrorCode GasSolver::setup(const Grid &grid, const GasParams &p, double gra
   PC pc;
   PetscCall(KSPGetPC(ksp_, &pc));
   PetscCall(PCSetType(pc, PCGAMG));
+  // Coarsen to at most 500 unknowns, then solve there directly, instead of GAMG's 50: one level fewer of smoothing
+  // per cycle, 11.0 -> 10.5 CG iterations a solve on the 4,000-cell bench bed and a 6 % (1 rank) to 12 % (2 ranks)
+  // shorter gas stage (docs/gas.md §7). -pressure_pc_gamg_coarse_eq_limit overrides it.
+  PetscCall(PCGAMGSetCoarseEqLim(pc, 500));
   PetscCall(KSPSetTolerances(ksp_, 1e-8, 1e-10, PETSC_DEFAULT, 1000));
   // No KSPSetDM: PETSc 3.18's DMDA injection is vertex-centred only, so geometric -pressure_pc_type mg on these
   // cell-centred unknowns fails; the algebraic multigrids (gamg, hypre, ml) need no DM.
@@ -189,7 +195,7 @@ PetscErrorCode GasSolver::setup(const Grid &grid, const GasParams &p, double gra
   for (int d = 0; d < 3; ++d) a[d] = lo_[d] - kGhost, b[d] = fhi_[d] + kGhost;
   for (PaddedField *f : {&eps_p_, &p_p_, &dp_p_, &div_p_}) f->resize(a, b);
   for (int c = 0; c < 3; ++c)
-    for (auto *arr : {&u_p_, &us_p_, &ef_p_, &b_p_}) (*arr)[c].resize(a, b);
+    for (auto *arr : {&u_p_, &us_p_, &ef_p_, &b_p_, &a_p_, &cf_p_}) (*arr)[c].resize(a, b);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -228,6 +234,36 @@ PetscErrorCode GasSolver::create_dms() {
   PetscCall(DMDASetFieldName(cell3_, 2, "uz"));
   PetscCall(DMDASetUniformCoordinates(cell3_, bx.lo[0] + 0.5 * h_[0], bx.hi[0] - 0.5 * h_[0], bx.lo[1] + 0.5 * h_[1],
                                       bx.hi[1] - 0.5 * h_[1], bx.lo[2] + 0.5 * h_[2], bx.hi[2] - 0.5 * h_[2]));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// The 7-point pattern in COO form, 7 entries per owned cell in asm_rows_' order: the cell, then its lower and upper
+// neighbour in x, y, z; a neighbour outside the domain gets column -1, which PETSc drops (its value, 0, with it).
+// Assembling by MatSetValuesCOO writes each step's values straight into the matrix's arrays; MatSetValuesStencil
+// translated and searched 7 columns per row (a fifth of the assembly's time on a 4,000-cell bed).
+PetscErrorCode GasSolver::set_matrix_pattern() {
+  PetscFunctionBeginUser;
+  PetscInt gs[3], gm[3];
+  PetscCall(DMDAGetGhostCorners(pdm_, &gs[0], &gs[1], &gs[2], &gm[0], &gm[1], &gm[2]));
+  auto local = [&](const I3 &x) { return (PetscInt)(((x[2] - gs[2]) * gm[1] + (x[1] - gs[1])) * gm[0] + (x[0] - gs[0])); };
+  const size_t ncells = (size_t)(hi_[0] - lo_[0]) * (hi_[1] - lo_[1]) * (hi_[2] - lo_[2]);
+  std::vector<PetscInt> ri(7 * ncells), cj(7 * ncells);
+  size_t e = 0;
+  I3 q;
+  for (q[2] = lo_[2]; q[2] < hi_[2]; ++q[2])
+    for (q[1] = lo_[1]; q[1] < hi_[1]; ++q[1])
+      for (q[0] = lo_[0]; q[0] < hi_[0]; ++q[0]) {
+        const PetscInt row = local(q);
+        for (int k = 0; k < 7; ++k) ri[e + k] = row;
+        cj[e] = row;
+        for (int d = 0; d < 3; ++d) {
+          cj[e + 1 + 2 * d] = q[d] > 0 ? local(shift(q, d, -1)) : -1;
+          cj[e + 2 + 2 * d] = q[d] + 1 < n_[d] ? local(shift(q, d, 1)) : -1;
+        }
+        e += 7;
+      }
+  PetscCall(MatSetPreallocationCOOLocal(A_, (PetscCount)ri.size(), ri.data(), cj.data()));
+  asm_rows_.assign(7 * ncells, 0.0);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -306,16 +342,24 @@ PetscErrorCode GasSolver::load_ghosted() {
   // Face porosity: mean of the two cells sharing the face (the ghost cells make it the adjacent cell's value on
   // the boundary). On the distributor face (set_distributor_face) it is the bed cell's above: the plenum below
   // holds no particles, and the mean would halve the pressure gradient the particles on the distributor feel.
+  // One linear index over the frame (all padded fields share its shape); the first layer along c has no cell
+  // below it and is left as it is.
+  const PaddedField &shape = eps_p_;
+  const std::ptrdiff_t st[3] = {1, shape.s[0], (std::ptrdiff_t)shape.s[0] * shape.s[1]};
+  const double *E = eps_p_.a.data();
   for (int c = 0; c < 3; ++c) {
-    PaddedField &ef = ef_p_[c];
-    I3 x;
-    for (x[2] = ef.begin(2); x[2] < ef.end(2); ++x[2])
-      for (x[1] = ef.begin(1); x[1] < ef.end(1); ++x[1])
-        for (x[0] = ef.begin(0); x[0] < ef.end(0); ++x[0]) {
-          if (x[c] == ef.begin(c)) continue;
-          ef(x) = (c == 2 && distributor_ > 0 && x[2] == distributor_) ? eps_p_(x)
-                                                                      : 0.5 * (eps_p_(shift(x, c, -1)) + eps_p_(x));
+    double *EF = ef_p_[c].a.data();
+    const std::ptrdiff_t sc = st[c];
+    std::ptrdiff_t p = 0;
+    for (int k = shape.begin(2); k < shape.end(2); ++k)
+      for (int j = shape.begin(1); j < shape.end(1); ++j) {
+        const bool first_layer = (c == 2 && k == shape.begin(2)) || (c == 1 && j == shape.begin(1));
+        const bool on_distributor = c == 2 && distributor_ > 0 && k == distributor_;
+        for (int i = shape.begin(0); i < shape.end(0); ++i, ++p) {
+          if (first_layer || (c == 0 && i == shape.begin(0))) continue;
+          EF[p] = on_distributor ? E[p] : 0.5 * (E[p - sc] + E[p]);
         }
+      }
   }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -358,15 +402,16 @@ PetscErrorCode GasSolver::check_inputs(double dt) {
               break;
             }
             I3 x{i, j, k};
-            if (x[(c + 1) % 3] < n_[(c + 1) % 3] && x[(c + 2) % 3] < n_[(c + 2) % 3])
+            if (!implicit_ && x[(c + 1) % 3] < n_[(c + 1) % 3] && x[(c + 2) % 3] < n_[(c + 2) % 3])
               max_ratio = std::max(max_ratio, B * dt / (ef_p_[c](x) * rho_));
           }
     PetscCall(DMDAVecRestoreArrayDOFRead(face_, B_, &bb));
     PetscCall(DMDAVecRestoreArrayDOFRead(face_, Bv_, &bv));
   }
   PetscCall(collective_check(comm_, !bad, msg, PETSC_ERR_USER_INPUT));
-  double gmax;
-  PetscCallMPI(MPI_Allreduce(&max_ratio, &gmax, 1, MPI_DOUBLE, MPI_MAX, comm_));
+  // the explicit drag's stability bound (the implicit update has none: no ratio, no reduction)
+  double gmax = 0;
+  if (!implicit_) PetscCallMPI(MPI_Allreduce(&max_ratio, &gmax, 1, MPI_DOUBLE, MPI_MAX, comm_));
   if (!implicit_ && gmax > kExplicitDragLimit) {
     PetscCheck(allow_unstable_, comm_, PETSC_ERR_USER_INPUT,
                "gas_drag_scheme: explicit is unstable for this flow step: max B dt/(eps rho_g) = %.3g exceeds %g "
@@ -412,10 +457,12 @@ PetscErrorCode GasSolver::predictor(double dt) {
 
   bool bad = false;
   std::string msg;
-  PetscScalar ****us;
-  const PetscScalar ****bv;
-  PetscCall(DMDAVecGetArrayDOF(face_, ustar_, &us));
-  PetscCall(DMDAVecGetArrayDOFRead(face_, Bv_, &bv));
+  // u* and Bv as raw arrays: the owned faces [lo, fhi), 3 values per point (the layout create_dms checks)
+  PetscScalar *us;
+  const PetscScalar *bv;
+  PetscCall(VecGetArray(ustar_, &us));
+  PetscCall(VecGetArrayRead(Bv_, &bv));
+  const std::ptrdiff_t fm[2] = {fhi_[0] - lo_[0], fhi_[1] - lo_[1]};
   for (int c = 0; c < 3; ++c) {
     const double *Uc = U[c], *EFc = EF[c];
     const std::ptrdiff_t sc = st[c];
@@ -437,8 +484,9 @@ PetscErrorCode GasSolver::predictor(double dt) {
       for (x[1] = lo_[1]; x[1] < end[1]; ++x[1]) {
         std::ptrdiff_t p =
             ((std::ptrdiff_t)(x[2] - shape.o[2]) * shape.s[1] + (x[1] - shape.o[1])) * shape.s[0] + (lo_[0] - shape.o[0]);
-        for (x[0] = lo_[0]; x[0] < end[0]; ++x[0], ++p) {
-          double &out = us[x[2]][x[1]][x[0]][c];
+        std::ptrdiff_t o = 3 * (((std::ptrdiff_t)(x[2] - lo_[2]) * fm[1] + (x[1] - lo_[1])) * fm[0]) + c;
+        for (x[0] = lo_[0]; x[0] < end[0]; ++x[0], ++p, o += 3) {
+          double &out = us[o];
           const double ef = EFc[p];
           if (c < 2 && (x[c] == 0 || x[c] == n_[c])) { // side wall
             out = 0.0;
@@ -475,15 +523,15 @@ PetscErrorCode GasSolver::predictor(double dt) {
           const double gradp = (Pp[p] - Pp[p - sc]) * inv_h[c];
           const double B = Bf[c][p];
           const double m = ef * rho / dt;
-          const double rhs = m * uP - conv + visc - ef * gradp + bv[x[2]][x[1]][x[0]][c] + ef * rho * gz;
+          const double rhs = m * uP - conv + visc - ef * gradp + bv[o] + ef * rho * gz;
           out = implicit_ ? rhs / (m + B) : (rhs - B * uP) / m;
           if (!finite(out) && !bad)
             bad = true, msg = format_message("predicted velocity component %d = %g at face (%d,%d,%d)", c, out, x[0], x[1], x[2]);
         }
       }
   }
-  PetscCall(DMDAVecRestoreArrayDOF(face_, ustar_, &us));
-  PetscCall(DMDAVecRestoreArrayDOFRead(face_, Bv_, &bv));
+  PetscCall(VecRestoreArray(ustar_, &us));
+  PetscCall(VecRestoreArrayRead(Bv_, &bv));
   PetscCall(collective_check(comm_, !bad, bad ? diverged(nsteps_, msg) : std::string(), PETSC_ERR_FP));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -496,95 +544,120 @@ PetscErrorCode GasSolver::assemble_pressure(double dt) {
   PetscFunctionBeginUser;
   PetscCall(DMGlobalToLocal(face_, ustar_, INSERT_VALUES, face_loc_));
   PetscCall(copy_face_local(face_loc_, us_p_));
-  auto coef = [&](int d, const I3 &y) {
-    const double ef = ef_p_[d](y);
-    const double a = ef * dt / (ef * rho_ + (implicit_ ? b_p_[d](y) * dt : 0.0));
-    return flux_scale_ * ef * a * (h_[0] * h_[1] * h_[2] / h_[d]) / h_[d];
+  // All padded fields share one shape: one linear index and the strides st[d] address every field.
+  const PaddedField &shape = eps_p_;
+  const std::ptrdiff_t st[3] = {1, shape.s[0], (std::ptrdiff_t)shape.s[0] * shape.s[1]};
+  auto at = [&](const I3 &x) {
+    return ((std::ptrdiff_t)(x[2] - shape.o[2]) * shape.s[1] + (x[1] - shape.o[1])) * shape.s[0] + (x[0] - shape.o[0]);
   };
   const double V = h_[0] * h_[1] * h_[2];
+  // Each face's coefficients once (a cell's row and its neighbour's share them): a = eps dt/(eps rho + B dt),
+  // which correct() applies to the same face, and c_f = eps_f a_f A_f / h (scaled). The faces of component d
+  // that the owned cells touch: [lo, hi] along d, [lo, hi) across.
+  double *CF[3];
+  for (int d = 0; d < 3; ++d) {
+    const double *EF = ef_p_[d].a.data(), *Bd = b_p_[d].a.data();
+    double *Ad = a_p_[d].a.data(), *Cd = cf_p_[d].a.data();
+    CF[d] = Cd;
+    I3 end = hi_;
+    end[d] += 1;
+    I3 x;
+    for (x[2] = lo_[2]; x[2] < end[2]; ++x[2])
+      for (x[1] = lo_[1]; x[1] < end[1]; ++x[1]) {
+        x[0] = lo_[0];
+        std::ptrdiff_t p = at(x);
+        for (; x[0] < end[0]; ++x[0], ++p) {
+          const double ef = EF[p];
+          const double a = ef * dt / (ef * rho_ + (implicit_ ? Bd[p] * dt : 0.0));
+          Ad[p] = a;
+          Cd[p] = flux_scale_ * ef * a * (h_[0] * h_[1] * h_[2] / h_[d]) / h_[d];
+        }
+      }
+  }
+  const double *E = eps_p_.a.data();
+  const double *EF[3] = {ef_p_[0].a.data(), ef_p_[1].a.data(), ef_p_[2].a.data()};
+  const double *US[3] = {us_p_[0].a.data(), us_p_[1].a.data(), us_p_[2].a.data()};
   PetscScalar ***b;
   const PetscScalar ***eo;
-  if (gamg_) asm_rows_.resize(7 * (size_t)(hi_[0] - lo_[0]) * (hi_[1] - lo_[1]) * (hi_[2] - lo_[2]));
   PetscCall(DMDAVecGetArray(cell_, rhs_, &b));
   PetscCall(DMDAVecGetArrayRead(cell_, eps_old_, &eo));
+  double *r = asm_rows_.data();
   I3 q;
   for (q[2] = lo_[2]; q[2] < hi_[2]; ++q[2])
-    for (q[1] = lo_[1]; q[1] < hi_[1]; ++q[1])
-      for (q[0] = lo_[0]; q[0] < hi_[0]; ++q[0]) {
-        MatStencil row, cols[7];
-        PetscScalar vals[7];
-        row.i = q[0], row.j = q[1], row.k = q[2], row.c = 0;
-        int nc = 1;
+    for (q[1] = lo_[1]; q[1] < hi_[1]; ++q[1]) {
+      q[0] = lo_[0];
+      std::ptrdiff_t p = at(q);
+      for (; q[0] < hi_[0]; ++q[0], ++p, r += 7) {
+        // the sums in the order of the former per-row assembly (the same bits)
         double diag = 0.0, flux = 0.0;
         for (int d = 0; d < 3; ++d) {
-          const I3 up = shift(q, d, 1);
+          const std::ptrdiff_t up = p + st[d];
           const double A = V / h_[d];
-          flux += (ef_p_[d](up) * us_p_[d](up) - ef_p_[d](q) * us_p_[d](q)) * A;
+          flux += (EF[d][up] * US[d][up] - EF[d][p] * US[d][p]) * A;
+          double lower = 0.0, upper = 0.0;
           if (q[d] > 0) {
-            double cf = coef(d, q);
+            const double cf = CF[d][p];
             diag += cf;
-            I3 nb = shift(q, d, -1);
-            cols[nc].i = nb[0], cols[nc].j = nb[1], cols[nc].k = nb[2], cols[nc].c = 0, vals[nc++] = -cf;
+            lower = -cf;
           }
           if (q[d] + 1 < n_[d]) {
-            double cf = coef(d, up);
+            const double cf = CF[d][up];
             diag += cf;
-            cols[nc].i = up[0], cols[nc].j = up[1], cols[nc].k = up[2], cols[nc].c = 0, vals[nc++] = -cf;
+            upper = -cf;
           } else if (d == 2) {
-            diag += 2.0 * coef(d, up); // top: p' = 0 on the boundary face
+            diag += 2.0 * CF[d][up]; // top: p' = 0 on the boundary face
           }
+          r[1 + 2 * d] = lower, r[2 + 2 * d] = upper;
         }
-        cols[0] = row, vals[0] = diag;
-        PetscCall(MatSetValuesStencil(A_, 1, &row, nc, cols, vals, INSERT_VALUES));
-        if (gamg_) { // kept for the checkpoint: the matrix that builds the aggregates (resume_amg)
-          double *r = &asm_rows_[7 * (((size_t)(q[2] - lo_[2]) * (hi_[1] - lo_[1]) + (q[1] - lo_[1])) * (hi_[0] - lo_[0]) +
-                                      (q[0] - lo_[0]))];
-          int k = 1;
-          r[0] = diag;
-          for (int d = 0; d < 3; ++d) {
-            r[1 + 2 * d] = q[d] > 0 ? vals[k++] : 0.0;
-            r[2 + 2 * d] = q[d] + 1 < n_[d] ? vals[k++] : 0.0;
-          }
-        }
-        const double storage = V * (eps_p_(q) - eo[q[2]][q[1]][q[0]]) / dt;
+        r[0] = diag;
+        const double storage = V * (E[p] - eo[q[2]][q[1]][q[0]]) / dt;
         b[q[2]][q[1]][q[0]] = -flux_scale_ * (flux + storage);
       }
+    }
   PetscCall(DMDAVecRestoreArray(cell_, rhs_, &b));
   PetscCall(DMDAVecRestoreArrayRead(cell_, eps_old_, &eo));
-  PetscCall(MatAssemblyBegin(A_, MAT_FINAL_ASSEMBLY));
-  PetscCall(MatAssemblyEnd(A_, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatSetValuesCOO(A_, asm_rows_.data(), INSERT_VALUES)); // assembles
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode GasSolver::correct(double dt) {
+PetscErrorCode GasSolver::correct() {
   PetscFunctionBeginUser;
   PetscCall(DMGlobalToLocal(cell_, dp_, INSERT_VALUES, cell_loc_));
   PetscCall(copy_cell_local(cell_loc_, dp_p_));
   fill_cell_ghosts(dp_p_, true);
-  PetscScalar ****u;
-  const PetscScalar ****us;
-  PetscCall(DMDAVecGetArrayDOF(face_, u_, &u));
-  PetscCall(DMDAVecGetArrayDOFRead(face_, ustar_, &us));
+  // Raw arrays: the owned faces [lo, fhi) with 3 values per point (create_dms checks this layout); the padded
+  // fields by one linear index, as in the predictor.
+  PetscScalar *u;
+  const PetscScalar *us;
+  PetscCall(VecGetArray(u_, &u));
+  PetscCall(VecGetArrayRead(ustar_, &us));
+  const PaddedField &shape = dp_p_;
+  const std::ptrdiff_t st[3] = {1, shape.s[0], (std::ptrdiff_t)shape.s[0] * shape.s[1]};
+  const std::ptrdiff_t fm[2] = {fhi_[0] - lo_[0], fhi_[1] - lo_[1]};
+  const double *DP = dp_p_.a.data();
   for (int c = 0; c < 3; ++c) {
+    const double *A = a_p_[c].a.data();
+    const std::ptrdiff_t sc = st[c];
     I3 end;
     for (int d = 0; d < 3; ++d) end[d] = d == c ? fhi_[d] : std::min(fhi_[d], n_[d]);
     I3 x;
     for (x[2] = lo_[2]; x[2] < end[2]; ++x[2])
-      for (x[1] = lo_[1]; x[1] < end[1]; ++x[1])
-        for (x[0] = lo_[0]; x[0] < end[0]; ++x[0]) {
-          double &out = u[x[2]][x[1]][x[0]][c];
-          const double ustar = us[x[2]][x[1]][x[0]][c];
+      for (x[1] = lo_[1]; x[1] < end[1]; ++x[1]) {
+        std::ptrdiff_t p =
+            ((std::ptrdiff_t)(x[2] - shape.o[2]) * shape.s[1] + (x[1] - shape.o[1])) * shape.s[0] + (lo_[0] - shape.o[0]);
+        std::ptrdiff_t o = 3 * (((std::ptrdiff_t)(x[2] - lo_[2]) * fm[1] + (x[1] - lo_[1])) * fm[0]) + c;
+        for (x[0] = lo_[0]; x[0] < end[0]; ++x[0], ++p, o += 3) {
           if ((c < 2 && (x[c] == 0 || x[c] == n_[c])) || (c == 2 && x[2] == 0)) {
-            out = ustar; // prescribed
+            u[o] = us[o]; // prescribed
             continue;
           }
-          const double ef = ef_p_[c](x);
-          const double a = ef * dt / (ef * rho_ + (implicit_ ? b_p_[c](x) * dt : 0.0));
-          out = ustar - a * (dp_p_(x) - dp_p_(shift(x, c, -1))) / h_[c];
+          // a: assemble_pressure's, for this step's B
+          u[o] = us[o] - A[p] * (DP[p] - DP[p - sc]) / h_[c];
         }
+      }
   }
-  PetscCall(DMDAVecRestoreArrayDOF(face_, u_, &u));
-  PetscCall(DMDAVecRestoreArrayDOFRead(face_, ustar_, &us));
+  PetscCall(VecRestoreArray(u_, &u));
+  PetscCall(VecRestoreArrayRead(ustar_, &us));
   PetscCall(VecAXPY(p_, 1.0, dp_));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -717,7 +790,7 @@ PetscErrorCode GasSolver::step(double dt) {
              nsteps_, KSPConvergedReasons[reason], (int)its);
   stats_.ksp_iterations = (int)its;
   PetscCall(PetscLogEventBegin(ev_correct, 0, 0, 0, 0));
-  PetscCall(correct(dt));
+  PetscCall(correct());
   PetscCall(PetscLogEventEnd(ev_correct, 0, 0, 0, 0));
   PetscCall(PetscLogEventBegin(ev_diag, 0, 0, 0, 0));
   PetscCall(diagnostics(dt));
@@ -732,30 +805,8 @@ PetscErrorCode GasSolver::resume_amg(long rebuild_step, const std::vector<double
   if (!gamg_) PetscFunctionReturn(PETSC_SUCCESS);
   PetscCheck(m.size() == 7 * (size_t)(hi_[0] - lo_[0]) * (hi_[1] - lo_[1]) * (hi_[2] - lo_[2]), comm_, PETSC_ERR_ARG_SIZ,
              "resume_amg: %zu coefficients for this rank's cells", m.size());
-  I3 q;
-  size_t c = 0;
-  for (q[2] = lo_[2]; q[2] < hi_[2]; ++q[2])
-    for (q[1] = lo_[1]; q[1] < hi_[1]; ++q[1])
-      for (q[0] = lo_[0]; q[0] < hi_[0]; ++q[0], c += 7) {
-        MatStencil row, cols[7];
-        PetscScalar vals[7];
-        row.i = q[0], row.j = q[1], row.k = q[2], row.c = 0;
-        cols[0] = row, vals[0] = m[c];
-        int nc = 1; // the assembly's entries, in its order (assemble_pressure)
-        for (int d = 0; d < 3; ++d) {
-          if (q[d] > 0) {
-            const I3 nb = shift(q, d, -1);
-            cols[nc].i = nb[0], cols[nc].j = nb[1], cols[nc].k = nb[2], cols[nc].c = 0, vals[nc++] = m[c + 1 + 2 * d];
-          }
-          if (q[d] + 1 < n_[d]) {
-            const I3 up = shift(q, d, 1);
-            cols[nc].i = up[0], cols[nc].j = up[1], cols[nc].k = up[2], cols[nc].c = 0, vals[nc++] = m[c + 2 + 2 * d];
-          }
-        }
-        PetscCall(MatSetValuesStencil(A_, 1, &row, nc, cols, vals, INSERT_VALUES));
-      }
-  PetscCall(MatAssemblyBegin(A_, MAT_FINAL_ASSEMBLY));
-  PetscCall(MatAssemblyEnd(A_, MAT_FINAL_ASSEMBLY));
+  asm_rows_ = m; // rows of 7 in the pattern's order (set_matrix_pattern), as assemble_pressure writes them
+  PetscCall(MatSetValuesCOO(A_, asm_rows_.data(), INSERT_VALUES));
   // build the hierarchy on that matrix and apply it once (the smoothers' lazy set-up), as the rebuild step did
   PetscCall(KSPSetOperators(ksp_, A_, A_));
   PC pc;

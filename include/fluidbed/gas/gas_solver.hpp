@@ -152,12 +152,13 @@ private:
   PetscErrorCode check_inputs(double dt);
   PetscErrorCode predictor(double dt);
   PetscErrorCode assemble_pressure(double dt);
-  PetscErrorCode correct(double dt);
+  PetscErrorCode correct();
   PetscErrorCode diagnostics(double dt);
   void fill_face_ghosts(int c, PaddedField &f) const;
   void fill_cell_ghosts(PaddedField &f, bool top_dirichlet) const;
   PetscErrorCode copy_face_local(Vec local, std::array<PaddedField, 3> &out) const;
   PetscErrorCode copy_cell_local(Vec local, PaddedField &out) const;
+  PetscErrorCode set_matrix_pattern();
 
   const fb::Grid *grid_ = nullptr;
   MPI_Comm comm_ = MPI_COMM_NULL;
@@ -176,7 +177,10 @@ private:
   bool implicit_ = true, allow_unstable_ = false, no_slip_ = true, upwind_ = true;
   long amg_rebuild_ = 20, solves_ = 0; // GAMG interpolation rebuild schedule; solves by this object
   long amg_step_ = -1;                  // the step whose matrix built the aggregates
-  std::vector<double> asm_rows_, amg_rows_; // the matrix as assembled this step, and at the last rebuild
+  // The pressure matrix as rows of 7 (diagonal, then lower and upper neighbour per direction, 0 where there is
+  // none): the values MatSetValuesCOO takes in the order set_matrix_pattern gave PETSc, as assembled this step
+  // and at the last GAMG rebuild (the checkpoint's amg_matrix).
+  std::vector<double> asm_rows_, amg_rows_;
   PetscBool gamg_ = PETSC_FALSE;         // default GAMG in use and its reuse left to us
   bool amg_reuse_pc_ = true;             // gas_amg_reuse: preconditioner, and -pressure_ksp_reuse_preconditioner unset
   double flux_scale_ = 1; // 1/(U_ref A_z): pressure system and residuals in units of one cell's inflow flux
@@ -188,6 +192,7 @@ private:
   PaddedField eps_p_, p_p_, dp_p_, div_p_;       // cell fields with boundary ghosts (div_p_: div u, scratch)
   std::array<PaddedField, 3> u_p_, us_p_, ef_p_; // face fields per component; ef = face porosity
   std::array<PaddedField, 3> b_p_;               // drag coefficient per face component
+  std::array<PaddedField, 3> a_p_, cf_p_; // per face: eps dt/(eps rho + B dt) (assembly, correct); pressure coefficient
 
   Stats stats_;
   Balance balance_;
