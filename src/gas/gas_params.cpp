@@ -35,8 +35,8 @@ void GasParams::declare(Params &P) {
          0.01, Range::positive());
   P.integer("gas_amg_rebuild_interval", "steps",
             "With the default GAMG pressure preconditioner: rebuild it (aggregates and coarse operators) every this "
-            "many flow steps and reuse it in between as gas_amg_reuse says. A restart from a checkpoint taken on a "
-            "multiple of it continues bit for bit; 1 = always rebuild",
+            "many flow steps and reuse it in between as gas_amg_reuse says. The checkpoint keeps the matrix of the last "
+            "rebuild, so a restart from any step rebuilds the same hierarchy (docs/gas.md, Restart); 1 = always rebuild",
             20, Range::at_least(1));
   P.choice("gas_amg_reuse",
            "What the flow steps between two GAMG rebuilds (gas_amg_rebuild_interval) keep of the default pressure "
