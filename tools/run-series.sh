@@ -40,9 +40,15 @@ if [ "${1:-}" = "--status" ]; then
   for d in "$root"/*/; do
     n=$(basename "$d"); [ "$n" = bin ] && continue
     [ -f "$root/$n.log" ] || continue # a case has its log beside it; an analysis directory has none
+    running=""  # a rank of this case alive (its command line names the case's output directory)
+    for p in $(pgrep -x fluidbed || true); do
+      tr '\0' ' ' < /proc/$p/cmdline 2>/dev/null | grep -q -- "-output_dir ${d%/}/* " && running=1
+    done
+    where=$(grep -o 't %*[0-9.]* s ([ 0-9.]* %)' "$root/$n.log" 2>/dev/null | tail -1)
     if [ -f "$d/done" ]; then echo "$n: done"
+    elif [ -n "$running" ]; then echo "$n: running, ${where:-starting}"
     elif [ -f "$d/checkpoint.latest" ]; then
-      echo "$n: stopped, $(grep -o 't %*[0-9.]* s ([ 0-9.]* %)' "$root/$n.log" 2>/dev/null | tail -1)"
+      echo "$n: stopped, $where"
     else echo "$n: not started"; fi
   done
   exit 0
