@@ -240,7 +240,8 @@ PetscErrorCode GasSolver::create_dms() {
 // The 7-point pattern in COO form, 7 entries per owned cell in asm_rows_' order: the cell, then its lower and upper
 // neighbour in x, y, z; a neighbour outside the domain gets column -1, which PETSc drops (its value, 0, with it).
 // Assembling by MatSetValuesCOO writes each step's values straight into the matrix's arrays; MatSetValuesStencil
-// translated and searched 7 columns per row (a fifth of the assembly's time on a 4,000-cell bed).
+// translated and searched 7 columns per row (with the coefficients formed once per face, the assembly of the
+// 4,000-cell bench bed went from 0.100 to 0.017 s per 200 steps, docs/gas.md §7).
 PetscErrorCode GasSolver::set_matrix_pattern() {
   PetscFunctionBeginUser;
   PetscInt gs[3], gm[3];
@@ -588,7 +589,7 @@ PetscErrorCode GasSolver::assemble_pressure(double dt) {
       q[0] = lo_[0];
       std::ptrdiff_t p = at(q);
       for (; q[0] < hi_[0]; ++q[0], ++p, r += 7) {
-        // the sums in the order of the former per-row assembly (the same bits)
+        // the sums in the order of the former per-row assembly
         double diag = 0.0, flux = 0.0;
         for (int d = 0; d < 3; ++d) {
           const std::ptrdiff_t up = p + st[d];
