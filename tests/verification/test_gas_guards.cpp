@@ -86,6 +86,82 @@ TEST(GasLayout, PressureSolverOptions) {
   }
 }
 
+// The matrix PETSc holds (MatSetValuesCOO into the pattern given once, set_matrix_pattern) against the face
+// coefficients derived by hand: with porosity 0.5 everywhere and a drag coefficient B different on every face,
+// row (i,j,k) holds -c_f for each face it shares with a neighbour, and the diagonal their sum plus 2 c_f for the
+// top face of the top layer (p' = 0 half a cell above), where c_f = s eps a_f A_f / h_d, a_f = eps dt /
+// (eps rho + B_f dt), s = 1/(U hx hy). Nothing else is in a row. On 2 ranks the rows beside the rank boundary
+// read their neighbour's face from the ghosts, so the coefficient must come out the same from both sides.
+TEST(GasPressureMatrix, EntriesAreTheFaceCoefficients) {
+  GasCase c;
+  ASSERT_EQ(c.make(kOpts), 0);
+  ASSERT_EQ(VecSet(c.gas.porosity(), 0.5), 0);
+  auto Bf = [](int comp, int i, int j, int k) { return 40.0 * (1.0 + 0.01 * (i + 3 * j + 7 * k) + 0.1 * comp); };
+  ASSERT_EQ(fb::testing::set_faces(c.gas.face_dm(), c.gas.drag_coefficient(), Bf), 0);
+  ASSERT_EQ(c.gas.set_uniform_flow(), 0);
+  const double dt = 1e-4;
+  ASSERT_EQ(c.gas.step(dt), 0);
+
+  const auto &g = c.grid;
+  const double rho = c.gas.density(), eps = 0.5, s = 1.0 / (0.2 * g.h[0] * g.h[1]);
+  const double V = g.h[0] * g.h[1] * g.h[2];
+  auto cf = [&](int d, int i, int j, int k) {
+    const double a = eps * dt / (eps * rho + Bf(d, i, j, k) * dt);
+    return s * eps * a * (V / g.h[d]) / g.h[d];
+  };
+  AO ao;
+  ASSERT_EQ(DMDAGetAO(g.dm(), &ao), 0); // the pressure unknowns share the cell DM's layout
+  auto petsc_index = [&](int i, int j, int k) {
+    PetscInt n = i + g.n[0] * (j + g.n[1] * k);
+    AOApplicationToPetsc(ao, 1, &n);
+    return n;
+  };
+  Mat A = c.gas.pressure_matrix();
+  PetscInt xs, ys, zs, xm, ym, zm;
+  DMDAGetCorners(g.dm(), &xs, &ys, &zs, &xm, &ym, &zm);
+  double worst = 0;
+  int bad_rows = 0, rows = 0;
+  for (int k = zs; k < zs + zm; ++k)
+    for (int j = ys; j < ys + ym; ++j)
+      for (int i = xs; i < xs + xm; ++i, ++rows) {
+        const int q[3] = {i, j, k};
+        PetscInt cols[7];
+        double want[7];
+        int nc = 1;
+        double diag = 0;
+        cols[0] = petsc_index(i, j, k);
+        for (int d = 0; d < 3; ++d) {
+          int lo[3] = {i, j, k}, up[3] = {i, j, k};
+          --lo[d], ++up[d];
+          if (q[d] > 0) {
+            const double v = cf(d, i, j, k);
+            diag += v, cols[nc] = petsc_index(lo[0], lo[1], lo[2]), want[nc++] = -v;
+          }
+          if (q[d] + 1 < g.n[d]) {
+            const double v = cf(d, up[0], up[1], up[2]);
+            diag += v, cols[nc] = petsc_index(up[0], up[1], up[2]), want[nc++] = -v;
+          } else if (d == 2) {
+            diag += 2.0 * cf(d, up[0], up[1], up[2]);
+          }
+        }
+        want[0] = diag;
+        double got[7];
+        PetscInt row = cols[0], ncols;
+        MatGetValues(A, 1, &row, nc, cols, got);
+        MatGetRow(A, row, &ncols, nullptr, nullptr);
+        if (ncols != nc) ++bad_rows;
+        MatRestoreRow(A, row, &ncols, nullptr, nullptr); // (which zeroes ncols)
+        for (int e = 0; e < nc; ++e) worst = std::max(worst, std::fabs(got[e] - want[e]) / std::fabs(want[e]));
+      }
+  EXPECT_TRUE(fb::testing::all_ranks(bad_rows == 0)) << bad_rows << " rows with entries beyond the 7-point stencil";
+  EXPECT_TRUE(fb::testing::all_ranks(rows == xm * ym * zm && rows > 0));
+  // the same formula evaluated twice: only the contraction of its multiply-adds can differ (a few ulp)
+  EXPECT_TRUE(fb::testing::all_ranks(worst < 1e-14)) << "largest relative deviation " << worst;
+  PetscBool sym;
+  ASSERT_EQ(MatIsSymmetric(A, 0.0, &sym), 0);
+  EXPECT_TRUE(sym);
+}
+
 TEST(GasGuards, CellsSmallerThanParticlesRefused) {
   GasCase c;
   ASSERT_EQ(c.make(kOpts), 0); // cells 1.25 mm

@@ -135,6 +135,7 @@ public:
 
   DM cell_dm() const { return cell_; }
   DM face_dm() const { return face_; }
+  Mat pressure_matrix() const { return A_; } // the pressure-correction matrix of the last step (tests)
   DM cell_dm3() const { return cell3_; }
   KSP pressure_ksp() const { return ksp_; }
 
