@@ -83,6 +83,40 @@ TEST(BenchCoupled, TheTableIsTheSummariesNumbers) {
   EXPECT_EQ(out, expected);
 }
 
+// --medians (tools/bench-coupled --repeats N): the median and the range over the repeats of the per-core
+// throughput, of the ratio within the coupled run, of the coupled over the DEM-only step and of the core-hours.
+TEST(BenchCoupled, MediansOverRepeats) {
+  const std::string dir = fb::testing::scratch_dir("bench_coupled_report");
+  const double rates[3] = {2.5e6, 2.2e6, 2.6e6}, dem_s[3] = {80.0, 82.0, 79.0}, gas_s[3] = {12.5, 12.0, 13.0};
+  std::string args;
+  for (int r = 0; r < 3; ++r) {
+    const run::RunSummary c = summary(10000, rates[r], 2, 61776, true), d = summary(10000, 3.1e6, 2, 63206, false);
+    const std::vector<run::StageTime> cs = {{"DEM", dem_s[r], dem_s[r]}, {"Gas", gas_s[r], gas_s[r]},
+                                            {"Coupling", 7.5, 7.5}};
+    const std::vector<run::StageTime> ds = {{"DEM", 76.0, 76.0}};
+    args += " " + write(dir, "c" + std::to_string(r) + ".json", c, cs) + " " +
+            write(dir, "d" + std::to_string(r) + ".json", d, ds);
+  }
+  std::string out;
+  const std::string script = std::string(FLUIDBED_SOURCE_DIR) + "/tools/bench/bench_coupled_report.py";
+  ASSERT_EQ(fb::testing::run_shell("python3 " + script + " --medians 2 286000 20 1.9e-06" + args, &out), 0) << out;
+  // per core 1.25e6, 1.1e6, 1.3e6; within: (80+12.5+7.5)/80 = 1.25, (82+12+7.5)/82 = 1.2378, (79+13+7.5)/79 = 1.2595;
+  // over DEM-only (76 s): 1.3158, 1.3355, 1.3092; core-hours 286000*20/1.9e-6/core/3600
+  const double psteps = 286000 * 20 / 1.9e-6;
+  const std::string expected =
+      "\nover 3 repeats on 2 ranks, median (min-max):\n" +
+      format_message("  per core: %.3g particle-steps/s (%.3g-%.3g)\n", 1.25e6, 1.1e6, 1.3e6) +
+      format_message("  within the coupled run (all / DEM stage): %.3f (%.3f-%.3f)\n", 100.0 / 80, 101.5 / 82,
+                     99.5 / 79) +
+      format_message("  coupled DEM step / DEM-only step: %.3f (%.3f-%.3f)\n", 100.0 / 76, 99.5 / 76, 101.5 / 76) +
+      format_message("  seed case: %.1f core-hours (%.1f-%.1f)\n", psteps / 1.25e6 / 3600, psteps / 1.3e6 / 3600,
+                     psteps / 1.1e6 / 3600);
+  EXPECT_EQ(out, expected);
+  // an odd count of files is refused with the usage
+  EXPECT_NE(fb::testing::run_shell("python3 " + script + " --medians 2 286000 20 1.9e-06 " + dir + "/c0.json", &out), 0);
+  EXPECT_NE(out.find("--medians RANKS"), std::string::npos) << out;
+}
+
 TEST(BenchCoupled, ASummaryOfAnotherFormatIsRefused) {
   const std::string dir = fb::testing::scratch_dir("bench_coupled_report");
   std::ofstream(dir + "/other.json") << "{\"format\": \"fluidbed-run-summary-9\"}\n";
