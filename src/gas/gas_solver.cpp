@@ -450,7 +450,7 @@ PetscErrorCode GasSolver::predictor(double dt) {
   double *DIV = div_p_.a.data();
   for (int k = shape.begin(2); k < shape.end(2) - 1; ++k)
     for (int j = shape.begin(1); j < shape.end(1) - 1; ++j) {
-      std::ptrdiff_t q = ((std::ptrdiff_t)(k - shape.o[2]) * shape.s[1] + (j - shape.o[1])) * shape.s[0];
+      std::ptrdiff_t q = shape.index(shape.begin(0), j, k);
       for (int i = shape.begin(0); i < shape.end(0) - 1; ++i, ++q)
         DIV[q] = (U[0][q + st[0]] - U[0][q]) * inv_h[0] + (U[1][q + st[1]] - U[1][q]) * inv_h[1] +
                  (U[2][q + st[2]] - U[2][q]) * inv_h[2];
@@ -483,8 +483,7 @@ PetscErrorCode GasSolver::predictor(double dt) {
     I3 x;
     for (x[2] = lo_[2]; x[2] < end[2]; ++x[2])
       for (x[1] = lo_[1]; x[1] < end[1]; ++x[1]) {
-        std::ptrdiff_t p =
-            ((std::ptrdiff_t)(x[2] - shape.o[2]) * shape.s[1] + (x[1] - shape.o[1])) * shape.s[0] + (lo_[0] - shape.o[0]);
+        std::ptrdiff_t p = shape.index(lo_[0], x[1], x[2]);
         std::ptrdiff_t o = 3 * (((std::ptrdiff_t)(x[2] - lo_[2]) * fm[1] + (x[1] - lo_[1])) * fm[0]) + c;
         for (x[0] = lo_[0]; x[0] < end[0]; ++x[0], ++p, o += 3) {
           double &out = us[o];
@@ -548,9 +547,6 @@ PetscErrorCode GasSolver::assemble_pressure(double dt) {
   // All padded fields share one shape: one linear index and the strides st[d] address every field.
   const PaddedField &shape = eps_p_;
   const std::ptrdiff_t st[3] = {1, shape.s[0], (std::ptrdiff_t)shape.s[0] * shape.s[1]};
-  auto at = [&](const I3 &x) {
-    return ((std::ptrdiff_t)(x[2] - shape.o[2]) * shape.s[1] + (x[1] - shape.o[1])) * shape.s[0] + (x[0] - shape.o[0]);
-  };
   const double V = h_[0] * h_[1] * h_[2];
   // Each face's coefficients once (a cell's row and its neighbour's share them): a = eps dt/(eps rho + B dt),
   // which correct() applies to the same face, and c_f = eps_f a_f A_f / h (scaled). The faces of component d
@@ -566,7 +562,7 @@ PetscErrorCode GasSolver::assemble_pressure(double dt) {
     for (x[2] = lo_[2]; x[2] < end[2]; ++x[2])
       for (x[1] = lo_[1]; x[1] < end[1]; ++x[1]) {
         x[0] = lo_[0];
-        std::ptrdiff_t p = at(x);
+        std::ptrdiff_t p = shape.index(x[0], x[1], x[2]);
         for (; x[0] < end[0]; ++x[0], ++p) {
           const double ef = EF[p];
           const double a = ef * dt / (ef * rho_ + (implicit_ ? Bd[p] * dt : 0.0));
@@ -587,7 +583,7 @@ PetscErrorCode GasSolver::assemble_pressure(double dt) {
   for (q[2] = lo_[2]; q[2] < hi_[2]; ++q[2])
     for (q[1] = lo_[1]; q[1] < hi_[1]; ++q[1]) {
       q[0] = lo_[0];
-      std::ptrdiff_t p = at(q);
+      std::ptrdiff_t p = shape.index(q[0], q[1], q[2]);
       for (; q[0] < hi_[0]; ++q[0], ++p, r += 7) {
         // the sums in the order of the former per-row assembly
         double diag = 0.0, flux = 0.0;
@@ -644,8 +640,7 @@ PetscErrorCode GasSolver::correct() {
     I3 x;
     for (x[2] = lo_[2]; x[2] < end[2]; ++x[2])
       for (x[1] = lo_[1]; x[1] < end[1]; ++x[1]) {
-        std::ptrdiff_t p =
-            ((std::ptrdiff_t)(x[2] - shape.o[2]) * shape.s[1] + (x[1] - shape.o[1])) * shape.s[0] + (lo_[0] - shape.o[0]);
+        std::ptrdiff_t p = shape.index(lo_[0], x[1], x[2]);
         std::ptrdiff_t o = 3 * (((std::ptrdiff_t)(x[2] - lo_[2]) * fm[1] + (x[1] - lo_[1])) * fm[0]) + c;
         for (x[0] = lo_[0]; x[0] < end[0]; ++x[0], ++p, o += 3) {
           if ((c < 2 && (x[c] == 0 || x[c] == n_[c])) || (c == 2 && x[2] == 0)) {

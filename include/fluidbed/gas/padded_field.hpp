@@ -3,6 +3,7 @@
 // the physical domain, which the gas solver fills from its boundary conditions. The stencils then run over the
 // owned points without any boundary branches. Allocated once at setup; indices are global grid indices.
 #include <array>
+#include <cstddef>
 #include <vector>
 
 namespace fb::gas {
@@ -17,10 +18,13 @@ struct PaddedField {
   }
   int begin(int d) const { return o[d]; }
   int end(int d) const { return o[d] + s[d]; }
-  double &operator()(int i, int j, int k) { return a[((size_t)(k - o[2]) * s[1] + (j - o[1])) * s[0] + (i - o[0])]; }
-  double operator()(int i, int j, int k) const {
-    return a[((size_t)(k - o[2]) * s[1] + (j - o[1])) * s[0] + (i - o[0])];
+  // Linear index of point (i, j, k) in a: the same in every field of this shape, so the hot loops step one index
+  // by the strides 1, s[0], s[0] s[1] through several fields at once.
+  std::ptrdiff_t index(int i, int j, int k) const {
+    return ((std::ptrdiff_t)(k - o[2]) * s[1] + (j - o[1])) * s[0] + (i - o[0]);
   }
+  double &operator()(int i, int j, int k) { return a[index(i, j, k)]; }
+  double operator()(int i, int j, int k) const { return a[index(i, j, k)]; }
   double &operator()(const std::array<int, 3> &x) { return (*this)(x[0], x[1], x[2]); }
   double operator()(const std::array<int, 3> &x) const { return (*this)(x[0], x[1], x[2]); }
 };
