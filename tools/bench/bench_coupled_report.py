@@ -74,12 +74,11 @@ def main(argv):
     print("%-9s %8d %14.3g %12.3g %10.3f %10s %10s %10.2f" % ("DEM only", dsteps, drate, dcore, dst.get("DEM", 0),
                                                               "-", "-", dcpp))
     work = st.get("DEM", 0) + st.get("Gas", 0) + st.get("Coupling", 0)
-    per_coupled = work / steps
-    per_dem = dst.get("DEM", 0) / dsteps
     print("time split of the coupled run: DEM %.1f %%, gas %.1f %%, coupling %.1f %%"
           % tuple(100 * st.get(k, 0) / work for k in ["DEM", "Gas", "Coupling"]))
+    _, over_dem_only, within = ratios(argv[1], argv[2])
     print("coupled DEM step / DEM-only step: %.3f (target <= 1.3); within the coupled run (all / DEM stage): %.3f"
-          % (per_coupled / per_dem, per_coupled / (st.get("DEM", 0) / steps)))
+          % (over_dem_only, within))
     # one full seed case at this throughput per core (parallel efficiency as measured here; no set-up, no output)
     n, T, dt = int(argv[4]), float(argv[5]), float(argv[6])
     psteps = n * T / dt
