@@ -24,13 +24,18 @@ finished() { # the log's start-up line names the end time; the summary line the 
   [ -n "$want" ] && [ -n "$got" ] && awk -v a="$got" -v b="$want" 'BEGIN{exit !(a >= b * (1 - 1e-9))}'
 }
 
+# The ranks (command name fluidbed) whose command line writes under the directory $1: a signal to mpiexec itself
+# may kill the job unsaved, so --pause signals these; --status asks them per case.
+ranks_under() {
+  for p in $(pgrep -x fluidbed || true); do
+    tr '\0' ' ' < /proc/$p/cmdline 2>/dev/null | grep -q -- "-output_dir ${1%/}/" && echo "$p"
+  done
+  return 0
+}
 if [ "${1:-}" = "--pause" ]; then
   root=${2:?usage: tools/run-series.sh --pause OUT_ROOT}
   touch "$root/pause"
-  pids=""  # the ranks only (their command name is fluidbed): a signal to mpiexec itself may kill the job unsaved
-  for p in $(pgrep -x fluidbed || true); do
-    tr '\0' ' ' < /proc/$p/cmdline 2>/dev/null | grep -q -- "-output_dir $root/" && pids="$pids $p"
-  done
+  pids=$(ranks_under "$root")
   [ -n "$pids" ] && kill -TERM $pids && echo "sent SIGTERM to $(echo $pids | wc -w) ranks; they checkpoint and stop"
   [ -z "$pids" ] && echo "no run of $root is going"
   exit 0
@@ -40,10 +45,7 @@ if [ "${1:-}" = "--status" ]; then
   for d in "$root"/*/; do
     n=$(basename "$d"); [ "$n" = bin ] && continue
     [ -f "$root/$n.log" ] || continue # a case has its log beside it; an analysis directory has none
-    running=""  # a rank of this case alive (its command line names the case's output directory)
-    for p in $(pgrep -x fluidbed || true); do
-      tr '\0' ' ' < /proc/$p/cmdline 2>/dev/null | grep -q -- "-output_dir ${d%/}/* " && running=1
-    done
+    running=$(ranks_under "$d")  # a rank of this case alive
     where=$(grep -o 't %*[0-9.]* s ([ 0-9.]* %)' "$root/$n.log" 2>/dev/null | tail -1)
     if [ -f "$d/done" ]; then echo "$n: done"
     elif [ -n "$running" ]; then echo "$n: running, ${where:-starting}"
