@@ -10,6 +10,7 @@
 Usage: plot_mixing.py OUT [RUN_LABEL ...]   (default: every OUT/<label>/ holding run_info.csv)
 Reads only the CSV files the tool wrote, so it can be re-run by hand to restyle the figures.
 """
+import math
 import os
 import sys
 
@@ -77,6 +78,14 @@ def plot_t95(out, labels):
     pressures = {r["label"]: pressure_bar(r["gas_pressure"]) for r in rows}
     by_pressure = all(v is not None for v in pressures.values()) and len(set(pressures.values())) == len(labels)
     xpos = {lab: (pressures[lab] if by_pressure else i) for i, lab in enumerate(labels)}
+    # t95 = a + b log2(p / 1 bar) per direction, where fluidbed-mixing found a line (dashed; docs/mixing.md)
+    trend = {}
+    tpath = os.path.join(out, "t95_pressure_trend.csv")
+    if os.path.exists(tpath):
+        for r in read_csv(tpath):
+            a, b = number(r.get("t95_at_1bar")), number(r.get("slope_per_doubling"))
+            if a is not None and b is not None:
+                trend[r["direction"]] = (a, b)
     fig, ax = plt.subplots(figsize=(6, 4))
     marker = {"x": "o", "y": "s", "z": "^"}
     shift = {"x": -0.02, "y": 0.0, "z": 0.02}
@@ -91,7 +100,13 @@ def plot_t95(out, labels):
         x = [xpos[r["label"]] * (1 + shift[d]) if by_pressure else xpos[r["label"]] + shift[d] * 5 for r in rs]
         y = [number(r["t95_mean"]) for r in rs]
         e = [number(r.get("t95_2sigma")) or 0.0 for r in rs]  # one measured window: no spread, no bar
-        ax.errorbar(x, y, yerr=e, marker=marker[d], capsize=3, label=DIRECTION_NAMES[d])
+        line = ax.errorbar(x, y, yerr=e, marker=marker[d], capsize=3, label=DIRECTION_NAMES[d])
+        tr = trend.get(d)
+        if by_pressure and tr is not None and len(x) > 1:  # the weighted line of t95_pressure_trend.csv
+            ps = sorted(xpos[r["label"]] for r in rs)
+            grid = [ps[0] * (ps[-1] / ps[0]) ** (k / 40.0) for k in range(41)]
+            ax.plot(grid, [tr[0] + tr[1] * math.log2(g) for g in grid], linestyle="--", linewidth=0.8,
+                    color=line[0].get_color())
         for xi, yi, r in zip(x, y, rs):
             if "n_measured" in r:
                 ax.annotate("%s/%s" % (r["n_measured"], r["n_windows"]), (xi, yi), textcoords="offset points",

@@ -1,6 +1,7 @@
 // The mixing analysis of whole runs: listing and checking a run's snapshots, streaming them once through the
 // analysis windows (each rank its id range), the porosity PDF, CSV output and the plotting script.
 #include "fluidbed/analysis/mixing.hpp"
+#include "fluidbed/analysis/pressure_trend.hpp"
 
 #include "fluidbed/analysis/bed_analysis.hpp" // bubbles, pressure fluctuations, pictures (docs/bubbles.md)
 #include "fluidbed/analysis/mixing_params.hpp"
@@ -17,6 +18,8 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -665,6 +668,60 @@ PetscErrorCode write_summary_csv(MPI_Comm comm, const std::vector<RunResult> &ru
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+PetscErrorCode write_pressure_trend(MPI_Comm comm, const std::vector<RunResult> &runs, const Options &opt) {
+  PetscFunctionBeginUser;
+  if (runs.size() < 2) PetscFunctionReturn(PETSC_SUCCESS); // one run: no trend to speak of
+  PetscMPIInt rank;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  std::string s = "direction,n_runs,slope_per_doubling,slope_se,slope_se_from_errors,slope_in_se,t95_at_1bar,"
+                  "chi2_dof,resolved,note\n";
+  std::string lines;
+  for (int d = 0; d < 3; ++d) {
+    bool any = false;
+    std::vector<double> x, y, se;
+    std::string left_out;
+    for (const auto &r : runs) {
+      if (r.n_windows[d] == 0) continue;
+      any = true;
+      char *end = nullptr;
+      const double p = r.gas_pressure.empty() ? NAN : std::strtod(r.gas_pressure.c_str(), &end);
+      const bool has_p = std::isfinite(p) && p > 0 && end && *end == '\0';
+      const bool has_se = r.t95[d].n >= 2 && std::isfinite(r.t95[d].std_error) && r.t95[d].std_error > 0;
+      if (!has_p || !has_se) {
+        left_out += (left_out.empty() ? "" : ", ") + r.label + (has_p ? " (fewer than 2 measured windows)" : " (no gas_pressure)");
+        continue;
+      }
+      x.push_back(std::log2(p / 1e5)), y.push_back(r.t95[d].mean), se.push_back(r.t95[d].std_error);
+    }
+    if (!any) continue;
+    const Trend t = weighted_line(x, y, se);
+    std::string note = t.note;
+    if (!left_out.empty()) note = "left out: " + left_out + (note.empty() ? "" : "; " + note);
+    const double k = t.valid() ? t.t_ratio() : NAN;
+    const char *verdict = !t.valid() ? "no trend" : k <= -2 ? "falls" : k >= 2 ? "rises" : "not resolved";
+    s += std::string(1, kDirName[d]) + "," + std::to_string(t.n) + "," + num_or_nan(t.slope) + "," +
+         num_or_nan(t.slope_se) + "," + num_or_nan(t.slope_se_raw) + "," + num_or_nan(k) + "," +
+         num_or_nan(t.intercept) + "," + num_or_nan(t.chi2_dof) + "," + verdict + "," + csv(note) + "\n";
+    char b[320];
+    if (t.valid())
+      std::snprintf(b, sizeof b, "    %c: %+.3g +- %.2g s per doubling (%.1f standard errors; chi2/dof %.2g): %s%s\n",
+                    kDirName[d], t.slope, t.slope_se, k, t.chi2_dof,
+                    k <= -2 ? "t95 falls with pressure" : k >= 2 ? "t95 rises with pressure" : "no trend beyond the scatter",
+                    note.empty() ? "" : (" (" + note + ")").c_str());
+    else std::snprintf(b, sizeof b, "    %c: no trend: %s\n", kDirName[d], note.c_str());
+    lines += b;
+  }
+  std::string err;
+  if (rank == 0 && lines.size()) err = write_text(opt.out_dir + "/t95_pressure_trend.csv", s);
+  PetscCall(h5::collective_check(comm, err.empty(), "fluidbed-mixing output: " + err, PETSC_ERR_FILE_WRITE));
+  if (opt.verbose && lines.size())
+    PetscCall(PetscPrintf(comm,
+                          "  t95 against pressure: t95 = a + b log2(p / 1 bar) through the runs' means, weights "
+                          "1/SE^2 (docs/mixing.md):\n%s",
+                          lines.c_str()));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 // ---------------------------------------------------------------------------------------------------------------
 namespace {
 
@@ -726,6 +783,7 @@ PetscErrorCode run_tool(MPI_Comm comm, const Options &opt, std::vector<RunResult
     results->push_back(std::move(r));
   }
   PetscCall(write_summary_csv(comm, *results, opt.out_dir));
+  PetscCall(write_pressure_trend(comm, *results, opt));
   if (opt.verbose) PetscCall(PetscPrintf(comm, "fluidbed-mixing: CSV files written to '%s'\n", opt.out_dir.c_str()));
   if (opt.plot) PetscCall(plot(comm, opt, *results));
   PetscCall(finish_extras(comm, opt, *results, extras));

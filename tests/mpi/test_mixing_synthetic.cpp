@@ -160,6 +160,13 @@ TEST(MixingSynthetic, ToolWritesCsvFilesAndPlots) {
     std::string sum = slurp(o.out_dir + "/t95_summary.csv");
     EXPECT_NE(sum.find("p4bar,"), std::string::npos);
     EXPECT_NE(sum.find(",400000,z,3,"), std::string::npos) << sum;
+    // two runs, both at 4 bar: the trend of t95 with pressure has a row per analysed direction saying why there is
+    // none (three runs with a standard error are needed; docs/mixing.md)
+    std::string tr = slurp(o.out_dir + "/t95_pressure_trend.csv");
+    EXPECT_EQ(tr.rfind("direction,n_runs,slope_per_doubling,slope_se,slope_se_from_errors,slope_in_se,t95_at_1bar,"
+                       "chi2_dof,resolved,note\n", 0), 0u) << tr;
+    EXPECT_NE(tr.find("\nz,2,nan,nan,nan,nan,nan,nan,no trend,\"a trend needs 3 or more points"), std::string::npos) << tr;
+    EXPECT_EQ(tr.find("\ny,"), std::string::npos) << tr; // y not analysed
     const bool have_mpl = std::system("/usr/bin/python3 -c 'import matplotlib' > /dev/null 2>&1") == 0;
     EXPECT_EQ(access((o.out_dir + "/p4bar_2/mixing_windows.csv").c_str(), R_OK), 0);
     if (have_mpl) {

@@ -203,6 +203,9 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
 // CSV files of one run in out_dir/<label>/ and the summary over runs in out_dir/t95_summary.csv (rank 0 writes).
 PetscErrorCode write_run_csv(MPI_Comm comm, const RunResult &r, const std::string &out_dir);
 PetscErrorCode write_summary_csv(MPI_Comm comm, const std::vector<RunResult> &runs, const std::string &out_dir);
+// With two or more runs: per direction the trend of t95 with the runs' gas_pressure (pressure_trend.hpp), printed
+// and written to OUT/t95_pressure_trend.csv.
+PetscErrorCode write_pressure_trend(MPI_Comm comm, const std::vector<RunResult> &runs, const Options &opt);
 // Everything the executable does: analyse each run, write the CSVs, call the plotting script.
 PetscErrorCode run_tool(MPI_Comm comm, const Options &opt, std::vector<RunResult> *results);
 // Fills Options from -run DIR (repeatable, or comma-separated), leading positional DIRs and the -mixing_* options
