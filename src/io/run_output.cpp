@@ -234,8 +234,9 @@ PetscErrorCode RunOutput::write_checkpoint(const RunClock &clock, std::string *o
   }
   if (balancer_ && balancer_->is_set_up())
     raw += 8 * ((uint64_t)dem_->map().n_blocks() + 10 * (uint64_t)(balancer_->history().size()));
-  PetscErrorCode ierr = write_checkpoint_file(clock, tmp, h5::file_bytes_bound(raw, 45, 60 + P_->values_as_text().size()),
-                                              out, size);
+  const size_t n_sums = sums_ ? sums_->names.size() : 0;
+  PetscErrorCode ierr = write_checkpoint_file(
+      clock, tmp, h5::file_bytes_bound(raw, 46, 60 + n_sums + P_->values_as_text().size()), out, size);
   if (ierr) { // leave no partial file behind; the error is already every rank's
     if (rank == 0) std::remove(tmp.c_str());
     PetscCall(ierr);
@@ -284,6 +285,11 @@ PetscErrorCode RunOutput::write_checkpoint_file(const RunClock &clock, const std
                        out.record_count.data(), out.records.data()));
   if (gas_) PetscCall(gas_->save(f, "/gas"));
   if (balancer_ && balancer_->is_set_up()) PetscCall(balancer_->save(f, "/partition"));
+  if (sums_) { // the loop's sums, one attribute each (the same on every rank)
+    PetscCall(h5::create_group(f, "/run_averages"));
+    for (size_t k = 0; k < sums_->names.size(); ++k)
+      PetscCall(h5::write_attribute(f, "/run_averages", sums_->names[k], &sums_->values[k], 1));
+  }
   PetscCall(f.close());
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -486,6 +492,18 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
                                           dem_->map().n_blocks(), &saved));
       balancer_->resume_from(std::move(saved));
     }
+  }
+  if (sums_) { // the loop's sums, when the checkpoint has all of them (older checkpoints and v1 files have none)
+    sums_->restored = false;
+    sums_->missing = "";
+    if (v1 || !h5::link_exists(f, "/run_averages")) sums_->missing = "the checkpoint holds no run averages (an older fluidbed wrote it)";
+    for (size_t k = 0; k < sums_->names.size() && sums_->missing.empty(); ++k)
+      if (!h5::has_attribute(f, "/run_averages", sums_->names[k]))
+        sums_->missing = "the checkpoint's run averages have no '" + sums_->names[k] + "'";
+    std::vector<double> v(sums_->names.size());
+    for (size_t k = 0; k < v.size() && sums_->missing.empty(); ++k)
+      PetscCall(h5::read_attribute(f, "/run_averages", sums_->names[k], &v[k], 1));
+    if (sums_->missing.empty()) sums_->values = v, sums_->restored = true;
   }
   PetscCall(f.close());
   if (snap_every_ > 0) PetscCall(series_.open(comm_, dir_, clock->macro / snap_every_ + 1));

@@ -246,15 +246,17 @@ PetscErrorCode advance_macro_step(bool with_gas, int n_sub, double flow_dt, cons
 
 // Time averages over t > start of the bed pressure drop, the floor force and the side-wall friction (z), with
 // the statistical error of the mean pressure drop: block means over block s (longer than a bubble's passage, so
-// that the blocks are nearly independent); standard error = std of the block means / sqrt(blocks).
+// that the blocks are nearly independent); standard error = std of the block means / sqrt(blocks). The sums go
+// into every checkpoint (io::LoopSums), so that a restarted run's summary averages over the whole run.
 struct BedAverages {
   double start = 0, block_len = 0;
+  double from = 0; // the first time the samples may have: start, or a restart's time when the sums were lost
   double dp_sum = 0, floor_sum = 0, side_sum = 0;
   long n = 0;
   double block_sum = 0, block_t0 = 0, blocks_sum = 0, blocks_sq = 0;
   long block_n = 0, n_blocks = 0;
 
-  BedAverages(double start_, double block) : start(start_), block_len(block), block_t0(start_) {}
+  BedAverages(double start_, double block) : start(start_), block_len(block), from(start_), block_t0(start_) {}
   // collective: the wall forces are summed over the ranks
   PetscErrorCode add(MPI_Comm comm, double t, double dp_bed, const dem::DemSystem &dem) {
     PetscFunctionBeginUser;
@@ -276,6 +278,30 @@ struct BedAverages {
     return std::sqrt(var / n_blocks);
   }
   double mean(double sum) const { return n > 0 ? sum / n : 0.0; }
+
+  // As the checkpoints keep them (the counts are exact in a double)
+  static std::vector<std::string> names() {
+    return {"start_s", "block_s", "from_s", "dp_sum", "floor_sum", "side_sum", "n",
+            "block_sum", "block_t0", "blocks_sum", "blocks_sq", "block_n", "n_blocks"};
+  }
+  void save(io::LoopSums *s) const {
+    s->values = {start, block_len, from, dp_sum, floor_sum, side_sum, (double)n,
+                 block_sum, block_t0, blocks_sum, blocks_sq, (double)block_n, (double)n_blocks};
+  }
+  // A restart: the checkpoint's sums when they were taken with this start and block; otherwise the averages
+  // begin at the restart (t_restart) if they had begun before it. *lost: what the summary then leaves out.
+  void resume(const io::LoopSums &s, double t_restart, std::string *lost) {
+    lost->clear();
+    const auto &v = s.values;
+    if (s.restored && v.size() == 13 && v[0] == start && v[1] == block_len) {
+      from = v[2], dp_sum = v[3], floor_sum = v[4], side_sum = v[5], n = (long)v[6];
+      block_sum = v[7], block_t0 = v[8], blocks_sum = v[9], blocks_sq = v[10], block_n = (long)v[11], n_blocks = (long)v[12];
+      return;
+    }
+    if (start >= t_restart) return; // not begun yet: nothing is lost
+    *lost = s.restored ? "run_average_start or run_average_block is not the checkpoint's" : s.missing;
+    from = block_t0 = t_restart;
+  }
 };
 
 // step, simulated time, particle-steps/s, contacts, energy, the gas' state, ETA
@@ -353,9 +379,25 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   PetscCall(output.setup(comm, C.output, P, C.run.case_name, grid, dem, with_gas ? &gas : nullptr, macro_dt, n_macro));
   parallel::PartitionBalancer balancer; // partition_map, partition_rebalance_*: the particles' block -> rank map
   output.add_partition(&balancer); // saved in the checkpoints; a restart loads it for the balancer's set-up
+  // the summary's time averages (bed pressure drop, wall forces), kept in the checkpoints
+  BedAverages averages(C.run.average_start > 0 ? C.run.average_start : 0.5 * t_end, C.run.average_block);
+  io::LoopSums loop_sums;
+  loop_sums.names = BedAverages::names();
+  averages.save(&loop_sums);
+  if (with_gas) output.add_loop_sums(&loop_sums);
   io::RunClock clock;
   bool restarted = false;
   PetscCall(output.restart(&clock, &restarted));
+  if (restarted && with_gas) {
+    std::string lost;
+    averages.resume(loop_sums, clock.t, &lost);
+    averages.save(&loop_sums);
+    if (!lost.empty())
+      PetscCall(PetscPrintf(comm,
+                            "  WARNING: the summary's time averages (bed pressure drop, wall forces) cover t > %.6g s "
+                            "only, not t > %.6g s: %s\n",
+                            averages.from, averages.start, lost.c_str()));
+  }
   PetscCheck(clock.macro < n_macro, comm, PETSC_ERR_USER_INPUT,
              "restart: the checkpoint is at t = %.9g s and run_time is %g s (%s), so there is nothing to do: "
              "run_time is the end time counted from t = 0; raise it above %.9g s",
@@ -376,7 +418,6 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   const long id_check = std::max<long>(1, C.run.id_check_interval / n_sub);
   const long macro0 = clock.macro, steps0 = clock.dem_steps;
   const double area = grid.box().length(0) * grid.box().length(1);
-  BedAverages averages(C.run.average_start > 0 ? C.run.average_start : 0.5 * t_end, C.run.average_block);
   long last_steps = steps0;
   double last_wall = 0;
   dem::DemStats st;
@@ -394,15 +435,19 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
 #else
     if (macro % id_check == 0) PetscCall(dem.check_ids("during the run"));
 #endif
+    // this step's bed pressure drop, in the log and the averages before a checkpoint of this step saves them
+    if (with_gas) {
+      const double dp_bed = coupling.bed_pressure_drop();
+      PetscCall(pressure_log.record(clock.t, dp_bed, gas.pressure()));
+      if (clock.t > averages.from) {
+        PetscCall(averages.add(comm, clock.t, dp_bed, dem));
+        averages.save(&loop_sums);
+      }
+    }
     bool stop = false; // a signal asked for a checkpoint and a stop
     PetscCall(PetscLogStagePush(stage.output));
     PetscCall(output.after_step(clock, &stop));
     PetscCall(PetscLogStagePop());
-    if (with_gas) {
-      const double dp_bed = coupling.bed_pressure_drop();
-      PetscCall(pressure_log.record(clock.t, dp_bed, gas.pressure()));
-      if (clock.t > averages.start) PetscCall(averages.add(comm, clock.t, dp_bed, dem));
-    }
     if (macro == macro0 + 1) PetscCall(P.check_unused(comm, true)); // now the solvers have read theirs
     if (hooks && hooks->after_macro_step) hooks->after_macro_step(clock, dem);
     if (progress.due(macro)) {
@@ -438,7 +483,7 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
                         weight > 0 ? st.floor_force / weight : 0.0, weight));
   const double dp_se = averages.standard_error(); // of the mean bed pressure drop; -1: fewer than 3 blocks
   const long dp_n = averages.n, n_blocks = averages.n_blocks;
-  const double dp_mean = averages.mean(averages.dp_sum), block_len = averages.block_len, avg_start = averages.start;
+  const double dp_mean = averages.mean(averages.dp_sum), block_len = averages.block_len, avg_start = averages.from;
   if (with_gas && dp_n > 0 && dp_se >= 0)
     PetscCall(PetscPrintf(comm, "  dp_bed standard error %.3g Pa (%.2f %%) from %ld blocks of %.3g s\n",
                           dp_se, 100 * dp_se / std::max(1e-300, std::fabs(dp_mean)), n_blocks, block_len));

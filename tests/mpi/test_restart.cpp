@@ -65,6 +65,39 @@ TEST(Restart, CoupledContinuesBitForBit) {
   }
 }
 
+// The summary's time averages (bed pressure drop, floor and side-wall shares) span a restart: their sums are in
+// every checkpoint, so T + restart + T ends with the summary of 2T straight, to the last bit. Averaging from
+// t = 0.001 s in 0.5 ms blocks over 40 flow steps: 30 samples, 6 blocks (each closes at its first step at or past
+// its end). Before the sums were checkpointed, the restarted summary averaged the last 20 steps and said "over
+// t > 0.001 s". A restart with another averaging start cannot reuse them: it averages from the restart on, and
+// says so in the summary (average_start 0.002 s, 20 samples).
+TEST(Restart, SummaryAveragesSpanTheRestart) {
+  const std::string avg = "-run_average_block 0.0005 ";
+  const std::string scene = kCoupled + avg + "-run_average_start 0.001 ";
+  const std::string a = fb::testing::scratch_dir("averages_straight"), b = fb::testing::scratch_dir("averages_half"),
+                    c = fb::testing::scratch_dir("averages_other_start");
+  run::RunSummary sa, sb, sc;
+  ASSERT_EQ(run_case(scene + "-run_time 0.004 -output_dir " + a, &sa), 0);
+  ASSERT_EQ(run_case(scene + "-run_time 0.002 -output_dir " + b), 0);
+  ASSERT_EQ(run_case(scene + "-run_time 0.004 -output_dir " + b + " -restart " + b, &sb), 0);
+  EXPECT_EQ(sa.average_samples, 30);
+  EXPECT_EQ(sa.average_blocks, 6);
+  EXPECT_EQ(sb.average_samples, sa.average_samples);
+  EXPECT_EQ(sb.average_blocks, sa.average_blocks);
+  EXPECT_EQ(sb.average_start, 0.001);
+  EXPECT_EQ(sb.bed_pressure_drop, sa.bed_pressure_drop); // bit for bit
+  EXPECT_EQ(sb.bed_pressure_drop_se, sa.bed_pressure_drop_se);
+  EXPECT_EQ(sb.mean_floor_force, sa.mean_floor_force);
+  EXPECT_EQ(sb.mean_side_wall_z, sa.mean_side_wall_z);
+  ASSERT_GT(sa.bed_pressure_drop, 0.0);
+  // another averaging start on the restart
+  ASSERT_EQ(run_case(scene + "-run_time 0.002 -output_dir " + c), 0);
+  ASSERT_EQ(run_case(kCoupled + avg + "-run_average_start 0.0015 -run_time 0.004 -output_dir " + c + " -restart " + c, &sc), 0);
+  EXPECT_EQ(sc.average_start, 0.002);
+  EXPECT_EQ(sc.average_samples, 20);
+  EXPECT_GT(sc.bed_pressure_drop, 0.0);
+}
+
 TEST(Restart, OnAnotherRankCount) {
   // written on this run's ranks, read on one (each rank on its own, into its own directory)
   const std::string half = fb::testing::scratch_dir("other_half"), straight = fb::testing::scratch_dir("other_straight");

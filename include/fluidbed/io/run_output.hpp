@@ -6,7 +6,8 @@
 // Checkpoint (format "fluidbed-checkpoint-2", docs/output.md): each module writes and reads its own group with
 // named datasets: /particles (the DEM: every per-particle state in id order and the contact history,
 // DemSystem::save/load), /gas (GasSolver::save/load), /partition (the block map and the rebalancing history,
-// PartitionBalancer::save/load), /clock (time and steps) and /parameters (the case). This class moves the
+// PartitionBalancer::save/load), /clock (time and steps), /run_averages (the sums of the summary's time
+// averages, LoopSums) and /parameters (the case). This class moves the
 // particles to their id-range owners and back, and decides what a restart continues. A checkpoint is written to
 // a temporary name and renamed, and DIR/checkpoint.latest (also renamed into place) names the newest complete
 // one, so a kill during the write never destroys the last good checkpoint. A "fluidbed-checkpoint-1" file (rows
@@ -14,6 +15,7 @@
 // (checkpoint_v1.cpp); any other format is refused, naming it.
 #include <csignal>
 #include <string>
+#include <vector>
 
 #include "fluidbed/coupling/coupling.hpp"
 #include "fluidbed/dem/dem_system.hpp"
@@ -34,6 +36,17 @@ struct RunClock {
   long macro = 0;     // macro steps done (flow steps, or DEM steps in a granular scene)
 };
 
+// Sums the time loop accumulates over a run (the summary's time averages, run/simulation.cpp), as named values.
+// Every checkpoint keeps them (/run_averages) and a restart gives them back, so that a run resumed from a
+// checkpoint ends with the summary of the run that was never stopped. They must be the same on every rank (sums of
+// reduced values): rank 0's are what a checkpoint holds.
+struct LoopSums {
+  std::vector<std::string> names;
+  std::vector<double> values;
+  bool restored = false; // restart(): the checkpoint had every name
+  std::string missing;   // restart(): why they were not restored ("" when they were, or no restart)
+};
+
 class RunOutput {
 public:
   // p: the output_*, checkpoint_* and restart keys (OutputParams::parse). P: every case value, read here only
@@ -44,6 +57,8 @@ public:
                        const Grid &grid, dem::DemSystem &dem, gas::GasSolver *gas, double macro_dt, long n_macro);
   // The partition the checkpoints save and a restart loads (before restart(); the run sets it up afterwards).
   void add_partition(parallel::PartitionBalancer *b) { balancer_ = b; }
+  // The loop's sums the checkpoints save and a restart loads (before restart()).
+  void add_loop_sums(LoopSums *s) { sums_ = s; }
   // -restart PATH (a checkpoint file, or a directory holding checkpoint.latest): loads it and sets the clock.
   // Returns false in *restarted when no restart was asked for.
   PetscErrorCode restart(RunClock *clock, bool *restarted);
@@ -76,6 +91,7 @@ private:
   dem::DemSystem *dem_ = nullptr;
   gas::GasSolver *gas_ = nullptr;
   parallel::PartitionBalancer *balancer_ = nullptr;
+  LoopSums *sums_ = nullptr;
   SnapshotSeries series_;
   std::string dir_, restart_;
   long snap_every_ = 0, ckpt_every_ = 0; // in macro steps (0: never)
