@@ -293,7 +293,7 @@ struct BedAverages {
   void resume(const io::LoopSums &s, double t_restart, std::string *lost) {
     lost->clear();
     const auto &v = s.values;
-    if (s.restored && v.size() == 13 && v[0] == start && v[1] == block_len) {
+    if (s.restored && v.size() == names().size() && v[0] == start && v[1] == block_len) {
       from = v[2], dp_sum = v[3], floor_sum = v[4], side_sum = v[5], n = (long)v[6];
       block_sum = v[7], block_t0 = v[8], blocks_sum = v[9], blocks_sq = v[10], block_n = (long)v[11], n_blocks = (long)v[12];
       return;
@@ -388,6 +388,10 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   io::RunClock clock;
   bool restarted = false;
   PetscCall(output.restart(&clock, &restarted));
+  PetscCheck(clock.macro < n_macro, comm, PETSC_ERR_USER_INPUT,
+             "restart: the checkpoint is at t = %.9g s and run_time is %g s (%s), so there is nothing to do: "
+             "run_time is the end time counted from t = 0; raise it above %.9g s",
+             clock.t, t_end, P.origin("run_time").c_str(), clock.t);
   if (restarted && with_gas) {
     std::string lost;
     averages.resume(loop_sums, clock.t, &lost);
@@ -398,10 +402,6 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
                             "only, not t > %.6g s: %s\n",
                             averages.from, averages.start, lost.c_str()));
   }
-  PetscCheck(clock.macro < n_macro, comm, PETSC_ERR_USER_INPUT,
-             "restart: the checkpoint is at t = %.9g s and run_time is %g s (%s), so there is nothing to do: "
-             "run_time is the end time counted from t = 0; raise it above %.9g s",
-             clock.t, t_end, P.origin("run_time").c_str(), clock.t);
   if (!restarted) PetscCall(output.start(clock));
   io::PressureLog pressure_log; // OUT/pressure_series.csv: the bed pressure drop at every flow step
   if (with_gas) PetscCall(pressure_log.open(comm, C.pressure_log, grid, dem.box().lo[2], output.dir(), clock.t));
