@@ -8,6 +8,7 @@
 #include <climits>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <set>
@@ -344,18 +345,37 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
   PetscCallMPI(MPI_Comm_rank(comm_, &rank));
   PetscCallMPI(MPI_Comm_size(comm_, &size));
   if (is_directory(path)) {
-    char name[4096] = {0};
+    char name[4096] = {0}, why[4096] = {0};
     int found = 0;
     if (rank == 0) {
       std::ifstream in(path + "/checkpoint.latest");
-      std::string s;
-      if (in >> s) found = 1, std::snprintf(name, sizeof name, "%s", s.c_str());
+      std::string s, problem;
+      if (!(in >> s)) problem = path + " is a directory without checkpoint.latest (the file a run writes beside its checkpoints)";
+      else if (!std::filesystem::exists(path + "/" + s))
+        problem = path + "/checkpoint.latest names '" + s + "', which is not in the directory";
+      else found = 1, std::snprintf(name, sizeof name, "%s", s.c_str());
+      if (!found) { // what the directory does hold, the newest last (the names carry the zero-padded step)
+        std::vector<std::string> held;
+        std::error_code ec;
+        for (const auto &e : std::filesystem::directory_iterator(path, ec)) {
+          const std::string n = e.path().filename().string();
+          if (n.rfind("checkpoint_", 0) == 0 && n.size() > 14 && n.substr(n.size() - 3) == ".h5") held.push_back(n);
+        }
+        std::sort(held.begin(), held.end());
+        if (held.empty()) problem += ", and it holds no checkpoint_*.h5 either: the run there wrote no checkpoint";
+        else {
+          const size_t first = held.size() > 4 ? held.size() - 4 : 0; // the newest four
+          problem += "; it holds " + std::string(first ? "..., " : "");
+          for (size_t k = first; k < held.size(); ++k) problem += (k > first ? ", " : "") + held[k];
+          problem += ": give one with -restart " + path + "/" + held.back() + " (the newest)";
+        }
+      }
+      std::snprintf(why, sizeof why, "%s", problem.c_str());
     }
     PetscCallMPI(MPI_Bcast(&found, 1, MPI_INT, 0, comm_));
     PetscCallMPI(MPI_Bcast(name, sizeof name, MPI_CHAR, 0, comm_));
-    PetscCheck(found, comm_, PETSC_ERR_FILE_OPEN,
-               "restart: %s is a directory without checkpoint.latest; give a checkpoint file with -restart FILE",
-               path.c_str());
+    PetscCallMPI(MPI_Bcast(why, sizeof why, MPI_CHAR, 0, comm_));
+    PetscCheck(found, comm_, PETSC_ERR_FILE_OPEN, "restart: %s", why);
     path += std::string("/") + name;
   }
   h5::File f;

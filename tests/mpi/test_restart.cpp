@@ -180,3 +180,29 @@ TEST(Restart, InterruptedWriteNeverReplacesTheLastGoodCheckpoint) {
   ASSERT_EQ(run_case(kGranular + "-run_time 0.002 -output_dir " + dir + " -restart " + dir, &s), 0);
   EXPECT_GT(s.clock.macro, 0);
 }
+
+// -restart DIR when DIR/checkpoint.latest is gone, or names a file that is not there (moved, pruned by hand): the
+// error names the checkpoints the directory does hold and the one to give, the newest.
+TEST(Restart, DirectoryWithoutItsLatestNamesTheCheckpointsItHolds) {
+  const std::string dir = fb::testing::scratch_dir("no_latest");
+  ASSERT_EQ(run_case(kGranular + "-run_time 0.001 -checkpoint_interval 0.0005 -output_dir " + dir), 0);
+  const std::string newest = fb::testing::latest_checkpoint(dir);
+  const std::string name = fs::path(newest).filename().string();
+  auto restart_error = [&] {
+    const PetscErrorCode ierr = fb::testing::expect_petsc_error(
+        [&] { return run_case(kGranular + "-run_time 0.002 -output_dir " + dir + " -restart " + dir); });
+    return ierr ? fb::testing::last_error_message() : std::string("(no error)");
+  };
+  if (fb::testing::comm_rank() == 0) fs::remove(dir + "/checkpoint.latest");
+  MPI_Barrier(PETSC_COMM_WORLD);
+  std::string msg = restart_error();
+  EXPECT_NE(msg.find("without checkpoint.latest"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("give one with -restart " + dir + "/" + name + " (the newest)"), std::string::npos) << msg;
+  if (fb::testing::comm_rank() == 0) {
+    std::ofstream(dir + "/checkpoint.latest") << "checkpoint_000999999.h5\n";
+  }
+  MPI_Barrier(PETSC_COMM_WORLD);
+  msg = restart_error();
+  EXPECT_NE(msg.find("names 'checkpoint_000999999.h5', which is not in the directory"), std::string::npos) << msg;
+  EXPECT_NE(msg.find(name), std::string::npos) << msg;
+}
