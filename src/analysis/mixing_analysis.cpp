@@ -688,7 +688,8 @@ PetscErrorCode write_pressure_trend(MPI_Comm comm, const std::vector<RunResult> 
       const bool has_p = std::isfinite(p) && p > 0 && end && *end == '\0';
       const bool has_se = r.t95[d].n >= 2 && std::isfinite(r.t95[d].std_error) && r.t95[d].std_error > 0;
       if (!has_p || !has_se) {
-        left_out += (left_out.empty() ? "" : ", ") + r.label + (has_p ? " (fewer than 2 measured windows)" : " (no gas_pressure)");
+        left_out += (left_out.empty() ? "" : ", ") + r.label +
+                    (has_p ? " (fewer than 2 measured windows)" : " (no gas_pressure)");
         continue;
       }
       x.push_back(std::log2(p / 1e5)), y.push_back(r.t95[d].mean), se.push_back(r.t95[d].std_error);
@@ -706,7 +707,9 @@ PetscErrorCode write_pressure_trend(MPI_Comm comm, const std::vector<RunResult> 
     if (t.valid())
       std::snprintf(b, sizeof b, "    %c: %+.3g +- %.2g s per doubling (%.1f standard errors; chi2/dof %.2g): %s%s\n",
                     kDirName[d], t.slope, t.slope_se, k, t.chi2_dof,
-                    k <= -2 ? "t95 falls with pressure" : k >= 2 ? "t95 rises with pressure" : "no trend beyond the scatter",
+                    k <= -2  ? "t95 falls with pressure"
+                    : k >= 2 ? "t95 rises with pressure"
+                             : "no trend beyond the scatter",
                     note.empty() ? "" : (" (" + note + ")").c_str());
     else std::snprintf(b, sizeof b, "    %c: no trend: %s\n", kDirName[d], note.c_str());
     lines += b;

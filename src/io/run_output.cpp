@@ -350,7 +350,8 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
     if (rank == 0) {
       std::ifstream in(path + "/checkpoint.latest");
       std::string s, problem;
-      if (!(in >> s)) problem = path + " is a directory without checkpoint.latest (the file a run writes beside its checkpoints)";
+      if (!(in >> s))
+        problem = path + " is a directory without checkpoint.latest (the file a run writes beside its checkpoints)";
       else if (!std::filesystem::exists(path + "/" + s))
         problem = path + "/checkpoint.latest names '" + s + "', which is not in the directory";
       else found = 1, std::snprintf(name, sizeof name, "%s", s.c_str());
@@ -516,7 +517,8 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
   if (sums_) { // the loop's sums, when the checkpoint has all of them (older checkpoints and v1 files have none)
     sums_->restored = false;
     sums_->missing = "";
-    if (v1 || !h5::link_exists(f, "/run_averages")) sums_->missing = "the checkpoint holds no run averages (an older fluidbed wrote it)";
+    if (v1 || !h5::link_exists(f, "/run_averages"))
+      sums_->missing = "the checkpoint holds no run averages (a granular run or an older fluidbed wrote it)";
     for (size_t k = 0; k < sums_->names.size() && sums_->missing.empty(); ++k)
       if (!h5::has_attribute(f, "/run_averages", sums_->names[k]))
         sums_->missing = "the checkpoint's run averages have no '" + sums_->names[k] + "'";

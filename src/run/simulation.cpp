@@ -295,7 +295,8 @@ struct BedAverages {
     const auto &v = s.values;
     if (s.restored && v.size() == names().size() && v[0] == start && v[1] == block_len) {
       from = v[2], dp_sum = v[3], floor_sum = v[4], side_sum = v[5], n = (long)v[6];
-      block_sum = v[7], block_t0 = v[8], blocks_sum = v[9], blocks_sq = v[10], block_n = (long)v[11], n_blocks = (long)v[12];
+      block_sum = v[7], block_t0 = v[8], blocks_sum = v[9], blocks_sq = v[10];
+      block_n = (long)v[11], n_blocks = (long)v[12];
       return;
     }
     if (start >= t_restart) return; // not begun yet: nothing is lost

@@ -165,7 +165,8 @@ TEST(MixingSynthetic, ToolWritesCsvFilesAndPlots) {
     std::string tr = slurp(o.out_dir + "/t95_pressure_trend.csv");
     EXPECT_EQ(tr.rfind("direction,n_runs,slope_per_doubling,slope_se,slope_se_from_errors,slope_in_se,t95_at_1bar,"
                        "chi2_dof,resolved,note\n", 0), 0u) << tr;
-    EXPECT_NE(tr.find("\nz,2,nan,nan,nan,nan,nan,nan,no trend,\"a trend needs 3 or more points"), std::string::npos) << tr;
+    EXPECT_NE(tr.find("\nz,2,nan,nan,nan,nan,nan,nan,no trend,\"a trend needs 3 or more points"), std::string::npos)
+        << tr;
     EXPECT_EQ(tr.find("\ny,"), std::string::npos) << tr; // y not analysed
     const bool have_mpl = std::system("/usr/bin/python3 -c 'import matplotlib' > /dev/null 2>&1") == 0;
     EXPECT_EQ(access((o.out_dir + "/p4bar_2/mixing_windows.csv").c_str(), R_OK), 0);

@@ -92,7 +92,9 @@ TEST(Restart, SummaryAveragesSpanTheRestart) {
   ASSERT_GT(sa.bed_pressure_drop, 0.0);
   // another averaging start on the restart
   ASSERT_EQ(run_case(scene + "-run_time 0.002 -output_dir " + c), 0);
-  ASSERT_EQ(run_case(kCoupled + avg + "-run_average_start 0.0015 -run_time 0.004 -output_dir " + c + " -restart " + c, &sc), 0);
+  ASSERT_EQ(run_case(kCoupled + avg + "-run_average_start 0.0015 -run_time 0.004 -output_dir " + c + " -restart " + c,
+                     &sc),
+            0);
   EXPECT_EQ(sc.average_start, 0.002);
   EXPECT_EQ(sc.average_samples, 20);
   EXPECT_GT(sc.bed_pressure_drop, 0.0);
