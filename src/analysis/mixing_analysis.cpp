@@ -700,16 +700,15 @@ PetscErrorCode write_pressure_trend(MPI_Comm comm, const std::vector<RunResult> 
     if (!left_out.empty()) note = "left out: " + left_out + (note.empty() ? "" : "; " + note);
     const double k = t.valid() ? t.t_ratio() : NAN;
     const char *verdict = !t.valid() ? "no trend" : k <= -2 ? "falls" : k >= 2 ? "rises" : "not resolved";
+    const std::string said = k <= -2 ? "t95 falls with pressure" : k >= 2 ? "t95 rises with pressure"
+                                                                          : "no trend beyond the scatter";
     s += std::string(1, kDirName[d]) + "," + std::to_string(t.n) + "," + num_or_nan(t.slope) + "," +
          num_or_nan(t.slope_se) + "," + num_or_nan(t.slope_se_raw) + "," + num_or_nan(k) + "," +
          num_or_nan(t.intercept) + "," + num_or_nan(t.chi2_dof) + "," + verdict + "," + csv(note) + "\n";
     char b[320];
     if (t.valid())
       std::snprintf(b, sizeof b, "    %c: %+.3g +- %.2g s per doubling (%.1f standard errors; chi2/dof %.2g): %s%s\n",
-                    kDirName[d], t.slope, t.slope_se, k, t.chi2_dof,
-                    k <= -2  ? "t95 falls with pressure"
-                    : k >= 2 ? "t95 rises with pressure"
-                             : "no trend beyond the scatter",
+                    kDirName[d], t.slope, t.slope_se, k, t.chi2_dof, said.c_str(),
                     note.empty() ? "" : (" (" + note + ")").c_str());
     else std::snprintf(b, sizeof b, "    %c: no trend: %s\n", kDirName[d], note.c_str());
     lines += b;

@@ -20,6 +20,14 @@ Trend weighted_line(const std::vector<double> &x, const std::vector<double> &y, 
     add_note("a trend needs 3 or more points with a standard error, " + std::to_string(t.n) + " given");
     return t;
   }
+  // One pressure gives no slope: tested on the x themselves, since their weighted mean need not equal them to the
+  // last bit (log2 of 3 bar, unequal weights), which would leave a sum of squares of round-off to divide by.
+  const auto [lo, hi] = std::minmax_element(use.begin(), use.end(), [&](size_t a, size_t b) { return x[a] < x[b]; });
+  if (!(x[*hi] > x[*lo])) {
+    add_note("all points at one pressure: no slope");
+    t.n = 0; // not valid
+    return t;
+  }
   // Centred sums (x about its weighted mean) keep the normal equations well conditioned.
   double S = 0, Sx = 0, Sy = 0;
   for (size_t i : use) {
@@ -27,16 +35,10 @@ Trend weighted_line(const std::vector<double> &x, const std::vector<double> &y, 
     S += w, Sx += w * x[i], Sy += w * y[i];
   }
   const double xm = Sx / S, ym = Sy / S;
-  double Stt = 0, Sty = 0, spread = 0;
+  double Stt = 0, Sty = 0;
   for (size_t i : use) {
     const double w = 1.0 / (se[i] * se[i]), d = x[i] - xm;
     Stt += w * d * d, Sty += w * d * (y[i] - ym);
-    spread = std::max(spread, std::fabs(d));
-  }
-  if (!(spread > 0) || !(Stt > 0)) {
-    add_note("all points at one pressure: no slope");
-    t.n = 0; // not valid
-    return t;
   }
   t.slope = Sty / Stt;
   t.intercept = ym - t.slope * xm;

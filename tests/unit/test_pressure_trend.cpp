@@ -71,4 +71,11 @@ TEST(PressureTrend, TooFewPointsOrOnePressureGiveNoTrend) {
   EXPECT_FALSE(t.valid());
   EXPECT_TRUE(std::isnan(t.slope));
   EXPECT_NE(t.note.find("one pressure"), std::string::npos) << t.note;
+  // three runs at 3 bar with unequal weights: their weighted mean of log2(3) may differ from it in the last bit,
+  // which must not give a slope of round-off over round-off
+  const double x3 = std::log2(3.0);
+  t = weighted_line({x3, x3, x3}, {1.0, 0.9, 0.8}, {0.1, 0.3, 0.07});
+  EXPECT_FALSE(t.valid());
+  EXPECT_TRUE(std::isnan(t.slope)) << t.slope;
+  EXPECT_NE(t.note.find("one pressure"), std::string::npos) << t.note;
 }
