@@ -24,6 +24,12 @@ namespace fb::io {
 
 volatile std::sig_atomic_t RunOutput::signal_received = 0;
 
+double RunClock::time_at(long m, double macro_dt) const { return origin_t + (double)(m - origin_macro) * macro_dt; }
+
+long RunClock::last_macro(double t_end, double macro_dt) const {
+  return origin_macro + (long)std::floor((t_end - origin_t) / macro_dt + 1e-6);
+}
+
 namespace {
 extern "C" void on_stop_signal(int sig) { RunOutput::signal_received = sig; }
 
@@ -102,7 +108,7 @@ bool same_value(const std::string &a, const std::string &b) {
 } // namespace
 
 PetscErrorCode RunOutput::setup(MPI_Comm comm, const OutputParams &p, const Params &P, const std::string &case_name,
-                                const Grid &grid, dem::DemSystem &dem, gas::GasSolver *gas, double macro_dt, long n_macro) {
+                                const Grid &grid, dem::DemSystem &dem, gas::GasSolver *gas, double macro_dt, double t_end) {
   PetscFunctionBeginUser;
   comm_ = comm, P_ = &P, grid_ = &grid, dem_ = &dem, gas_ = gas, macro_dt_ = macro_dt;
   out_ = p;
@@ -127,18 +133,23 @@ PetscErrorCode RunOutput::setup(MPI_Comm comm, const OutputParams &p, const Para
   PetscCall(collective_check(comm, mk == PETSC_SUCCESS,
                              "cannot create the output directory '" + dir_ + "': choose another with -output_dir",
                              PETSC_ERR_FILE_OPEN));
-  n_macro_ = n_macro;
-  if (snap_every_ > 0) PetscCall(series_.open(comm, dir_));
+  t_end_ = t_end;
+  n_macro_ = RunClock().last_macro(t_end, macro_dt); // a new run's; restart() sets it from the checkpoint's clock
+  // the series is opened by restart(): continued after a checkpoint, or started anew
   // the snapshots' disk estimate waits for the particles (a restart loads them): print_plan()
   PetscCall(PetscPrintf(comm, "  checkpoints in %s/: %s%s; SIGTERM/SIGUSR1/SIGINT write one and stop cleanly\n",
                         dir_.c_str(),
                         ckpt_every_ ? ("every " + std::to_string(ckpt_every_ * macro_dt) + " s").c_str() : "none periodic",
                         final_checkpoint_ ? ", one at the end" : ""));
   if (gas_fields_) PetscCall(gas->create_cell_velocity(&ucc_));
+  catch_stop_signals();
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+void RunOutput::catch_stop_signals() {
   std::signal(SIGTERM, on_stop_signal);
   std::signal(SIGUSR1, on_stop_signal);
   std::signal(SIGINT, on_stop_signal);
-  PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 // The snapshots still to come (after the checkpoint's step on a restart), their size with the particles as loaded,
@@ -280,6 +291,9 @@ PetscErrorCode RunOutput::write_checkpoint_file(const RunClock &clock, const std
   PetscCall(h5::write_attribute(f, "/clock", "time", &clock.t, 1));
   PetscCall(h5::write_attribute(f, "/clock", "dem_steps", &steps[0], 1));
   PetscCall(h5::write_attribute(f, "/clock", "macro_steps", &steps[1], 1));
+  const int64_t origin_macro = clock.origin_macro;
+  PetscCall(h5::write_attribute(f, "/clock", "origin_time", &clock.origin_t, 1));
+  PetscCall(h5::write_attribute(f, "/clock", "origin_macro_steps", &origin_macro, 1));
   PetscCall(h5::create_group(f, "/parameters"));
   for (const auto &kv : P_->values_as_text()) PetscCall(h5::write_attribute(f, "/parameters", kv.first, kv.second));
   PetscCall(dem_->save(f, "/particles", N, out.range.begin, out.range.size(), out.rows.data(),
@@ -309,8 +323,10 @@ PetscErrorCode RunOutput::after_step(const RunClock &clock, bool *stop) {
   *stop = false;
   if (snap_every_ > 0 && clock.macro % snap_every_ == 0) PetscCall(write_snapshot(clock));
   if (ckpt_every_ > 0 && clock.macro % ckpt_every_ == 0) PetscCall(write_checkpoint(clock));
-  // signals arrive per rank: agree (cheaply, every 8 macro steps) so that all ranks stop at the same step
-  if (clock.macro % 8 == 0) {
+  // signals arrive per rank: agree (cheaply, every 8 macro steps, and at the run's first, for a signal that came
+  // during the set-up) so that all ranks stop at the same step
+  if (clock.macro % 8 == 0 || !signal_checked_) {
+    signal_checked_ = true;
     int mine = (int)signal_received, any = 0;
     PetscCallMPI(MPI_Allreduce(&mine, &any, 1, MPI_INT, MPI_MAX, comm_));
     if (any) {
@@ -337,6 +353,15 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
   PetscFunctionBeginUser;
   *restarted = false;
   if (restart_.empty()) {
+    if (snap_every_ > 0) { // a new run replaces the series an earlier run left in OUT (never mixed with it)
+      std::vector<std::string> removed;
+      PetscCall(series_.resume(comm_, dir_, -HUGE_VAL, &removed));
+      if (!removed.empty())
+        PetscCall(PetscPrintf(comm_,
+                              "  output: removed %zu snapshot%s of an earlier run from %s/ (a new run starts its own "
+                              "series there; to continue that run instead, give -restart %s)\n",
+                              removed.size(), removed.size() > 1 ? "s" : "", dir_.c_str(), dir_.c_str()));
+    }
     PetscCall(print_plan(0));
     PetscFunctionReturn(PETSC_SUCCESS);
   }
@@ -404,6 +429,12 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
   PetscCall(h5::read_attribute(f, clock_group, "macro_steps", &macro, 1));
   PetscCall(h5::read_attribute(f, v1 ? "/" : "/particles", v1 ? "n_particles" : "count", &N, 1));
   PetscCall(h5::read_attribute(f, "/", "n_ranks", &ranks, 1));
+  double origin_t = 0; // the clock's origin (RunClock): (0, 0) in checkpoints from before it was kept
+  int64_t origin_macro = 0;
+  if (!v1 && h5::has_attribute(f, "/clock", "origin_time")) {
+    PetscCall(h5::read_attribute(f, "/clock", "origin_time", &origin_t, 1));
+    PetscCall(h5::read_attribute(f, "/clock", "origin_macro_steps", &origin_macro, 1));
+  }
   // A granular checkpoint may start a coupled run (settle, then fluidize): its particles have no held gas data
   // (zeros; the first flow step fills it) and the gas starts from uniform flow. The other way round the gas data
   // is dropped.
@@ -417,7 +448,7 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
   // (Keys a checkpoint does not hold, from an older fluidbed, are not compared.)
   // numerical keys a restart may change, at the price of round-off: the lists' skin and order, the pressure
   // preconditioner's schedule
-  std::string roundoff_changed;
+  std::string roundoff_changed, accepted_changed;
   {
     std::vector<std::pair<std::string, std::string>> saved;
     if (h5::link_exists(f, "/parameters")) PetscCall(h5::read_string_attributes(f, "/parameters", &saved));
@@ -449,6 +480,7 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
       if (accept.count(k) || accept.count("all")) {
         PetscCall(PetscPrintf(comm_, "restart: %s changes from %s to %s (accepted by restart_accept)\n", k.c_str(),
                               it->second.c_str(), now.c_str()));
+        accepted_changed += (accepted_changed.empty() ? "" : ", ") + k + " " + it->second + " -> " + now;
         continue;
       }
       changed += "\n  " + k + ": " + it->second + " in the checkpoint, " + now + " " + P_->origin(k);
@@ -460,9 +492,23 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
                "accept the change with -restart_accept %s",
                path.c_str(), changed.c_str(), keys.c_str());
   }
-  // a granular checkpoint counts DEM steps, a coupled run flow steps: the macro step follows from the time
+  // The clock goes on from the checkpoint's time. With the checkpoint's macro step (its time is the clock's
+  // formula at its count, bit for bit) the count and the origin go on as they were; with another one (a time step
+  // changed by restart_accept; a granular checkpoint counts DEM steps, a coupled run flow steps) the count is
+  // renumbered to this run's step and the origin put at the checkpoint (RunClock).
   clock->dem_steps = steps;
-  clock->macro = (file_gas == (gas_ != nullptr)) ? macro : std::lround(clock->t / macro_dt_);
+  clock->macro = macro, clock->origin_t = origin_t, clock->origin_macro = origin_macro;
+  const bool same_step = file_gas == (gas_ != nullptr) && clock->time_at(macro, macro_dt_) == clock->t;
+  if (!same_step) {
+    clock->macro = std::lround(clock->t / macro_dt_);
+    clock->origin_t = clock->t, clock->origin_macro = clock->macro;
+    if (file_gas == (gas_ != nullptr))
+      PetscCall(PetscPrintf(comm_,
+                            "restart: the %s changed (%.6g s in this run), so the steps are counted anew from the "
+                            "checkpoint's t = %.9g s (as step %ld)\n",
+                            gas_ ? "flow step" : "DEM step", macro_dt_, clock->t, clock->macro));
+  }
+  n_macro_ = clock->last_macro(t_end_, macro_dt_);
   const IdRange range = id_range(N, rank, size);
   std::vector<int64_t> counts;
   if (v1) PetscCall(detail::read_v1_particles(f, range.begin, range.size(), Wrun, &rows_, &counts, &recs_));
@@ -528,24 +574,74 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
     if (sums_->missing.empty()) sums_->values = v, sums_->restored = true;
   }
   PetscCall(f.close());
-  if (snap_every_ > 0) PetscCall(series_.open(comm_, dir_, clock->macro / snap_every_ + 1));
+  if (snap_every_ > 0) { // the series goes on after its last snapshot at or before the checkpoint
+    std::vector<std::string> removed;
+    PetscCall(series_.resume(comm_, dir_, clock->t, &removed));
+    if (!removed.empty())
+      PetscCall(PetscPrintf(comm_,
+                            "restart: removed %zu snapshot%s after t = %.9g s from %s/ (%s%s%s: the trajectory this "
+                            "restart replaces, or a write cut short); the series goes on from %s\n",
+                            removed.size(), removed.size() > 1 ? "s" : "", clock->t, dir_.c_str(),
+                            removed.front().c_str(), removed.size() > 1 ? " ... " : "",
+                            removed.size() > 1 ? removed.back().c_str() : "",
+                            SnapshotSeries::file_name(series_.next_index()).c_str()));
+  }
+  // checkpoint_keep counts OUT's checkpoints up to this one (a chain of restarts keeps no more than one run)
+  {
+    std::string listed, later;
+    if (rank == 0) {
+      std::vector<std::string> mine;
+      std::error_code ec;
+      for (const auto &e : std::filesystem::directory_iterator(dir_, ec)) {
+        const std::string n = e.path().filename().string();
+        if (n.size() < checkpoint_name(0).size() || n.rfind("checkpoint_", 0) != 0 || n.substr(n.size() - 3) != ".h5")
+          continue;
+        const std::string digits = n.substr(11, n.size() - 14);
+        if (!std::all_of(digits.begin(), digits.end(), ::isdigit)) continue;
+        if (std::stol(digits) > macro) later += (later.empty() ? "" : ", ") + n;
+        else mine.push_back(n);
+      }
+      std::sort(mine.begin(), mine.end());
+      for (const auto &n : mine) listed += dir_ + "/" + n + "\n";
+    }
+    for (std::string *t : {&listed, &later}) {
+      int len = (int)t->size();
+      PetscCallMPI(MPI_Bcast(&len, 1, MPI_INT, 0, comm_));
+      t->resize((size_t)len);
+      PetscCallMPI(MPI_Bcast(t->data(), len, MPI_CHAR, 0, comm_));
+    }
+    written_checkpoints_.clear();
+    std::stringstream ss(listed);
+    for (std::string l; std::getline(ss, l);) written_checkpoints_.push_back(l);
+    if (!later.empty())
+      PetscCall(PetscPrintf(comm_,
+                            "restart: %s/ also holds %s, later than this checkpoint: of the trajectory this restart "
+                            "replaces (kept; overwritten if this run reaches the same step; checkpoint.latest names "
+                            "this run's)\n",
+                            dir_.c_str(), later.c_str()));
+  }
   // "bit for bit" only where it holds: the same rank count and phases, and with the default GAMG pressure
   // preconditioner its aggregates restored (or the checkpoint on their rebuild schedule) on at most 2 ranks
   // (docs/gas.md: on 3 or more a GAMG restart agrees to solver tolerance)
   const bool gamg = gas_ && gas_->uses_gamg();
-  const bool exact = ranks == size && file_gas == (gas_ != nullptr) &&
+  const bool exact = ranks == size && file_gas == (gas_ != nullptr) && same_step && accepted_changed.empty() &&
                      roundoff_changed.empty() &&
                      (!gas_ || !gamg || ((amg_restored || on_schedule) && size <= 2));
   std::string why;
   if (!exact)
     why = ranks != size ? " (another rank count)"
           : file_gas != (gas_ != nullptr) ? " (the gas phase switched)"
+          : !accepted_changed.empty() ? " (the model changed: " + accepted_changed + ")"
+          : !same_step ? " (another time step)"
           : !roundoff_changed.empty() ? " (" + roundoff_changed + ")"
           : size > 2 ? " (GAMG on 3 or more ranks, docs/gas.md)"
                      : " (a checkpoint from before amg_matrix, off the gas_amg_rebuild_interval schedule)";
-  PetscCall(PetscPrintf(comm_, "restart: %s at t = %.6f s, step %lld, %lld particles (written on %lld ranks, read on %d): %s%s\n",
-                        path.c_str(), clock->t, (long long)steps, (long long)N, (long long)ranks, (int)size,
-                        exact ? "continues bit for bit" : "continues to round-off", why.c_str()));
+  PetscCall(PetscPrintf(comm_, "restart: %s at t = %.6f s, step %lld, %lld particles (written on %lld rank%s, read on %d): %s%s\n",
+                        path.c_str(), clock->t, (long long)steps, (long long)N, (long long)ranks, ranks > 1 ? "s" : "", (int)size,
+                        exact                        ? "continues bit for bit"
+                        : accepted_changed.empty() && same_step ? "continues to round-off"
+                                                                : "continues, not as the checkpoint's run would",
+                        why.c_str()));
   bit_for_bit_ = exact;
   last_good_checkpoint_ = path;
   *restarted = true;

@@ -9,9 +9,12 @@
 #include <sys/stat.h>
 #include <sys/statvfs.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <type_traits>
 
 namespace fb::io {
@@ -230,6 +233,94 @@ PetscErrorCode SnapshotSeries::open(MPI_Comm comm, const std::string &dir, int64
     e.porosity = s.has_porosity, e.pressure = s.has_pressure, e.velocity = s.has_velocity;
     entries_.push_back(e);
     PetscCall(r.close());
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+namespace {
+// A snapshot's time, read quietly on one rank (serial HDF5, errors off): NaN when the file is not a readable
+// snapshot, e.g. one whose write a kill cut short.
+double snapshot_time_or_nan(const std::string &path) {
+  double t = std::nan("");
+  H5E_auto2_t func;
+  void *data;
+  H5Eget_auto2(H5E_DEFAULT, &func, &data);
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f >= 0) {
+    const hid_t a = H5Aopen_by_name(f, "/", "time", H5P_DEFAULT, H5P_DEFAULT);
+    if (a >= 0) {
+      double v;
+      if (H5Aread(a, H5T_NATIVE_DOUBLE, &v) >= 0) t = v;
+      H5Aclose(a);
+    }
+    H5Fclose(f);
+  }
+  H5Eset_auto2(H5E_DEFAULT, func, data);
+  return t;
+}
+} // namespace
+
+PetscErrorCode SnapshotSeries::resume(MPI_Comm comm, const std::string &dir, double t_keep,
+                                      std::vector<std::string> *removed) {
+  PetscFunctionBeginUser;
+  comm_ = comm;
+  dir_ = dir;
+  next_ = 0;
+  entries_.clear();
+  removed->clear();
+  PetscMPIInt rank;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  std::string err = rank == 0 ? detail::make_dirs(dir) : "";
+  PetscCall(h5::collective_check(comm, err.empty(), "snapshot output: " + err, PETSC_ERR_FILE_OPEN));
+  // rank 0 lists the snapshots and reads their times; kept[k] = 1 for the series before the cut
+  std::vector<int64_t> index;
+  std::vector<int> kept;
+  if (rank == 0) {
+    std::error_code ec;
+    for (const auto &e : std::filesystem::directory_iterator(dir, ec)) {
+      const std::string n = e.path().filename().string();
+      if (n.size() < 9 || n.rfind("snap_", 0) != 0 || n.substr(n.size() - 3) != ".h5") continue;
+      const std::string digits = n.substr(5, n.size() - 8);
+      if (digits.empty() || !std::all_of(digits.begin(), digits.end(), ::isdigit)) continue;
+      index.push_back(std::stoll(digits));
+    }
+    std::sort(index.begin(), index.end());
+    bool cut = false; // a series is in time order: after the first snapshot past t_keep, every later one goes
+    const double tol = 1e-12 * std::max(1.0, std::fabs(t_keep));
+    for (int64_t i : index) {
+      const double t = cut ? 0.0 : snapshot_time_or_nan(dir + "/" + file_name(i));
+      if (!cut && !(t <= t_keep + tol)) cut = true;
+      kept.push_back(!cut);
+    }
+  }
+  int64_t n = (int64_t)index.size();
+  PetscCallMPI(MPI_Bcast(&n, 1, MPI_INT64_T, 0, comm));
+  index.resize((size_t)n), kept.resize((size_t)n);
+  PetscCallMPI(MPI_Bcast(index.data(), (int)n, MPI_INT64_T, 0, comm));
+  PetscCallMPI(MPI_Bcast(kept.data(), (int)n, MPI_INT, 0, comm));
+  for (int64_t k = 0; k < n; ++k) {
+    const std::string name = file_name(index[k]);
+    if (!kept[k]) {
+      removed->push_back(name);
+      if (rank == 0) std::remove((dir + "/" + name).c_str());
+      continue;
+    }
+    SnapshotReader r;
+    PetscCall(r.open(comm, dir + "/" + name, false));
+    const SnapshotInfo &s = r.info();
+    XdmfEntry e;
+    e.file = name, e.time = s.time, e.n_particles = s.n_particles, e.cells = s.grid_cells;
+    e.lo = s.domain_lo, e.hi = s.domain_hi;
+    e.porosity = s.has_porosity, e.pressure = s.has_pressure, e.velocity = s.has_velocity;
+    entries_.push_back(e);
+    PetscCall(r.close());
+    next_ = index[k] + 1;
+  }
+  // the XDMF files list what is kept now (a run that writes no snapshot after the restart still leaves them right)
+  if (!removed->empty()) {
+    err = rank == 0 ? detail::write_xdmf(dir_, entries_) : "";
+    PetscCall(h5::collective_check(comm_, err.empty(), "XDMF output: " + err, PETSC_ERR_FILE_WRITE));
   }
   PetscFunctionReturn(PETSC_SUCCESS);
 }

@@ -336,6 +336,7 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   PetscFunctionBeginUser;
   PetscMPIInt size;
   PetscCallMPI(MPI_Comm_size(comm, &size));
+  io::RunOutput::catch_stop_signals(); // from the start: a signal during the set-up stops the run at its first step
 
   // ---- case ----
   Params P;
@@ -377,7 +378,7 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
                          n_macro * n_sub, flow_dt));
 
   io::RunOutput output;
-  PetscCall(output.setup(comm, C.output, P, C.run.case_name, grid, dem, with_gas ? &gas : nullptr, macro_dt, n_macro));
+  PetscCall(output.setup(comm, C.output, P, C.run.case_name, grid, dem, with_gas ? &gas : nullptr, macro_dt, t_end));
   parallel::PartitionBalancer balancer; // partition_map, partition_rebalance_*: the particles' block -> rank map
   output.add_partition(&balancer); // saved in the checkpoints; a restart loads it for the balancer's set-up
   // the summary's time averages (bed pressure drop, wall forces), kept in the checkpoints
@@ -389,10 +390,13 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   io::RunClock clock;
   bool restarted = false;
   PetscCall(output.restart(&clock, &restarted));
+  n_macro = output.last_macro(); // on the checkpoint's clock (another step renumbers it)
   PetscCheck(clock.macro < n_macro, comm, PETSC_ERR_USER_INPUT,
              "restart: the checkpoint is at t = %.9g s and run_time is %g s (%s), so there is nothing to do: "
-             "run_time is the end time counted from t = 0; raise it above %.9g s",
-             clock.t, t_end, P.origin("run_time").c_str(), clock.t);
+             "run_time is the end time counted from t = 0, and a run ends on its last whole %s at or before it; "
+             "to go on, give run_time at least %.9g s (one %s more)",
+             clock.t, t_end, P.origin("run_time").c_str(), with_gas ? "flow step" : "DEM step",
+             clock.time_at(clock.macro + 1, macro_dt), with_gas ? "flow step" : "DEM step");
   if (restarted && with_gas) {
     std::string lost;
     averages.resume(loop_sums, clock.t, &lost);
@@ -418,6 +422,7 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   Progress progress(comm, C.run.progress_interval, t_end - clock.t, (long)dem.n_global());
   const long id_check = std::max<long>(1, C.run.id_check_interval / n_sub);
   const long macro0 = clock.macro, steps0 = clock.dem_steps;
+  const double t0 = clock.t;
   const double area = grid.box().length(0) * grid.box().length(1);
   long last_steps = steps0;
   double last_wall = 0;
@@ -427,7 +432,7 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
     PetscCall(balancer.after_macro_step(macro)); // a METIS rebalance when the particle imbalance passed the threshold
     clock.dem_steps += n_sub;
     clock.macro = macro;
-    clock.t = macro * macro_dt;
+    clock.t = clock.time_at(macro, macro_dt);
 
     // the id set: every step in a Debug build; in Release every run_id_check_interval steps and at every output
     // (snapshots and checkpoints check it as they redistribute the particles by id)
@@ -455,7 +460,7 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
       const double now = progress.elapsed();
       const double rate = dem.n_global() * (double)(clock.dem_steps - last_steps) / std::max(1e-9, now - last_wall);
       last_steps = clock.dem_steps, last_wall = now;
-      PetscCall(print_progress(comm, clock, macro0 * macro_dt, t_end, rate, area, dem, with_gas ? &coupling : nullptr,
+      PetscCall(print_progress(comm, clock, t0, t_end, rate, area, dem, with_gas ? &coupling : nullptr,
                                with_gas ? &gas : nullptr, progress, &st));
     }
     if (stop) break;
@@ -512,7 +517,7 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   rs.coupled = with_gas;
   rs.finished = clock.macro >= n_macro;
   rs.steps = n_steps;
-  rs.t_start = macro0 * macro_dt;
+  rs.t_start = t0;
   rs.t_end = t_end;
   rs.dem_dt = dem.dt();
   rs.particle_steps_per_s = rate;

@@ -34,6 +34,16 @@ struct RunClock {
   double t = 0;       // simulated time [s]
   long dem_steps = 0; // DEM steps done
   long macro = 0;     // macro steps done (flow steps, or DEM steps in a granular scene)
+  // The time origin: t = origin_t + (macro - origin_macro) macro_dt. (0, 0) for a run from t = 0 and for every
+  // restart that keeps its macro step, so that t is macro * macro_dt bit for bit. A restart with another macro step
+  // (a time step changed with restart_accept, or a granular checkpoint starting a coupled run) renumbers its
+  // macro steps to the new step (macro = t / macro_dt, rounded, so that the schedules in macro steps stay on the
+  // run's time grid) and puts the origin at the checkpoint: time goes on from the checkpoint's, never back.
+  double origin_t = 0;
+  long origin_macro = 0;
+  double time_at(long m, double macro_dt) const; // one compiled form (run_output.cpp): the same bits everywhere
+  // The last macro step of a run ending at or just before t_end (never a step past it).
+  long last_macro(double t_end, double macro_dt) const;
 };
 
 // Sums the time loop accumulates over a run (the summary's time averages, run/simulation.cpp), as named values.
@@ -54,13 +64,15 @@ public:
   // restart's comparison of the model with the checkpoint's; case_name names the default output directory.
   // gas may be null (granular scene). Prints the output plan (sizes, disk) and installs the signal handlers.
   PetscErrorCode setup(MPI_Comm comm, const OutputParams &p, const Params &P, const std::string &case_name,
-                       const Grid &grid, dem::DemSystem &dem, gas::GasSolver *gas, double macro_dt, long n_macro);
+                       const Grid &grid, dem::DemSystem &dem, gas::GasSolver *gas, double macro_dt, double t_end);
   // The partition the checkpoints save and a restart loads (before restart(); the run sets it up afterwards).
   void add_partition(parallel::PartitionBalancer *b) { balancer_ = b; }
   // The loop's sums the checkpoints save and a restart loads (before restart()).
   void add_loop_sums(LoopSums *s) { sums_ = s; }
-  // -restart PATH (a checkpoint file, or a directory holding checkpoint.latest): loads it and sets the clock.
-  // Returns false in *restarted when no restart was asked for.
+  // -restart PATH (a checkpoint file, or a directory holding checkpoint.latest): loads it and sets the clock
+  // (with its origin, RunClock). Returns false in *restarted when no restart was asked for. The snapshots of
+  // OUT after the checkpoint's time (a trajectory the restart replaces) are removed, and the series goes on after
+  // the last one kept; OUT's checkpoints up to the restart's count towards checkpoint_keep.
   PetscErrorCode restart(RunClock *clock, bool *restarted);
   // A new run's first snapshot (t = 0), when snapshots are on.
   PetscErrorCode start(const RunClock &clock) { return snap_every_ > 0 ? write_snapshot(clock) : PETSC_SUCCESS; }
@@ -72,8 +84,13 @@ public:
   PetscErrorCode write_checkpoint(const RunClock &clock, std::string *path = nullptr);
   PetscErrorCode write_snapshot(const RunClock &clock);
   const std::string &dir() const { return dir_; }
+  // The run's last macro step (at or just before run_time; after restart(), on the checkpoint's clock).
+  long last_macro() const { return n_macro_; }
   // After restart(): whether the run continues the checkpoint's trajectory bit for bit (as printed).
   bool bit_for_bit() const { return bit_for_bit_; }
+  // Installs the stop handlers (SIGTERM, SIGUSR1, SIGINT): the run calls it first, so that a signal during the
+  // set-up stops the run at its first step with a checkpoint.
+  static void catch_stop_signals();
   // The signal that asked the run to stop (0: none), set asynchronously by the handler.
   static volatile std::sig_atomic_t signal_received;
 
@@ -96,8 +113,9 @@ private:
   std::string dir_, restart_;
   long snap_every_ = 0, ckpt_every_ = 0; // in macro steps (0: never)
   double macro_dt_ = 0;
+  double t_end_ = 0;
   long n_macro_ = 0;
-  bool bit_for_bit_ = false;
+  bool bit_for_bit_ = false, signal_checked_ = false;
   int keep_ = 2;
   bool gas_fields_ = true, final_checkpoint_ = true;
   long last_snapshot_macro_ = -1, last_checkpoint_macro_ = -1;
