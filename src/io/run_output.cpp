@@ -3,6 +3,7 @@
 #include <sys/stat.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <climits>
@@ -129,9 +130,10 @@ PetscErrorCode RunOutput::setup(MPI_Comm comm, const OutputParams &p, const Para
   }
   PetscMPIInt rank;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
-  PetscErrorCode mk = rank == 0 ? make_directories(dir_) : PETSC_SUCCESS;
-  PetscCall(collective_check(comm, mk == PETSC_SUCCESS,
-                             "cannot create the output directory '" + dir_ + "': choose another with -output_dir",
+  const std::string mk = rank == 0 ? detail::make_dirs(dir_) : "";
+  PetscCall(collective_check(comm, mk.empty(),
+                             "cannot use the output directory '" + dir_ + "' (" + mk +
+                                 "): choose another with -output_dir (" + P.origin("output_dir") + ")",
                              PETSC_ERR_FILE_OPEN));
   t_end_ = t_end;
   n_macro_ = RunClock().last_macro(t_end, macro_dt); // a new run's; restart() sets it from the checkpoint's clock
@@ -375,8 +377,14 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
     if (rank == 0) {
       std::ifstream in(path + "/checkpoint.latest");
       std::string s, problem;
-      if (!(in >> s))
+      const bool named = static_cast<bool>(in >> s);
+      const bool sane = named && s.rfind("checkpoint_", 0) == 0 && s.size() > 14 && s.substr(s.size() - 3) == ".h5" &&
+                        s.find('/') == std::string::npos &&
+                        std::all_of(s.begin(), s.end(), [](char c) { return std::isprint((unsigned char)c); });
+      if (!named && !std::filesystem::exists(path + "/checkpoint.latest"))
         problem = path + " is a directory without checkpoint.latest (the file a run writes beside its checkpoints)";
+      else if (!sane)
+        problem = path + "/checkpoint.latest does not name a checkpoint_NNNNNNNNN.h5 file (it is empty or damaged)";
       else if (!std::filesystem::exists(path + "/" + s))
         problem = path + "/checkpoint.latest names '" + s + "', which is not in the directory";
       else found = 1, std::snprintf(name, sizeof name, "%s", s.c_str());
@@ -403,6 +411,13 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
     PetscCallMPI(MPI_Bcast(why, sizeof why, MPI_CHAR, 0, comm_));
     PetscCheck(found, comm_, PETSC_ERR_FILE_OPEN, "restart: %s", why);
     path += std::string("/") + name;
+  } else {
+    int exists = rank == 0 ? (int)std::filesystem::exists(path) : 0;
+    PetscCallMPI(MPI_Bcast(&exists, 1, MPI_INT, 0, comm_));
+    PetscCheck(exists, comm_, PETSC_ERR_FILE_OPEN,
+               "restart: '%s' (-restart, %s) does not exist: give a checkpoint_*.h5 file, or the output directory "
+               "that holds checkpoint.latest",
+               path.c_str(), P_->origin("restart").c_str());
   }
   h5::File f;
   PetscCall(f.open_read(comm_, path));
@@ -449,6 +464,7 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
   // numerical keys a restart may change, at the price of round-off: the lists' skin and order, the pressure
   // preconditioner's schedule
   std::string roundoff_changed, accepted_changed;
+  double resolved_floor_file = 0; // the checkpoint's particles' floor above the box's bottom [m]
   {
     std::vector<std::pair<std::string, std::string>> saved;
     if (h5::link_exists(f, "/parameters")) PetscCall(h5::read_string_attributes(f, "/parameters", &saved));
@@ -474,9 +490,21 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
       if ((dem_key || (gas_in_both && gas_key)) && it != was.end() && !same_value(it->second, now))
         roundoff_changed += (roundoff_changed.empty() ? "" : ", ") + k + " " + it->second + " -> " + now;
     }
+    // the particles' floor as it was resolved (dem_floor_height -1: one gas cell with the gas, 0 without), so
+    // that a settled granular bed fluidized with -dem_floor_height 0 keeps its floor without restart_accept
+    auto resolved_floor = [&](const std::string &text, bool gas) {
+      const double v = std::strtod(text.c_str(), nullptr);
+      return v >= 0 ? v : (gas ? grid_->h[2] : 0.0);
+    };
+    {
+      auto it = was.find("dem_floor_height");
+      resolved_floor_file = resolved_floor(it != was.end() ? it->second : "-1", file_gas);
+    }
     for (const auto &[k, now] : P_->values_as_text()) {
       auto it = was.find(k);
       if (it == was.end() || !is_model_key(k, gas_in_both) || same_value(it->second, now)) continue;
+      if (k == "dem_floor_height" && resolved_floor(it->second, file_gas) == resolved_floor(now, gas_ != nullptr))
+        continue;
       if (accept.count(k) || accept.count("all")) {
         PetscCall(PetscPrintf(comm_, "restart: %s changes from %s to %s (accepted by restart_accept)\n", k.c_str(),
                               it->second.c_str(), now.c_str()));
@@ -532,12 +560,32 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
       double where[3] = {0, 0, 0}, gwhere[3];
       if (gfirst == out_id) std::copy(out_x, out_x + 3, where);
       PetscCallMPI(MPI_Allreduce(where, gwhere, 3, MPI_DOUBLE, MPI_SUM, comm_));
+      PetscCheck(!(gwhere[2] < b.lo[2] && !file_gas && gas_), comm_, PETSC_ERR_USER_INPUT,
+                 "restart: particle %lld of %s lies at z = %g m, below this run's particles' floor at z = %g m. The "
+                 "checkpoint was written without the gas, on a floor at z = %g m; with the gas on, the floor "
+                 "(dem_floor_height -1) is one gas cell up, above the plenum. Fluidize on the settled bed's floor "
+                 "with -dem_floor_height %g, or settle the bed on the coupled run's floor (give the granular run "
+                 "-dem_floor_height %g)",
+                 (long long)gfirst, path.c_str(), gwhere[2], b.lo[2], grid_->box().lo[2] + resolved_floor_file,
+                 resolved_floor_file, b.lo[2] - grid_->box().lo[2]);
       SETERRQ(comm_, PETSC_ERR_USER_INPUT,
               "restart: particle %lld of %s lies at (%g, %g, %g) m, outside this run's box [%g, %g] x [%g, %g] x "
               "[%g, %g] m (domain_lx/ly/lz, dem_floor_height): restart into the checkpoint's box",
               (long long)gfirst, path.c_str(), gwhere[0], gwhere[1], gwhere[2], b.lo[0], b.hi[0], b.lo[1], b.hi[1],
               b.lo[2], b.hi[2]);
     }
+  }
+  // a damaged file can hold NaN or inf where a state was: refused here, not found as an instability later
+  {
+    int64_t bad = INT64_MAX;
+    for (size_t k = 0; k < rows_.size() && bad == INT64_MAX; ++k)
+      if (!std::isfinite(rows_[k])) bad = range.begin + (int64_t)(k / (size_t)Wrun);
+    int64_t gbad;
+    PetscCallMPI(MPI_Allreduce(&bad, &gbad, 1, MPI_INT64_T, MPI_MIN, comm_));
+    PetscCheck(gbad == INT64_MAX, comm_, PETSC_ERR_FILE_UNEXPECTED,
+               "restart: %s holds a non-finite state for particle %lld (a run never writes one: the file is "
+               "damaged): restart from another checkpoint",
+               path.c_str(), (long long)gbad);
   }
   ids_.resize(range.size());
   for (int64_t k = 0; k < range.size(); ++k) ids_[k] = range.begin + k;
