@@ -17,16 +17,16 @@ PressureLog::~PressureLog() {
 }
 
 namespace {
-// Keeps the header and the rows up to t_keep (restart: the rows after the checkpoint are written again).
+// Keeps the header and the rows up to t_limit (restart: the rows after the checkpoint are written again).
 // Returns false when the file cannot be rewritten.
-bool truncate_after(const std::string &path, double t_keep) {
+bool truncate_after(const std::string &path, double t_limit) {
   std::ifstream in(path);
   if (!in) return true; // nothing to keep (a run without the file before)
   std::ostringstream kept;
   std::string line;
   while (std::getline(in, line)) {
     if (line.empty()) continue;
-    if (line[0] != '#' && std::strtod(line.c_str(), nullptr) > t_keep * (1 + 1e-12) + 1e-15) break;
+    if (line[0] != '#' && std::strtod(line.c_str(), nullptr) > t_limit) break;
     kept << line << '\n';
   }
   in.close();
@@ -39,11 +39,13 @@ bool truncate_after(const std::string &path, double t_keep) {
 } // namespace
 
 PetscErrorCode PressureLog::open(MPI_Comm comm, const PressureLogParams &p, const Grid &grid, double floor_z,
-                                 const std::string &dir, double t_start) {
+                                 const std::string &dir, double t_start, double flow_step) {
   PetscFunctionBeginUser;
   comm_ = comm, grid_ = &grid;
   enabled_ = p.enabled;
   if (!enabled_) PetscFunctionReturn(PETSC_SUCCESS);
+  PetscCheck(flow_step > 0, comm, PETSC_ERR_ARG_OUTOFRANGE, "PressureLog::open: flow_step %g s must be positive",
+             flow_step);
   const int n_probes = p.probes;
   const int k0 = std::min(grid.n[2] - 1, grid.cell_index(2, floor_z + 0.5 * grid.h[2]));
   const int k1 = grid.n[2] - 1;
@@ -65,7 +67,10 @@ PetscErrorCode PressureLog::open(MPI_Comm comm, const PressureLogParams &p, cons
     if (!fresh) {
       std::ifstream probe(path);
       fresh = !probe.good();
-      if (!fresh) ok = truncate_after(path, t_start);
+      // The rows are one flow step apart and their times printed with %.10g, which can put the checkpoint's
+      // own row up to 5e-10 t after t_start: half a flow step keeps it, and no row after it, whatever the
+      // rounding.
+      if (!fresh) ok = truncate_after(path, t_start + 0.5 * flow_step);
     }
     if (ok) {
       file_ = std::fopen(path.c_str(), fresh ? "w" : "a");

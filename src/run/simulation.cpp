@@ -405,7 +405,8 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   }
   if (!restarted) PetscCall(output.start(clock));
   io::PressureLog pressure_log; // OUT/pressure_series.csv: the bed pressure drop at every flow step
-  if (with_gas) PetscCall(pressure_log.open(comm, C.pressure_log, grid, dem.box().lo[2], output.dir(), clock.t));
+  if (with_gas) PetscCall(pressure_log.open(comm, C.pressure_log, grid, dem.box().lo[2], output.dir(), clock.t,
+                                            macro_dt));
   PetscCall(P.check_unused(comm, false)); // all but the solvers' options (those are read at the first solve)
   // a new map moves particles between ranks: the coupling's particle <-> gas transfers are rebuilt for it
   std::function<PetscErrorCode()> rebuild_transfers;

@@ -1,8 +1,11 @@
 // fluidbed-test: ranks=1,2 timeout=300 labels=io;mpi
 // The pressure time series (OUT/pressure_series.csv, include/fluidbed/io/pressure_log.hpp): one row per flow step
 // at t = k dt, its bed pressure drop column the very numbers the run summary averages, probe heights on the cell
-// layers above the particles' floor, and a run stopped and restarted leaves the same file as one run straight.
+// layers above the particles' floor, and a run stopped and restarted leaves the same file as one run straight
+// (also where the printed time of the checkpoint's row rounds above it).
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -45,6 +48,19 @@ Series read_series(const std::string &dir) {
     s.rows.push_back(row);
   }
   return s;
+}
+
+// A time as the file's time column prints it (%.10g), read back.
+double printed(double t) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.10g", t);
+  return std::strtod(b, nullptr);
+}
+
+std::string exact(double x) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.17g", x);
+  return b;
 }
 } // namespace
 
@@ -89,5 +105,31 @@ TEST(PressureSeries, RestartLeavesTheSameFile) {
   if (fb::testing::comm_rank() != 0) return;
   const Series a = read_series(straight), b = read_series(half);
   EXPECT_EQ(a.rows.size(), 40u);
+  EXPECT_EQ(a.text, b.text);
+}
+
+// A flow step of 11 significant digits: the checkpoint's time (10 steps, 1.0000000006e-3 s) is printed
+// 0.001000000001, above it. The restart must keep that row (it is one flow step from the next) and write the
+// rows after it, as the straight run did.
+TEST(PressureSeries, RestartKeepsTheCheckpointRowPrintedAboveItsTime) {
+  const double dt = 1.0000000006e-4;
+  ASSERT_GT(printed(10 * dt), 10 * dt);
+  const std::string opts = kCoupled + "-gas_flow_step " + exact(dt) + " -output_pressure_probes 2 ";
+  const std::string straight = fb::testing::scratch_dir("pseries_round_straight"),
+                    half = fb::testing::scratch_dir("pseries_round_half");
+  ASSERT_EQ(run_case(opts + "-run_time " + exact(20 * dt) + " -output_dir " + straight), 0);
+  run::RunSummary s;
+  ASSERT_EQ(run_case(opts + "-run_time " + exact(10 * dt) + " -output_dir " + half, &s), 0);
+  ASSERT_EQ(s.clock.macro, 10);
+  // the checkpoint's own time, as the run computed it: its printed row is above it, by more than the relative
+  // tolerance (1e-12) a restart once allowed, so this test fails if the row is dropped
+  const double t = s.clock.t;
+  ASSERT_GT(printed(t), t * (1 + 1e-12) + 1e-15) << exact(t);
+  ASSERT_EQ(run_case(opts + "-run_time " + exact(20 * dt) + " -output_dir " + half + " -restart " + half), 0);
+  if (fb::testing::comm_rank() != 0) return;
+  const Series a = read_series(straight), b = read_series(half);
+  ASSERT_EQ(a.rows.size(), 20u);
+  EXPECT_EQ(a.rows[9][0], printed(t));
+  EXPECT_EQ(b.rows.size(), 20u);
   EXPECT_EQ(a.text, b.text);
 }

@@ -26,11 +26,11 @@ public:
   PressureLog &operator=(const PressureLog &) = delete;
 
   // Opens DIR/pressure_series.csv (collective). floor_z is the particles' floor: the probes are the cell layers
-  // spread evenly from the first layer above it to the top layer. t_start > 0 continues a restarted run: rows
-  // with t > t_start are dropped first.
+  // spread evenly from the first layer above it to the top layer. t_start > 0 continues a restarted run: the
+  // rows after t_start are dropped first, those within half a flow_step (the rows' spacing) of it kept.
   // p: output_pressure_series, output_pressure_probes (PressureLogParams::parse).
   PetscErrorCode open(MPI_Comm comm, const PressureLogParams &p, const Grid &grid, double floor_z,
-                      const std::string &dir, double t_start);
+                      const std::string &dir, double t_start, double flow_step);
   // One row (collective): the pressure Vec is the gas solver's cell-centred gauge pressure.
   PetscErrorCode record(double t, double bed_pressure_drop, Vec pressure);
   bool enabled() const { return enabled_; }
