@@ -38,7 +38,7 @@ void PressureLogParams::declare(Params &P) {
   P.integer("output_pressure_probes", "-",
             "Heights of the plane-mean pressures in pressure_series.csv (cell layers from the particles' floor to the "
             "top)",
-            4, Range::closed(0, 64));
+            4, Range::closed(0, PressureLogParams::kMaxProbes));
 }
 
 PetscErrorCode PressureLogParams::parse(MPI_Comm, const Params &P, PressureLogParams *out) {

@@ -17,24 +17,89 @@ PressureLog::~PressureLog() {
 }
 
 namespace {
-// Keeps the header and the rows up to t_limit (restart: the rows after the checkpoint are written again).
-// Returns false when the file cannot be rewritten.
-bool truncate_after(const std::string &path, double t_limit) {
-  std::ifstream in(path);
-  if (!in) return true; // nothing to keep (a run without the file before)
-  std::ostringstream kept;
+// The cell layers of n probes spread evenly from layer k0 to k1; a short column (fewer layers than probes) has
+// fewer.
+std::vector<int> probe_layers(int n, int k0, int k1) {
+  std::vector<int> ks;
+  for (int m = 0; m < n; ++m) {
+    const int k = n == 1 ? k0 : k0 + (int)std::lround((double)m * (k1 - k0) / (n - 1));
+    if (!ks.empty() && ks.back() == k) continue;
+    ks.push_back(k);
+  }
+  return ks;
+}
+
+double layer_centre(const Grid &g, int k) { return g.box().lo[2] + (k + 0.5) * g.h[2]; }
+
+// The column header line, without its newline: written by a new run, compared with the file's by a restart.
+std::string column_header(const Grid &g, const std::vector<int> &layers) {
+  std::string h = "t [s],dp_bed [Pa]";
+  char col[64];
+  for (int k : layers) {
+    std::snprintf(col, sizeof col, ",p(z=%.6g m) [Pa]", layer_centre(g, k));
+    h += col;
+  }
+  return h;
+}
+
+// A header's probes for the restart's error ("3 probes at z = 0.001875, 0.005625, 0.009375 m"): the heights
+// alone, as two whole header lines of up to 64 probes would bury the message; a line that is no such header is
+// quoted, cut short.
+std::string probe_list(const std::string &header) {
+  const std::string pre = "p(z=", post = " m) [Pa]";
+  std::istringstream cols(header);
+  std::string c, list;
+  int n = 0;
+  for (int i = 0; std::getline(cols, c, ','); ++i) {
+    const bool ours = i == 0   ? c == "t [s]"
+                      : i == 1 ? c == "dp_bed [Pa]"
+                               : c.size() > pre.size() + post.size() && c.starts_with(pre) && c.ends_with(post);
+    if (!ours) return "the columns '" + header.substr(0, 120) + (header.size() > 120 ? "...'" : "'");
+    if (i >= 2) list += (n++ ? ", " : "") + c.substr(pre.size(), c.size() - pre.size() - post.size());
+  }
+  if (n == 0) return "no probes";
+  return std::to_string(n) + (n == 1 ? " probe at z = " : " probes at z = ") + list + " m";
+}
+
+// What a restart keeps of the file it continues: its column header line ("" when it has none) and its text up
+// to the last row at or before t_limit.
+struct KeptRows {
+  std::string header, text;
+};
+
+KeptRows read_kept(std::istream &in, double t_limit) {
+  KeptRows k;
   std::string line;
   while (std::getline(in, line)) {
     if (line.empty()) continue;
-    if (line[0] != '#' && std::strtod(line.c_str(), nullptr) > t_limit) break;
-    kept << line << '\n';
+    if (line[0] != '#') {
+      if (k.header.empty()) k.header = line; // the first line that is no comment
+      else if (std::strtod(line.c_str(), nullptr) > t_limit) break;
+    }
+    k.text += line;
+    k.text += '\n';
   }
-  in.close();
+  return k;
+}
+
+// Replaces the file by text (through a temporary file and a rename); false when it cannot be written.
+bool rewrite(const std::string &path, const std::string &text) {
   const std::string tmp = path + ".part";
   std::ofstream out(tmp, std::ios::trunc);
-  out << kept.str();
+  out << text;
   out.close();
   return out && std::rename(tmp.c_str(), path.c_str()) == 0;
+}
+
+enum OpenStatus : int { kOpened = 0, kCannotWrite = 1, kOtherColumns = 2 };
+
+PetscErrorCode bcast_string(MPI_Comm comm, std::string *s) {
+  PetscFunctionBeginUser;
+  int len = (int)s->size();
+  PetscCallMPI(MPI_Bcast(&len, 1, MPI_INT, 0, comm));
+  s->resize(len);
+  if (len) PetscCallMPI(MPI_Bcast(s->data(), len, MPI_CHAR, 0, comm));
+  PetscFunctionReturn(PETSC_SUCCESS);
 }
 } // namespace
 
@@ -46,51 +111,70 @@ PetscErrorCode PressureLog::open(MPI_Comm comm, const PressureLogParams &p, cons
   if (!enabled_) PetscFunctionReturn(PETSC_SUCCESS);
   PetscCheck(flow_step > 0, comm, PETSC_ERR_ARG_OUTOFRANGE, "PressureLog::open: flow_step %g s must be positive",
              flow_step);
-  const int n_probes = p.probes;
   const int k0 = std::min(grid.n[2] - 1, grid.cell_index(2, floor_z + 0.5 * grid.h[2]));
   const int k1 = grid.n[2] - 1;
-  for (int m = 0; m < n_probes; ++m) {
-    const int k = n_probes == 1 ? k0 : k0 + (int)std::lround((double)m * (k1 - k0) / (n_probes - 1));
-    if (!probe_k_.empty() && probe_k_.back() == k) continue; // a short column: fewer layers than probes
-    probe_k_.push_back(k);
-    probe_z_.push_back(grid.box().lo[2] + (k + 0.5) * grid.h[2]);
-  }
+  probe_k_ = probe_layers(p.probes, k0, k1);
+  probe_z_.clear();
+  for (int k : probe_k_) probe_z_.push_back(layer_centre(grid, k));
   local_.assign(2 * probe_k_.size(), 0.0);
   global_.assign(2 * probe_k_.size(), 0.0);
+  const std::string header = column_header(grid, probe_k_);
   PetscMPIInt rank;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
-  int ok = 1;
+  int status = kOpened;
+  std::string file_header; // a restart's file whose columns are not this run's: its header line
   const std::string path = dir + "/" + kPressureSeriesFile;
   path_ = path;
   if (rank == 0) {
     bool fresh = t_start <= 0;
     if (!fresh) {
-      std::ifstream probe(path);
-      fresh = !probe.good();
-      // The rows are one flow step apart and their times printed with %.10g, which can put the checkpoint's
-      // own row up to 5e-10 t after t_start: half a flow step keeps it, and no row after it, whatever the
-      // rounding.
-      if (!fresh) ok = truncate_after(path, t_start + 0.5 * flow_step);
+      std::ifstream in(path);
+      fresh = !in.good(); // a run without the file before
+      if (!fresh) {
+        // The rows are one flow step apart and their times printed with %.10g, which can put the checkpoint's
+        // own row up to 5e-10 t after t_start: half a flow step keeps it, and no row after it, whatever the
+        // rounding.
+        const KeptRows kept = read_kept(in, t_start + 0.5 * flow_step);
+        in.close();
+        if (kept.header.empty()) fresh = true; // no column header, so no rows either: written anew
+        else if (kept.header != header) status = kOtherColumns, file_header = kept.header; // left as it is
+        else if (!rewrite(path, kept.text)) status = kCannotWrite;
+      }
     }
-    if (ok) {
+    if (status == kOpened) {
       file_ = std::fopen(path.c_str(), fresh ? "w" : "a");
-      ok = file_ != nullptr;
+      if (!file_) status = kCannotWrite;
     }
-    if (ok && fresh) {
+    if (status == kOpened && fresh) {
       std::fprintf(file_, "# fluidbed pressure series: one row per flow step; pressures are gauge (p - p_top), the "
                           "probes plane means over a cell layer\n");
-      std::fprintf(file_, "t [s],dp_bed [Pa]");
-      for (double z : probe_z_) std::fprintf(file_, ",p(z=%.6g m) [Pa]", z);
-      std::fprintf(file_, "\n");
-      ok = std::fflush(file_) == 0;
+      std::fprintf(file_, "%s\n", header.c_str());
+      if (std::fflush(file_) != 0) status = kCannotWrite;
     }
-    if (ok) {
+    if (status == kOpened) {
       std::fseek(file_, 0, SEEK_END);
       complete_bytes_ = std::ftell(file_);
     }
   }
-  PetscCallMPI(MPI_Bcast(&ok, 1, MPI_INT, 0, comm));
-  PetscCheck(ok, comm, PETSC_ERR_FILE_OPEN,
+  PetscCallMPI(MPI_Bcast(&status, 1, MPI_INT, 0, comm));
+  if (status == kOtherColumns) {
+    // the probe count that would give the file's columns with this run's grid and floor, if one does
+    PetscCall(bcast_string(comm, &file_header));
+    int same = -1;
+    for (int n = 0; n <= PressureLogParams::kMaxProbes && same < 0; ++n)
+      if (column_header(grid, probe_layers(n, k0, k1)) == file_header) same = n;
+    char fix[160];
+    if (same >= 0) std::snprintf(fix, sizeof fix, "restart with the file's -output_pressure_probes %d, or ", same);
+    else
+      std::snprintf(fix, sizeof fix, "no -output_pressure_probes gives the file's heights with this run's grid and "
+                                     "particles' floor (dem_floor_height): restart ");
+    SETERRQ(comm, PETSC_ERR_USER_INPUT,
+            "restart: the pressure series %s has %s, and this run (-output_pressure_probes %d) would append rows of "
+            "%s under that header, mislabelled: %sinto another -output_dir, or with "
+            "-output_pressure_series false",
+            path.c_str(), probe_list(file_header).c_str(), p.probes, probe_list(header).c_str(), fix);
+  }
+  PetscCheck(status == kOpened, comm, PETSC_ERR_FILE_OPEN,
              "cannot write the pressure series %s: choose another -output_dir, or -output_pressure_series false",
              path.c_str());
   PetscFunctionReturn(PETSC_SUCCESS);

@@ -2,7 +2,7 @@
 // The pressure time series (OUT/pressure_series.csv, include/fluidbed/io/pressure_log.hpp): one row per flow step
 // at t = k dt, its bed pressure drop column the very numbers the run summary averages, probe heights on the cell
 // layers above the particles' floor, and a run stopped and restarted leaves the same file as one run straight
-// (also where the printed time of the checkpoint's row rounds above it).
+// (also where the printed time of the checkpoint's row rounds above it); a restart with other probes is refused.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -132,4 +132,41 @@ TEST(PressureSeries, RestartKeepsTheCheckpointRowPrintedAboveItsTime) {
   EXPECT_EQ(a.rows[9][0], printed(t));
   EXPECT_EQ(b.rows.size(), 20u);
   EXPECT_EQ(a.text, b.text);
+}
+
+// The probes are the file's columns: a restart that would put others there (another output_pressure_probes, a
+// particles' floor that moved them) stops before its first step, names both and the ways out, and leaves the
+// file as it was.
+TEST(PressureSeries, RestartWithOtherProbesIsRefusedAndLeavesTheFile) {
+  const std::string dir = fb::testing::scratch_dir("pseries_probes");
+  const std::string file = dir + "/pressure_series.csv";
+  ASSERT_EQ(run_case(kCoupled + "-run_time 0.001 -output_pressure_probes 3 -output_dir " + dir), 0);
+  const std::string before = read_series(dir).text; // every rank reads it (one file system)
+  ASSERT_FALSE(before.empty());
+  auto restart_error = [&](const std::string &extra) {
+    const PetscErrorCode ierr = fb::testing::expect_petsc_error([&] {
+      return run_case(kCoupled + "-run_time 0.002 -output_dir " + dir + " -restart " + dir + " " + extra);
+    });
+    EXPECT_EQ(ierr, PETSC_ERR_USER_INPUT);
+    return ierr ? fb::testing::last_error_message() : std::string("(no error)");
+  };
+  std::string msg = restart_error("-output_pressure_probes 2");
+  EXPECT_NE(msg.find("restart: the pressure series " + file), std::string::npos) << msg;
+  EXPECT_NE(msg.find("has 3 probes at z = 0.001875, 0.005625, 0.009375 m"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("(-output_pressure_probes 2) would append rows of 2 probes at z = 0.001875, 0.009375 m"),
+            std::string::npos)
+      << msg;
+  EXPECT_NE(msg.find("restart with the file's -output_pressure_probes 3, or into another -output_dir, or with "
+                     "-output_pressure_series false"),
+            std::string::npos)
+      << msg;
+  EXPECT_EQ(read_series(dir).text, before);
+  // the floor on the box's bottom: the first probe moves to cell 0 (0.625 mm), which no probe count undoes
+  msg = restart_error("-output_pressure_probes 3 -dem_floor_height 0 -restart_accept dem_floor_height");
+  EXPECT_NE(msg.find("would append rows of 3 probes at z = 0.000625, 0.005625, 0.009375 m"), std::string::npos)
+      << msg;
+  EXPECT_NE(msg.find("no -output_pressure_probes gives the file's heights"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("restart into another -output_dir, or with -output_pressure_series false"), std::string::npos)
+      << msg;
+  EXPECT_EQ(read_series(dir).text, before);
 }

@@ -24,6 +24,7 @@ struct OutputParams {
 struct PressureLogParams {
   bool enabled = true; // output_pressure_series
   int probes = 4;      // output_pressure_probes
+  static constexpr int kMaxProbes = 64; // its range's top (a restart's error searches 0..kMaxProbes)
 
   static void declare(Params &P); // output_pressure_series, output_pressure_probes
   static PetscErrorCode parse(MPI_Comm comm, const Params &P, PressureLogParams *out);

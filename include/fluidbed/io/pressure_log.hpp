@@ -4,7 +4,9 @@
 // the standard diagnostic of (pressurized) bubbling beds; their spectrum needs every flow step, which the
 // snapshots (every output_interval) cannot give. The analysis (fluidbed-mixing) reads this file beside the
 // snapshots. Rank 0 writes; every row is flushed, and a restart first drops the rows after the checkpoint's time,
-// so a stopped and restarted run leaves the same file as an uninterrupted one.
+// so a stopped and restarted run leaves the same file as an uninterrupted one. A restart whose probes differ from
+// the file's columns (another output_pressure_probes, a moved particles' floor) is refused: its rows would be
+// appended under the old header, mislabelled.
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -27,7 +29,8 @@ public:
 
   // Opens DIR/pressure_series.csv (collective). floor_z is the particles' floor: the probes are the cell layers
   // spread evenly from the first layer above it to the top layer. t_start > 0 continues a restarted run: the
-  // rows after t_start are dropped first, those within half a flow_step (the rows' spacing) of it kept.
+  // rows after t_start are dropped first, those within half a flow_step (the rows' spacing) of it kept, and a
+  // file whose column header is not this run's is an error (PETSC_ERR_USER_INPUT), left as it is.
   // p: output_pressure_series, output_pressure_probes (PressureLogParams::parse).
   PetscErrorCode open(MPI_Comm comm, const PressureLogParams &p, const Grid &grid, double floor_z,
                       const std::string &dir, double t_start, double flow_step);
