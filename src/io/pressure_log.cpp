@@ -132,9 +132,10 @@ PetscErrorCode PressureLog::open(MPI_Comm comm, const PressureLogParams &p, cons
       fresh = !in.good(); // a run without the file before
       if (!fresh) {
         // The rows are one flow step apart and their times printed with %.10g, which can put the checkpoint's
-        // own row up to 5e-10 t after t_start: half a flow step keeps it, and no row after it, whatever the
-        // rounding.
-        const KeptRows kept = read_kept(in, t_start + 0.5 * flow_step);
+        // own row up to 5e-10 t after t_start: 1e-9 t keeps it, and half this run's flow step bounds that, so no
+        // later row is kept either (a restart that accepted a longer flow step than the file's rows were written
+        // with still drops the row one old step after the checkpoint, unless t / step > 5e8).
+        const KeptRows kept = read_kept(in, t_start + std::min(0.5 * flow_step, 1e-9 * std::fabs(t_start) + 1e-15));
         in.close();
         if (kept.header.empty()) fresh = true; // no column header, so no rows either: written anew
         else if (kept.header != header) status = kOtherColumns, file_header = kept.header; // left as it is

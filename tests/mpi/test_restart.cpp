@@ -190,6 +190,7 @@ TEST(Restart, DirectoryWithoutItsLatestNamesTheCheckpointsItHolds) {
   ASSERT_EQ(run_case(kGranular + "-run_time 0.001 -checkpoint_interval 0.0005 -output_dir " + dir), 0);
   const std::string newest = fb::testing::latest_checkpoint(dir);
   const std::string name = fs::path(newest).filename().string();
+  MPI_Barrier(PETSC_COMM_WORLD); // every rank has read checkpoint.latest before rank 0 removes it
   auto restart_error = [&] {
     const PetscErrorCode ierr = fb::testing::expect_petsc_error(
         [&] { return run_case(kGranular + "-run_time 0.002 -output_dir " + dir + " -restart " + dir); });
