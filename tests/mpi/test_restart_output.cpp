@@ -201,3 +201,79 @@ TEST(RestartOutput, SignalDuringTheSetUpStopsAtTheFirstStep) {
     EXPECT_TRUE(fs::exists(fb::testing::latest_checkpoint(dir)));
   }
 }
+
+namespace {
+std::string restart_error(const std::string &options) {
+  const PetscErrorCode ierr = fb::testing::expect_petsc_error([&] { return run_case(options); });
+  return ierr ? fb::testing::last_error_message() : std::string("(no error)");
+}
+} // namespace
+
+// What a user gives wrong at a restart: each stops before the run, naming what to do.
+TEST(RestartOutput, DamagedOrMissingInputsAreNamed) {
+  const std::string dir = fb::testing::scratch_dir("damaged");
+  ASSERT_EQ(run_case(kGranular + "-run_time 0.0005 -output_dir " + dir), 0);
+  const std::string latest = fb::testing::latest_checkpoint(dir);
+  MPI_Barrier(PETSC_COMM_WORLD);
+  const std::string go_on = kGranular + "-run_time 0.001 -output_dir " + dir + " -restart ";
+  std::string msg = restart_error(go_on + dir + "/checkpoint_000000007.h5");
+  EXPECT_NE(msg.find("does not exist"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("-restart"), std::string::npos) << msg;
+  // checkpoint.latest overwritten with NUL bytes (a crash of the file system)
+  if (fb::testing::comm_rank() == 0) {
+    std::ofstream(dir + "/checkpoint.latest", std::ios::binary) << std::string(16, '\0');
+  }
+  MPI_Barrier(PETSC_COMM_WORLD);
+  msg = restart_error(go_on + dir);
+  EXPECT_NE(msg.find("checkpoint.latest does not name a checkpoint"), std::string::npos) << msg;
+  EXPECT_NE(msg.find(fs::path(latest).filename().string()), std::string::npos) << msg; // the one to give
+  // a NaN in the state (HDF5 keeps the file readable): refused at the restart, not reported as an instability
+  if (fb::testing::comm_rank() == 0) {
+    hid_t f = H5Fopen(latest.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    hid_t d = H5Dopen2(f, "/particles/velocity", H5P_DEFAULT);
+    std::vector<double> v(1500 * 3);
+    H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+    v[3 * 700 + 1] = NAN;
+    H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+    H5Dclose(d);
+    H5Fclose(f);
+  }
+  MPI_Barrier(PETSC_COMM_WORLD);
+  msg = restart_error(go_on + latest);
+  EXPECT_NE(msg.find("non-finite state for particle 700"), std::string::npos) << msg;
+  // an output directory that is a file
+  const std::string file = dir + "/a_file";
+  if (fb::testing::comm_rank() == 0) {
+    std::ofstream(file) << "x";
+  }
+  MPI_Barrier(PETSC_COMM_WORLD);
+  msg = restart_error(kGranular + "-run_time 0.0005 -output_dir " + file);
+  EXPECT_NE(msg.find("-output_dir"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("not a directory"), std::string::npos) << msg;
+}
+
+// Settle without gas (floor at z = 0), then fluidize: with the default floor (one gas cell up, above the plenum)
+// the settled particles lie below it, and the error says why and both ways on; -dem_floor_height 0 keeps the
+// settled bed's floor and needs no restart_accept (the floor it resolves to is the checkpoint's).
+TEST(RestartOutput, SettledBedFluidizedOnItsOwnFloor) {
+  const std::string settled = fb::testing::scratch_dir("settled"), fluid = fb::testing::scratch_dir("fluidized");
+  const std::string bed = "-domain_lx 0.005 -domain_ly 0.005 -domain_lz 0.012 -grid_nx 4 -grid_ny 4 -grid_nz 10 "
+                          "-bed_count 300 -bed_zmax 0.004 -bed_seed 2 ";
+  run::RunSummary g;
+  ASSERT_EQ(run_case(bed + "-run_time 0.03 -output_dir " + settled, &g), 0); // falls ~2 mm: settled on z = 0
+  const std::string msg =
+      restart_error(bed + "-gas_enabled -run_time 0.031 -output_dir " + fluid + " -restart " + settled);
+  EXPECT_NE(msg.find("below this run's particles' floor at z = 0.0012"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("-dem_floor_height 0"), std::string::npos) << msg;
+  run::RunSummary s;
+  ASSERT_EQ(run_case(bed + "-gas_enabled -dem_floor_height 0 -run_time 0.031 -output_dir " + fluid + " -restart " +
+                         settled,
+                     &s),
+            0);
+  EXPECT_TRUE(s.restarted);
+  EXPECT_TRUE(s.coupled);
+  // the granular checkpoint's time (whole DEM steps), not rounded to a whole flow step of 1e-4 s as before
+  ASSERT_NE(g.clock.t, 0.03);
+  EXPECT_EQ(s.t_start, g.clock.t);
+  EXPECT_NEAR(s.clock.t - s.t_start, 0.001, 1e-12); // ten flow steps from there
+}
