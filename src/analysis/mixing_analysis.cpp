@@ -325,7 +325,11 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
   PetscCheck(snaps.size() >= (size_t)kMinSamples, comm, PETSC_ERR_FILE_UNEXPECTED,
              "run '%s' has %zu snapshots: the mixing analysis needs at least %d", dir.c_str(), snaps.size(),
              kMinSamples);
-  PetscCall(choose_windows(out->t_first, out->t_last, opt.windows, &out->windows, &out->window_note));
+  {
+    std::vector<double> times(snaps.size());
+    for (size_t s = 0; s < snaps.size(); ++s) times[s] = snaps[s].time;
+    PetscCall(choose_windows(times, dir, opt.windows, &out->windows, &out->window_note));
+  }
   out->walls = particle_walls(snaps);
   const Walls &walls = out->walls;
 
@@ -338,6 +342,9 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
     for (int s = 0; s < S && ws[w].first < 0; ++s)
       if (snaps[s].time >= win.start - tol) ws[w].first = s;
     PetscCheck(ws[w].first >= 0, comm, PETSC_ERR_PLIB, "window %d has no snapshot", w);
+    // choose_windows refused windows that share their first snapshot, by the same rule as here
+    PetscCheck(w == 0 || ws[w].first != ws[w - 1].first, comm, PETSC_ERR_PLIB,
+               "windows %d and %d start at the same snapshot", w - 1, w);
     ws[w].t0 = snaps[ws[w].first].time;
     for (int s = ws[w].first; s < S && snaps[s].time <= ws[w].t0 + win.length + tol; ++s) ws[w].last = s;
     const int n = ws[w].last - ws[w].first + 1;

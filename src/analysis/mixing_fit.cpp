@@ -322,8 +322,21 @@ std::string fmt(double v) {
 }
 } // namespace
 
-PetscErrorCode choose_windows(double t_first, double t_last, const WindowOptions &opt, std::vector<Window> *windows,
-                              std::string *description) {
+double snapshot_interval(const std::vector<double> &times) {
+  if (times.size() < 2) return 0;
+  std::vector<double> dt(times.size() - 1);
+  for (size_t i = 1; i < times.size(); ++i) dt[i - 1] = times[i] - times[i - 1];
+  // the median, not the mean or the smallest: an odd snapshot off the output grid (written at a run's end or on
+  // a signal) or a gap of missing files must not make the series look finer or coarser than it is
+  std::nth_element(dt.begin(), dt.begin() + (dt.size() - 1) / 2, dt.end());
+  return dt[(dt.size() - 1) / 2];
+}
+
+namespace {
+
+PetscErrorCode make_windows(double t_first, double t_last, const WindowOptions &opt,
+                            const std::vector<double> *times, const std::string &run, std::vector<Window> *windows,
+                            std::string *description) {
   PetscFunctionBeginUser;
   const double T = t_last - t_first;
   PetscCheck(T > 0, PETSC_COMM_SELF, PETSC_ERR_USER_INPUT,
@@ -338,10 +351,32 @@ PetscErrorCode choose_windows(double t_first, double t_last, const WindowOptions
   if (opt.start >= 0) start = opt.start;
   if (opt.stride > 0) stride = opt.stride;
   int max_count = opt.max_count > 0 ? opt.max_count : (user ? INT32_MAX : 8);
+  const char *r = run.c_str();
+  // A window starts at the first snapshot at or after its nominal start (analyse_run), so windows less than one
+  // snapshot apart start at the same snapshot: they repeat each other's samples, and the statistics would count
+  // them as independent (2 sigma and the standard error 0). A stride below the snapshot interval is refused before
+  // any window is made (at 1e-12 s it asked for 10^9 of them).
+  const double interval = times ? snapshot_interval(*times) : 0;
+  PetscCheck(!times || opt.stride <= 0 || opt.stride >= interval - tol, PETSC_COMM_SELF, PETSC_ERR_USER_INPUT,
+             "run '%s': -mixing_window_stride %g s is shorter than the snapshot interval, %g s (the median spacing of "
+             "the run's snapshot times): windows closer than one snapshot start at the same snapshot and repeat each "
+             "other's samples; give -mixing_window_stride %g or longer",
+             r, opt.stride, interval, interval);
   windows->clear();
+  int64_t prev_first = -1;
   for (int k = 0; k < max_count; ++k) {
     Window w{start + k * stride, length};
     if (w.end() > t_last + tol) break;
+    if (times) { // also bounds the loop: every window takes a snapshot of its own
+      const int64_t first = std::lower_bound(times->begin(), times->end(), w.start - tol) - times->begin();
+      PetscCheck(first != prev_first, PETSC_COMM_SELF, PETSC_ERR_USER_INPUT,
+                 "run '%s': windows %d and %d (nominal starts %g s and %g s) would both start at the snapshot at "
+                 "t = %g s and repeat each other's samples: the snapshots are further apart there than the windows' "
+                 "stride (-mixing_window_stride %g s; the run's snapshot interval is %g s); give a longer "
+                 "-mixing_window_stride",
+                 r, k - 1, k, windows->back().start, w.start, (*times)[first], stride, interval);
+      prev_first = first;
+    }
     windows->push_back(w);
   }
   PetscCheck(start >= t_first - tol, PETSC_COMM_SELF, PETSC_ERR_USER_INPUT,
@@ -372,6 +407,21 @@ PetscErrorCode choose_windows(double t_first, double t_last, const WindowOptions
     how = std::to_string(windows->size()) + " windows of " + fmt(length) + " s every " + fmt(stride) + " s from " +
           fmt(start) + " s (options)";
   *description = how + ": " + list;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace
+
+PetscErrorCode choose_windows(double t_first, double t_last, const WindowOptions &opt, std::vector<Window> *windows,
+                              std::string *description) {
+  return make_windows(t_first, t_last, opt, nullptr, "", windows, description);
+}
+
+PetscErrorCode choose_windows(const std::vector<double> &times, const std::string &run, const WindowOptions &opt,
+                              std::vector<Window> *windows, std::string *description) {
+  PetscFunctionBeginUser;
+  PetscCheck(!times.empty(), PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "choose_windows: no snapshot times");
+  PetscCall(make_windows(times.front(), times.back(), opt, &times, run, windows, description));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -1,7 +1,8 @@
 // fluidbed-test: ranks=1,2,3 timeout=60 labels=io
 // Runs the mixing analysis cannot use: snapshots out of time order or duplicated, a particle count that changes,
 // a truncated snapshot, an empty or missing directory, windows with too few samples, a non-finite position,
-// misspelt options. Each stops with a message naming the file (or option) and what is wrong.
+// misspelt options, a window stride below the snapshot interval or windows that would start at one snapshot. Each
+// stops with a message naming the file (or option) and what is wrong.
 #include "test_mixing_support.hpp"
 
 #include <hdf5.h>
@@ -189,4 +190,66 @@ TEST(MixingBadInput, MisspeltOptionsAndDirections) {
   PetscErrorCode ierr = expect_petsc_error([&] { return run_tool(PETSC_COMM_WORLD, none, &res); });
   EXPECT_NE(ierr, 0);
   EXPECT_NE(last_error_message().find("no run given"), std::string::npos);
+}
+
+// A stride far below the snapshot interval made ~10^9 windows (no output for minutes, then std::bad_alloc); with
+// -mixing_windows 3 it made three windows that all started at the same snapshot and were averaged as if
+// independent (standard error 0). The stride is measured against the snapshots' own spacing before any window is
+// made.
+TEST(MixingBadInput, WindowStrideShorterThanTheSnapshotInterval) {
+  TempDir tmp;
+  const std::string run = tmp.path + "/run";
+  ASSERT_EQ(write_run(run, 8, 16), 0);
+  Options o = quiet();
+  o.windows.length = 0.5, o.windows.stride = 1e-12, o.windows.max_count = 3;
+  expect_fails(run, o, {run, "-mixing_window_stride 1e-12", "shorter than the snapshot interval", "0.1 s"});
+  o.windows.stride = 0.099;
+  expect_fails(run, o, {"-mixing_window_stride 0.099", "0.1 s"});
+}
+
+// Without -mixing_windows the same strides asked for every window that fits (10^9 at 1e-12): refused as quickly.
+TEST(MixingBadInput, WindowStrideShorterThanTheSnapshotIntervalWithoutACount) {
+  TempDir tmp;
+  const std::string run = tmp.path + "/run";
+  ASSERT_EQ(write_run(run, 8, 16), 0);
+  Options o = quiet();
+  o.windows.length = 0.5;
+  for (double stride : {1e-12, 1e-6}) {
+    o.windows.stride = stride;
+    expect_fails(run, o, {"-mixing_window_stride", "shorter than the snapshot interval"});
+  }
+}
+
+// A stride of exactly one snapshot interval is the finest the series allows: every window starts one snapshot
+// after the previous one.
+TEST(MixingBadInput, AStrideOfOneSnapshotIntervalGivesDistinctWindows) {
+  TempDir tmp;
+  const std::string run = tmp.path + "/run";
+  ASSERT_EQ(write_run(run, 8, 16), 0);
+  Options o = quiet();
+  o.windows.length = 0.5, o.windows.stride = 0.1;
+  RunResult r;
+  ASSERT_EQ(analyse_run(PETSC_COMM_WORLD, run, o, &r), 0);
+  ASSERT_EQ(r.windows.size(), 3u); // 0-0.5, 0.1-0.6, 0.2-0.7
+  ASSERT_EQ(r.fits.size(), 9u);
+  for (int w = 0; w < 3; ++w) {
+    EXPECT_NEAR(r.fits[3 * w].t_start, 0.1 * w, 1e-12);
+    EXPECT_EQ(r.fits[3 * w].t.size(), 6u);
+  }
+}
+
+// Where snapshots are missing, windows a stride apart can still land on the same first snapshot: refused, naming
+// the windows, rather than fitting one window's samples twice.
+TEST(MixingBadInput, WindowsThatWouldStartAtTheSameSnapshot) {
+  TempDir tmp;
+  const std::string run = tmp.path + "/run";
+  ASSERT_EQ(write_run(run, 12, 16), 0);
+  MPI_Barrier(PETSC_COMM_WORLD);
+  if (comm_rank() == 0) {
+    EXPECT_EQ(unlink((run + "/snap_000002.h5").c_str()), 0); // t = 0.2 s is missing
+  }
+  MPI_Barrier(PETSC_COMM_WORLD);
+  Options o = quiet();
+  o.windows.length = 0.6, o.windows.stride = 0.1; // the median interval is still 0.1 s
+  expect_fails(run, o, {run, "windows 2 and 3", "0.2 s and 0.3 s", "t = 0.3 s", "-mixing_window_stride 0.1"});
 }

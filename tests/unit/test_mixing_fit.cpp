@@ -185,6 +185,34 @@ TEST(Windows, PaperDefaultsScaledDefaultsAndOptions) {
   EXPECT_NE(last_error_message().find("no window fits"), std::string::npos) << last_error_message();
 }
 
+// With the snapshot times: a stride below their median spacing is refused, one of exactly that spacing gives a
+// window per snapshot, and two windows that would start at one snapshot (across a gap) are refused.
+TEST(Windows, AgainstTheSnapshotTimes) {
+  std::vector<double> t;
+  for (int j = 0; j <= 10; ++j) t.push_back(0.1 * j);
+  t.push_back(1.05); // an odd snapshot at the run's end does not make the series finer
+  EXPECT_NEAR(snapshot_interval(t), 0.1, 1e-15);
+  std::vector<Window> w;
+  std::string d;
+  WindowOptions o;
+  o.length = 0.5, o.start = 0.0, o.stride = 0.1;
+  ASSERT_EQ(choose_windows(t, "R", o, &w, &d), 0);
+  EXPECT_EQ(w.size(), 6u); // starts 0 .. 0.5
+  o.stride = 0.05;
+  EXPECT_NE(expect_petsc_error([&] { return choose_windows(t, "R", o, &w, &d); }), 0);
+  EXPECT_NE(last_error_message().find("run 'R': -mixing_window_stride 0.05 s is shorter than the snapshot interval, "
+                                      "0.1 s"),
+            std::string::npos)
+      << last_error_message();
+  std::vector<double> gap = {0, 0.1, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0}; // median 0.1, but 0.1 .. 0.4 missing
+  o.stride = 0.1;
+  EXPECT_NE(expect_petsc_error([&] { return choose_windows(gap, "R", o, &w, &d); }), 0);
+  EXPECT_NE(last_error_message().find("windows 2 and 3 (nominal starts 0.2 s and 0.3 s) would both start at the "
+                                      "snapshot at t = 0.4 s"),
+            std::string::npos)
+      << last_error_message();
+}
+
 TEST(Stats, MeanAndTwoSampleSigma) {
   Stats s = mean_two_sigma({1.0, 2.0, 3.0, 4.0});
   EXPECT_EQ(s.n, 4);

@@ -119,6 +119,13 @@ struct WindowOptions { // values <= 0 mean "default"
 // replace single values; then as many windows as fit (up to max_count). *description says what was chosen.
 PetscErrorCode choose_windows(double t_first, double t_last, const WindowOptions &opt, std::vector<Window> *windows,
                               std::string *description);
+// The same for a run's sorted snapshot times (what analyse_run uses): besides, refuses a stride (opt.stride) below
+// snapshot_interval(times), and windows of which two would start at the same snapshot (a window starts at the
+// first snapshot at or after its nominal start), naming `run`: they would repeat each other's samples.
+PetscErrorCode choose_windows(const std::vector<double> &times, const std::string &run, const WindowOptions &opt,
+                              std::vector<Window> *windows, std::string *description);
+// The snapshot interval of a series: the median spacing of its sorted times (0 for fewer than two).
+double snapshot_interval(const std::vector<double> &times);
 
 struct Stats {
   int n = 0;
