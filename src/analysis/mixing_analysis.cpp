@@ -310,6 +310,11 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
   *out = RunResult();
   out->dir = dir;
   out->label = base_name(dir);
+  // the command line's range says the same; Options filled in code get the same check before anything is read
+  PetscCheck(opt.pdf_bins >= 1 && opt.pdf_bins <= kMaxPdfBins, comm, PETSC_ERR_USER_INPUT,
+             "-mixing_pdf_bins %d is out of range: it must satisfy 1 <= mixing_pdf_bins <= %d (a porosity PDF over "
+             "the cells of a run's snapshots cannot fill more bins)",
+             opt.pdf_bins, kMaxPdfBins);
 
   std::vector<SnapshotInfo> snaps;
   PetscCall(list_run(comm, dir, &snaps));

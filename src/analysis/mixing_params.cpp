@@ -66,7 +66,8 @@ void MixingParams::declare(Params &P) {
             d.windows.max_count, Range::at_least(1));
   P.text("mixing_directions", "-", "Directions to analyse, a comma list of x, y, z", std::string("x,y,z"));
   P.text("mixing_out", "path", "Output directory for CSV and PNG files", d.out_dir);
-  P.integer("mixing_pdf_bins", "bins", "Bins of the porosity PDF over [0, 1]", d.pdf_bins, Range::at_least(1));
+  P.integer("mixing_pdf_bins", "bins", "Bins of the porosity PDF over [0, 1]", d.pdf_bins,
+            Range::closed(1, mixing::kMaxPdfBins)); // why the cap: kMaxPdfBins
   P.choice("mixing_pdf_mode",
            "Porosity PDF samples: every cell of every snapshot (instantaneous, the paper's Fig. 2) or each cell's "
            "time average (cell_mean)",

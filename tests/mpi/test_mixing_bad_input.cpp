@@ -1,8 +1,8 @@
 // fluidbed-test: ranks=1,2,3 timeout=60 labels=io
 // Runs the mixing analysis cannot use: snapshots out of time order or duplicated, a particle count that changes,
 // a truncated snapshot, an empty or missing directory, windows with too few samples, a non-finite position,
-// misspelt options, a window stride below the snapshot interval or windows that would start at one snapshot. Each
-// stops with a message naming the file (or option) and what is wrong.
+// misspelt options, a window stride below the snapshot interval or windows that would start at one snapshot, a
+// PDF of too many bins. Each stops with a message naming the file (or option) and what is wrong.
 #include "test_mixing_support.hpp"
 
 #include <hdf5.h>
@@ -252,4 +252,15 @@ TEST(MixingBadInput, WindowsThatWouldStartAtTheSameSnapshot) {
   Options o = quiet();
   o.windows.length = 0.6, o.windows.stride = 0.1; // the median interval is still 0.1 s
   expect_fails(run, o, {run, "windows 2 and 3", "0.2 s and 0.3 s", "t = 0.3 s", "-mixing_window_stride 0.1"});
+}
+
+// -mixing_pdf_bins 2000000000 asked for a 16-GB histogram; the option's range refuses it on the command line and
+// the analysis refuses it from Options as well.
+TEST(MixingBadInput, TooManyPdfBins) {
+  TempDir tmp;
+  const std::string run = tmp.path + "/run";
+  ASSERT_EQ(write_run(run, 8, 16), 0);
+  Options o = quiet();
+  o.pdf_bins = 2000000000;
+  expect_fails(run, o, {"-mixing_pdf_bins 2000000000", "100000"});
 }

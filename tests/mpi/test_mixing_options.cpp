@@ -149,6 +149,12 @@ TEST(MixingOptions, AValueOutOfRangeNamesTheRange) {
   EXPECT_NE(m.find("-mixing_window_length -2 is out of range: it must satisfy 0 < mixing_window_length [s]"),
             std::string::npos)
       << m;
+  // 2e9 bins asked for a 16-GB histogram before anything was read
+  m = error_of("-mixing_pdf_bins 2000000000");
+  EXPECT_NE(m.find("-mixing_pdf_bins 2000000000 is out of range: it must satisfy 1 <= mixing_pdf_bins <= 100000"),
+            std::string::npos)
+      << m;
+  EXPECT_EQ(error_of("-mixing_pdf_bins 100000"), "(no error)");
   m = error_of("-mixing_pdf_mode mean");
   EXPECT_NE(m.find("-mixing_pdf_mode 'mean' is not one of: instantaneous, cell_mean"), std::string::npos) << m;
   m = error_of("-mixing_picture_times 1,x");

@@ -150,12 +150,18 @@ Walls particle_walls(const std::vector<SnapshotInfo> &snapshots);
 int plenum_planes(const SnapshotInfo &s, double floor_z);
 
 // ---- the analysis ------------------------------------------------------------------------------------------
+// The most porosity PDF bins (-mixing_pdf_bins). A PDF over a few thousand cells times a few thousand snapshots
+// (10^6 .. 10^7 samples) cannot fill more: at 10^5 bins of width 10^-5 most bins already hold a handful of
+// samples or none. The cap keeps a mistyped count from asking for gigabytes (2e9 bins were 16 GB of counts per
+// rank) before a single field is read.
+inline constexpr int kMaxPdfBins = 100000;
+
 struct Options {
   std::vector<std::string> runs;            // snapshot directories
   std::string out_dir = "mixing_results";   // CSV (and PNG) output
   WindowOptions windows;
   std::array<bool, 3> directions{true, true, true};
-  int pdf_bins = 50;                        // porosity histogram bins over [0, 1]
+  int pdf_bins = 50;                        // porosity histogram bins over [0, 1], 1 .. kMaxPdfBins
   // instantaneous: every cell of every analysed snapshot is a sample (the PDF over time, whose emulsion peak
   // at 0.40-0.45 and bubble peak above 0.95 the paper's Fig. 2 shows); cell_mean: each cell's time average is one
   // sample (a map of where the bed is on average; bubbles blur into the 0.5-0.9 range)
