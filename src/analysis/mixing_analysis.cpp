@@ -778,12 +778,47 @@ PetscErrorCode plot(MPI_Comm comm, const Options &opt, const std::vector<RunResu
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+// Why `dir` cannot become the output directory, or "" when it is a writable directory or can be made one. Nothing
+// is created: a run that stops on other bad input leaves no empty directory behind.
+std::string output_dir_problem(const std::string &dir) {
+  if (dir.empty()) return "the path is empty";
+  std::string parent = dir[0] == '/' ? "/" : ".";
+  for (size_t pos = 0; pos != std::string::npos;) {
+    pos = dir.find('/', pos + 1);
+    const std::string prefix = dir.substr(0, pos);
+    if (prefix.empty() || prefix == "/") continue;
+    struct stat st;
+    if (::stat(prefix.c_str(), &st) != 0) {
+      if (errno != ENOENT) return "cannot look at '" + prefix + "': " + std::strerror(errno);
+      // the first missing component: made in its parent, which must let us
+      if (access(parent.c_str(), W_OK | X_OK) != 0)
+        return "cannot create '" + prefix + "' in '" + parent + "': " + std::strerror(errno);
+      return "";
+    }
+    if (!S_ISDIR(st.st_mode)) return "'" + prefix + "' is not a directory";
+    parent = prefix;
+  }
+  if (access(dir.c_str(), W_OK | X_OK) != 0) return "'" + dir + "' is not writable: " + std::strerror(errno);
+  return "";
+}
+
 } // namespace
 
 PetscErrorCode run_tool(MPI_Comm comm, const Options &opt, std::vector<RunResult> *results) {
   PetscFunctionBeginUser;
   PetscCheck(!opt.runs.empty(), comm, PETSC_ERR_USER_INPUT,
              "no run given: fluidbed-mixing -run DIR [-run DIR2 ...] (or the directories before any option)");
+  {
+    // before the analysis, which otherwise ran to its end and only then failed to write, without naming the option
+    PetscMPIInt rank;
+    PetscCallMPI(MPI_Comm_rank(comm, &rank));
+    std::string why = rank == 0 ? output_dir_problem(opt.out_dir) : "";
+    PetscCall(bcast_string(comm, &why));
+    PetscCheck(why.empty(), comm, PETSC_ERR_USER_INPUT,
+               "-mixing_out '%s' cannot be the output directory: %s; give a directory to write the results into (it "
+               "is created if missing)",
+               opt.out_dir.c_str(), why.c_str());
+  }
   results->clear();
   std::map<std::string, int> seen;
   std::vector<ExtraResult> extras; // bed_analysis.hpp

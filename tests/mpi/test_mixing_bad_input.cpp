@@ -2,7 +2,8 @@
 // Runs the mixing analysis cannot use: snapshots out of time order or duplicated, a particle count that changes,
 // a truncated snapshot, an empty or missing directory, windows with too few samples, a non-finite position,
 // misspelt options, a window stride below the snapshot interval or windows that would start at one snapshot, a
-// PDF of too many bins. Each stops with a message naming the file (or option) and what is wrong.
+// PDF of too many bins, an output directory that cannot be one. Each stops with a message naming the file (or
+// option) and what is wrong.
 #include "test_mixing_support.hpp"
 
 #include <hdf5.h>
@@ -263,4 +264,35 @@ TEST(MixingBadInput, TooManyPdfBins) {
   Options o = quiet();
   o.pdf_bins = 2000000000;
   expect_fails(run, o, {"-mixing_pdf_bins 2000000000", "100000"});
+}
+
+// -mixing_out naming an existing file ran the whole analysis and only then failed, without naming the option.
+TEST(MixingBadInput, OutputDirectoryThatIsAFile) {
+  TempDir tmp;
+  const std::string file = tmp.path + "/afile";
+  MPI_Barrier(PETSC_COMM_WORLD);
+  if (comm_rank() == 0) std::ofstream(file) << "not a directory\n";
+  MPI_Barrier(PETSC_COMM_WORLD);
+  for (const std::string &out : {file, file + "/gas2/deeper"}) {
+    Options o = quiet();
+    o.out_dir = out;
+    o.runs = {tmp.path + "/nope"}; // the output is checked first: the missing run is not what stops
+    std::vector<RunResult> res;
+    const PetscErrorCode ierr = expect_petsc_error([&] { return run_tool(PETSC_COMM_WORLD, o, &res); });
+    EXPECT_TRUE(all_ranks(ierr != 0));
+    const std::string m = last_error_message();
+    EXPECT_NE(m.find("-mixing_out '" + out + "'"), std::string::npos) << m;
+    EXPECT_NE(m.find("'" + file + "' is not a directory"), std::string::npos) << m;
+    EXPECT_EQ(m.find("nope"), std::string::npos) << m;
+  }
+  // a directory that does not exist yet is made, however deep
+  const std::string run = tmp.path + "/run";
+  ASSERT_EQ(write_run(run, 8, 16), 0);
+  Options o = quiet();
+  o.out_dir = tmp.path + "/new/deep/out";
+  o.runs = {run};
+  o.bubbles.enabled = o.spectrum.enabled = o.pictures.enabled = false;
+  std::vector<RunResult> res;
+  ASSERT_EQ(run_tool(PETSC_COMM_WORLD, o, &res), 0);
+  EXPECT_TRUE(all_ranks(access((o.out_dir + "/t95_summary.csv").c_str(), R_OK) == 0));
 }
