@@ -37,16 +37,23 @@ PetscErrorCode analyse_extras(MPI_Comm comm, const Options &opt, const RunResult
     PetscCall(bubbles::write_run_csv(comm, out->bubbles, opt.out_dir));
     if (opt.verbose) {
       const auto &s = out->bubbles.summary;
-      if (!out->bubbles.note.empty())
+      if (!out->bubbles.note.empty()) // no porosity fields, or no bubbles: said in words (the sizes are undefined)
         PetscCall(PetscPrintf(comm, "  bubbles: %s\n", out->bubbles.note.c_str()));
-      else
-        PetscCall(PetscPrintf(comm,
-                              "  bubbles (eps > %g, %g .. %g s, %d fields): %.3g per snapshot, d_eq median %.3g mm "
-                              "(10-90 %%: %.3g-%.3g mm), largest %.3g mm = %.2f of the column width, rise velocity "
-                              "%.3g m/s (%lld tracked), solids inside %.3g\n",
-                              opt.bubbles.threshold, t0, t1, s.n_frames, s.bubbles_per_snapshot, 1e3 * s.d_median,
-                              1e3 * s.d_p10, 1e3 * s.d_p90, 1e3 * s.d_max, s.d_max_over_width, s.rise_velocity_mean,
-                              (long long)s.n_tracked, s.solids_mean));
+      else {
+        // the parts that can be undefined with bubbles found: the width (no particles' box), the rise velocity
+        // (no bubble seen in two consecutive snapshots)
+        std::string line = "  bubbles (eps > " + fmt(opt.bubbles.threshold, "%g") + ", " + fmt(t0, "%g") + " .. " +
+                           fmt(t1, "%g") + " s, " + std::to_string(s.n_frames) + " fields): " +
+                           fmt(s.bubbles_per_snapshot, "%.3g") + " per snapshot, d_eq median " +
+                           fmt(1e3 * s.d_median, "%.3g") + " mm (10-90 %: " + fmt(1e3 * s.d_p10, "%.3g") + "-" +
+                           fmt(1e3 * s.d_p90, "%.3g") + " mm), largest " + fmt(1e3 * s.d_max, "%.3g") + " mm";
+        if (std::isfinite(s.d_max_over_width)) line += " = " + fmt(s.d_max_over_width, "%.2f") + " of the column width";
+        line += s.n_tracked > 0 ? ", rise velocity " + fmt(s.rise_velocity_mean, "%.3g") + " m/s (" +
+                                      std::to_string(s.n_tracked) + " tracked)"
+                                : std::string(", rise velocity: none tracked (no bubble in two consecutive snapshots)");
+        line += ", solids inside " + fmt(s.solids_mean, "%.3g");
+        PetscCall(PetscPrintf(comm, "%s\n", line.c_str()));
+      }
     }
   }
   if (opt.spectrum.enabled) {

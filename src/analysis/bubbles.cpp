@@ -407,6 +407,16 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
   }
   if (out->frames.empty()) out->note = "no snapshot with /gas/porosity in the analysed period: no bubbles";
   out->summary = summarise(out->frames, t0, t1, width);
+  // said in words: the sizes of no bubble are undefined (they printed as "nan mm"), and the summary CSV leaves
+  // them empty
+  if (!out->frames.empty() && out->summary.n_bubbles == 0) {
+    char b[256];
+    std::snprintf(b, sizeof b,
+                  "no bubbles found in %d porosity fields (%.6g .. %.6g s): no region of cells with eps > %.8g below "
+                  "the bed surface",
+                  out->summary.n_frames, t0, t1, opt.threshold);
+    out->note = b;
+  }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -8,6 +8,7 @@
 // against the true sphere within 10 %, the tracking, the plenum and freeboard exclusions, and that one rank alone
 // gives bitwise the same frames as all ranks.
 #include "fluidbed/analysis/bubbles.hpp"
+#include "fluidbed/analysis/bed_analysis.hpp"
 
 #include "test_mixing_support.hpp"
 
@@ -347,6 +348,66 @@ TEST(Bubbles, CsvFiles) {
     ok = ok && rows == kSnaps;
   }
   EXPECT_TRUE(all_ranks(ok));
+}
+
+// A run without bubbles printed "d_eq median nan mm": it says so, and its CSV files spell no number "nan" (an
+// undefined value is an empty field, docs/bubbles.md). Bubbles without a rise velocity printed "nan m/s".
+TEST(Bubbles, NoBubblesIsSaidAndWritesNoNan) {
+  Fixture &fx = fixture();
+  ASSERT_FALSE(fx.run.empty());
+  mixing::Options opt;
+  opt.out_dir = fx.tmp.path + "/out_none";
+  opt.bubbles.threshold = 0.9999999; // above every void (eps < 0.99999985); eps = 1 only in plenum and freeboard
+  opt.spectrum.enabled = opt.pictures.enabled = false, opt.plot = false, opt.verbose = true;
+  mixing::RunResult run;
+  run.dir = fx.run, run.label = "p3bar", run.t_first = kT0, run.t_last = kT0 + (kSnaps - 1) * kDt;
+  mixing::ExtraResult extra;
+  std::string said;
+  {
+    fb::testing::Capture c;
+    ASSERT_EQ(mixing::analyse_extras(PETSC_COMM_WORLD, opt, run, &extra), 0);
+    said = fb::testing::Capture::text();
+  }
+  ASSERT_EQ((int)extra.bubbles.frames.size(), kSnaps);
+  EXPECT_EQ(extra.bubbles.summary.n_bubbles, 0);
+  if (comm_rank() == 0) {
+    EXPECT_NE(said.find("bubbles: no bubbles found in 6 porosity fields"), std::string::npos) << said;
+    EXPECT_EQ(said.find("nan"), std::string::npos) << said; // the directory's name is not printed with the line
+  }
+  ASSERT_EQ(bubbles::write_summary_csv(PETSC_COMM_WORLD, {extra.bubbles}, opt.bubbles, opt.out_dir), 0);
+  bool ok = true;
+  if (comm_rank() == 0)
+    for (const std::string f : {"/bubbles_summary.csv", "/bubbles_p3bar.csv", "/p3bar/bubble_frames.csv"}) {
+      std::ifstream in(opt.out_dir + f);
+      std::stringstream ss;
+      ss << in.rdbuf();
+      std::string text = ss.str();
+      // the temporary directory's random name could spell "nan" itself
+      for (size_t at; (at = text.find(fx.tmp.path)) != std::string::npos;) text.erase(at, fx.tmp.path.size());
+      for (char &ch : text) ch = (char)std::tolower((unsigned char)ch);
+      EXPECT_FALSE(text.empty()) << f;
+      EXPECT_EQ(text.find("nan"), std::string::npos) << f << ":\n" << text;
+      EXPECT_EQ(text.find("inf"), std::string::npos) << f << ":\n" << text;
+      if (f == "/bubbles_summary.csv") {
+        EXPECT_NE(text.find(",no bubbles found"), std::string::npos) << text;
+      }
+      ok = ok && text.find("nan") == std::string::npos;
+    }
+  EXPECT_TRUE(all_ranks(ok));
+  // bubbles in one snapshot only: none has a rise velocity, which the line says in words too
+  run.t_last = kT0;
+  opt.bubbles.threshold = 0.8;
+  {
+    fb::testing::Capture c;
+    ASSERT_EQ(mixing::analyse_extras(PETSC_COMM_WORLD, opt, run, &extra), 0);
+    said = fb::testing::Capture::text();
+  }
+  EXPECT_EQ(extra.bubbles.summary.n_tracked, 0);
+  EXPECT_GT(extra.bubbles.summary.n_bubbles, 0);
+  if (comm_rank() == 0) {
+    EXPECT_NE(said.find("rise velocity: none tracked"), std::string::npos) << said;
+    EXPECT_EQ(said.find("nan"), std::string::npos) << said;
+  }
 }
 
 TEST(Bubbles, NonFinitePorosityIsAnError) {
