@@ -70,8 +70,36 @@ PetscErrorCode capture(MPI_Comm, int, const char *, const char *, PetscErrorCode
   return n;
 }
 
+// The /parameters keys that say which physics a run computes: the sections dem_, domain_, gas_, grid_ and
+// coupling_, and the bed's particle count (the model keys a restart refuses to change, is_model_key in
+// src/io/run_output.cpp). Left out, because a restart continuing the same run may change them: run control (run_time,
+// restart, output_*, checkpoint_*, partition_*) and the numerical keys that move the trajectory at round-off only
+// or guard the run (the lists' skin and order, the pressure preconditioner's schedule, the stability and
+// small-cell guards).
+bool run_model_key(const std::string &k) {
+  static const char *numerical[] = {"dem_skin",           "dem_sort_plane_bins",      "dem_allow_unstable_step",
+                                    "gas_amg_reuse",      "gas_amg_rebuild_interval", "gas_allow_unstable",
+                                    "gas_allow_small_cells", "gas_min_cell_diameters", "gas_dp_warn"};
+  for (const char *n : numerical)
+    if (k == n) return false;
+  if (k == "bed_count") return true;
+  for (const char *sec : {"dem_", "domain_", "gas_", "grid_", "coupling_"})
+    if (k.rfind(sec, 0) == 0) return true;
+  return false;
+}
+
+// Two parameter values alike: the same text, or the same number spelt differently (0.5 and 5e-1).
+bool same_value(const std::string &a, const std::string &b) {
+  if (a == b) return true;
+  char *ea = nullptr, *eb = nullptr;
+  const double x = std::strtod(a.c_str(), &ea), y = std::strtod(b.c_str(), &eb);
+  return ea != a.c_str() && eb != b.c_str() && *ea == 0 && *eb == 0 && x == y;
+}
+
 // Opens and validates one snapshot on this rank alone; a failure returns its message instead of printing it.
-PetscErrorCode inspect(const std::string &path, Meta *m, std::string *err) {
+// *model: its run_model_key() parameters.
+PetscErrorCode inspect(const std::string &path, Meta *m, std::string *err,
+                       std::vector<std::pair<std::string, std::string>> *model) {
   g_captured.clear();
   PetscPushErrorHandler(capture, nullptr);
   SnapshotReader r;
@@ -83,6 +111,9 @@ PetscErrorCode inspect(const std::string &path, Meta *m, std::string *err) {
     for (int d = 0; d < 3; ++d) m->plo[d] = s.particles_lo[d], m->phi[d] = s.particles_hi[d];
     m->gas[0] = s.has_porosity, m->gas[1] = s.has_pressure, m->gas[2] = s.has_velocity;
     m->particle_box = s.has_particle_box;
+    model->clear();
+    for (const auto &kv : s.parameters)
+      if (run_model_key(kv.first)) model->push_back(kv);
     ierr = r.close();
   }
   PetscPopErrorHandler();
@@ -127,21 +158,53 @@ PetscErrorCode list_run(MPI_Comm comm, const std::string &dir, std::vector<Snaps
   // The metadata of every file: rank r inspects files r, r+P, ... alone (no collective open per file), then the
   // ranks exchange what they found. A bad file stops everybody with the message of the first bad file.
   std::vector<Meta> mine;
+  std::vector<std::vector<std::pair<std::string, std::string>>> models; // of mine, in the same order
   std::string first_err;
   int64_t first_bad = INT64_MAX;
   for (size_t i = rank; i < files.size(); i += size) {
     Meta m;
     std::string err;
-    if (inspect(dir + "/" + files[i], &m, &err)) {
+    std::vector<std::pair<std::string, std::string>> model;
+    if (inspect(dir + "/" + files[i], &m, &err, &model)) {
       if ((int64_t)i < first_bad) first_bad = (int64_t)i, first_err = err;
       continue;
     }
     m.index = snapshot_index(files[i]);
     m.file = (int64_t)i;
     mine.push_back(m);
+    models.push_back(std::move(model));
   }
   // the first bad file in the series' order names the error, whichever rank inspected it
   PetscCall(collective_check(comm, first_bad == INT64_MAX, first_bad, first_err, PETSC_ERR_FILE_UNEXPECTED));
+  // One run's physics: every snapshot's model keys agree with the first file's (rank 0 inspected it), else two
+  // runs wrote into this directory (a new run over an old one's files) and the series would mix them. Keys only
+  // one of the two files holds (an older fluidbed wrote fewer) are not compared.
+  {
+    std::string ref_text;
+    if (rank == 0)
+      for (const auto &kv : models.front()) ref_text += kv.first + '\0' + kv.second + '\0';
+    PetscCall(bcast_string(comm, &ref_text));
+    std::map<std::string, std::string> ref;
+    for (size_t a = 0; a < ref_text.size();) {
+      const size_t b = ref_text.find('\0', a), c = ref_text.find('\0', b + 1);
+      ref[ref_text.substr(a, b - a)] = ref_text.substr(b + 1, c - b - 1);
+      a = c + 1;
+    }
+    auto shown = [](const std::string &v) { return v.empty() ? std::string("''") : v; };
+    int64_t first_other = INT64_MAX;
+    std::string msg;
+    for (size_t j = 0; j < mine.size() && first_other == INT64_MAX; ++j) // mine are in file order
+      for (const auto &[k, v] : models[j]) {
+        auto it = ref.find(k);
+        if (it == ref.end() || same_value(it->second, v)) continue;
+        first_other = mine[j].file;
+        msg = format_message("%s has %s = %s, %s %s: two runs wrote into '%s'; give the directory of one run",
+                             files[mine[j].file].c_str(), k.c_str(), shown(v).c_str(), files[0].c_str(),
+                             shown(it->second).c_str(), dir.c_str());
+        break;
+      }
+    PetscCall(collective_check(comm, first_other == INT64_MAX, first_other, msg, PETSC_ERR_FILE_UNEXPECTED));
+  }
   std::vector<Meta> metas(files.size());
   {
     std::vector<int> counts(size), displs(size + 1, 0);

@@ -2,8 +2,8 @@
 // Runs the mixing analysis cannot use: snapshots out of time order or duplicated, a particle count that changes,
 // a truncated snapshot, an empty or missing directory, windows with too few samples, a non-finite position,
 // misspelt options, a window stride below the snapshot interval or windows that would start at one snapshot, a
-// PDF of too many bins, an output directory that cannot be one. Each stops with a message naming the file (or
-// option) and what is wrong.
+// PDF of too many bins, an output directory that cannot be one, snapshots of two runs in one directory. Each stops
+// with a message naming the file (or option) and what is wrong.
 #include "test_mixing_support.hpp"
 
 #include <hdf5.h>
@@ -23,9 +23,11 @@ using fb::testing::mixing::TempDir;
 
 namespace {
 
-// A small valid run: S snapshots 0.1 s apart, N particles; `tweak` may change the particles of snapshot j.
+// A small valid run: S snapshots 0.1 s apart, N particles; `tweak` may change the particles of snapshot j,
+// `params_of` give snapshot j its /parameters (none by default).
 PetscErrorCode write_run(const std::string &dir, int S, int64_t N,
-                         const std::function<void(int, Held &, int64_t &)> &tweak = nullptr) {
+                         const std::function<void(int, Held &, int64_t &)> &tweak = nullptr,
+                         const std::function<fb::io::ParamList(int)> &params_of = nullptr) {
   PetscFunctionBeginUser;
   fb::Box box;
   box.hi = {1, 1, 1};
@@ -38,7 +40,8 @@ PetscErrorCode write_run(const std::string &dir, int S, int64_t N,
     for (size_t i = 0; i < h.id.size(); ++i)
       for (int d = 0; d < 3; ++d) h.x[d][i] = 0.05 + 0.9 * ((h.id[i] * 7 + j * 3 + d) % 11) / 10.0;
     if (tweak) tweak(j, h, n);
-    PetscCall(series.write(0.1 * j, 10 * j, h.view(n), nullptr, {}, nullptr, &box));
+    PetscCall(series.write(0.1 * j, 10 * j, h.view(n), nullptr, params_of ? params_of(j) : fb::io::ParamList{},
+                           nullptr, &box));
   }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -295,4 +298,49 @@ TEST(MixingBadInput, OutputDirectoryThatIsAFile) {
   std::vector<RunResult> res;
   ASSERT_EQ(run_tool(PETSC_COMM_WORLD, o, &res), 0);
   EXPECT_TRUE(all_ranks(access((o.out_dir + "/t95_summary.csv").c_str(), R_OK) == 0));
+}
+
+// Two runs with different physics writing into one directory (a new run over an old one's files) were analysed
+// as one. The model keys of every snapshot must agree with the first file's.
+TEST(MixingBadInput, SnapshotsOfTwoRunsInOneDirectory) {
+  TempDir tmp;
+  const std::string run = tmp.path + "/run";
+  ASSERT_EQ(write_run(run, 8, 16, nullptr,
+                      [](int j) {
+                        return fb::io::ParamList{{"dem_e_n", j < 5 ? "0.5" : "0.8"},
+                                                 {"gas_pressure", "100000"},
+                                                 {"run_time", "10"}};
+                      }),
+            0);
+  expect_fails(run, quiet(),
+               {"snap_000005.h5 has dem_e_n = 0.8, snap_000000.h5 0.5: two runs wrote into '" + run +
+                "'; give the directory of one run"});
+  // each section of the model: domain_, gas_, grid_, bed_count
+  for (const char *key : {"domain_lx", "gas_pressure", "grid_nz", "bed_count"}) {
+    const std::string k = key, r = tmp.path + "/run_" + k;
+    ASSERT_EQ(write_run(r, 8, 16, nullptr,
+                        [&](int j) { return fb::io::ParamList{{k, j == 7 ? "2" : "1"}, {"dem_e_n", "0.9"}}; }),
+              0);
+    expect_fails(r, quiet(), {"snap_000007.h5 has " + k + " = 2, snap_000000.h5 1", "two runs wrote into"});
+  }
+}
+
+// What a restart continuing the same run writes may differ: run control (run_time, restart, output_dir), the
+// numerical keys a restart may change (dem_skin), keys an older version did not write, and the spelling of a
+// number.
+TEST(MixingBadInput, ARestartOfTheSameRunIsOneRun) {
+  TempDir tmp;
+  const std::string run = tmp.path + "/run";
+  ASSERT_EQ(write_run(run, 8, 16, nullptr,
+                      [](int j) {
+                        fb::io::ParamList p{{"dem_e_n", j < 4 ? "0.5" : "5e-1"},
+                                            {"dem_skin", j < 4 ? "0.2" : "0.3"},
+                                            {"run_time", j < 4 ? "10" : "20"},
+                                            {"restart", j < 4 ? "" : "out/run"}};
+                        if (j >= 4) p.push_back({"gas_new_key", "1"});
+                        return p;
+                      }),
+            0);
+  RunResult r;
+  EXPECT_EQ(analyse_run(PETSC_COMM_WORLD, run, quiet(), &r), 0);
 }
