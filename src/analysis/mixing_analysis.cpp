@@ -70,8 +70,36 @@ PetscErrorCode capture(MPI_Comm, int, const char *, const char *, PetscErrorCode
   return n;
 }
 
+// The /parameters keys that say which physics a run computes: the sections dem_, domain_, gas_, grid_ and
+// coupling_, and the bed's particle count (the model keys a restart refuses to change, is_model_key in
+// src/io/run_output.cpp). Left out, because a restart continuing the same run may change them: run control (run_time,
+// restart, output_*, checkpoint_*, partition_*) and the numerical keys that move the trajectory at round-off only
+// or guard the run (the lists' skin and order, the pressure preconditioner's schedule, the stability and
+// small-cell guards).
+bool run_model_key(const std::string &k) {
+  static const char *numerical[] = {"dem_skin",           "dem_sort_plane_bins",      "dem_allow_unstable_step",
+                                    "gas_amg_reuse",      "gas_amg_rebuild_interval", "gas_allow_unstable",
+                                    "gas_allow_small_cells", "gas_min_cell_diameters", "gas_dp_warn"};
+  for (const char *n : numerical)
+    if (k == n) return false;
+  if (k == "bed_count") return true;
+  for (const char *sec : {"dem_", "domain_", "gas_", "grid_", "coupling_"})
+    if (k.rfind(sec, 0) == 0) return true;
+  return false;
+}
+
+// Two parameter values alike: the same text, or the same number spelt differently (0.5 and 5e-1).
+bool same_value(const std::string &a, const std::string &b) {
+  if (a == b) return true;
+  char *ea = nullptr, *eb = nullptr;
+  const double x = std::strtod(a.c_str(), &ea), y = std::strtod(b.c_str(), &eb);
+  return ea != a.c_str() && eb != b.c_str() && *ea == 0 && *eb == 0 && x == y;
+}
+
 // Opens and validates one snapshot on this rank alone; a failure returns its message instead of printing it.
-PetscErrorCode inspect(const std::string &path, Meta *m, std::string *err) {
+// *model: its run_model_key() parameters.
+PetscErrorCode inspect(const std::string &path, Meta *m, std::string *err,
+                       std::vector<std::pair<std::string, std::string>> *model) {
   g_captured.clear();
   PetscPushErrorHandler(capture, nullptr);
   SnapshotReader r;
@@ -83,6 +111,9 @@ PetscErrorCode inspect(const std::string &path, Meta *m, std::string *err) {
     for (int d = 0; d < 3; ++d) m->plo[d] = s.particles_lo[d], m->phi[d] = s.particles_hi[d];
     m->gas[0] = s.has_porosity, m->gas[1] = s.has_pressure, m->gas[2] = s.has_velocity;
     m->particle_box = s.has_particle_box;
+    model->clear();
+    for (const auto &kv : s.parameters)
+      if (run_model_key(kv.first)) model->push_back(kv);
     ierr = r.close();
   }
   PetscPopErrorHandler();
@@ -127,21 +158,53 @@ PetscErrorCode list_run(MPI_Comm comm, const std::string &dir, std::vector<Snaps
   // The metadata of every file: rank r inspects files r, r+P, ... alone (no collective open per file), then the
   // ranks exchange what they found. A bad file stops everybody with the message of the first bad file.
   std::vector<Meta> mine;
+  std::vector<std::vector<std::pair<std::string, std::string>>> models; // of mine, in the same order
   std::string first_err;
   int64_t first_bad = INT64_MAX;
   for (size_t i = rank; i < files.size(); i += size) {
     Meta m;
     std::string err;
-    if (inspect(dir + "/" + files[i], &m, &err)) {
+    std::vector<std::pair<std::string, std::string>> model;
+    if (inspect(dir + "/" + files[i], &m, &err, &model)) {
       if ((int64_t)i < first_bad) first_bad = (int64_t)i, first_err = err;
       continue;
     }
     m.index = snapshot_index(files[i]);
     m.file = (int64_t)i;
     mine.push_back(m);
+    models.push_back(std::move(model));
   }
   // the first bad file in the series' order names the error, whichever rank inspected it
   PetscCall(collective_check(comm, first_bad == INT64_MAX, first_bad, first_err, PETSC_ERR_FILE_UNEXPECTED));
+  // One run's physics: every snapshot's model keys agree with the first file's (rank 0 inspected it), else two
+  // runs wrote into this directory (a new run over an old one's files) and the series would mix them. Keys only
+  // one of the two files holds (an older fluidbed wrote fewer) are not compared.
+  {
+    std::string ref_text;
+    if (rank == 0)
+      for (const auto &kv : models.front()) ref_text += kv.first + '\0' + kv.second + '\0';
+    PetscCall(bcast_string(comm, &ref_text));
+    std::map<std::string, std::string> ref;
+    for (size_t a = 0; a < ref_text.size();) {
+      const size_t b = ref_text.find('\0', a), c = ref_text.find('\0', b + 1);
+      ref[ref_text.substr(a, b - a)] = ref_text.substr(b + 1, c - b - 1);
+      a = c + 1;
+    }
+    auto shown = [](const std::string &v) { return v.empty() ? std::string("''") : v; };
+    int64_t first_other = INT64_MAX;
+    std::string msg;
+    for (size_t j = 0; j < mine.size() && first_other == INT64_MAX; ++j) // mine are in file order
+      for (const auto &[k, v] : models[j]) {
+        auto it = ref.find(k);
+        if (it == ref.end() || same_value(it->second, v)) continue;
+        first_other = mine[j].file;
+        msg = format_message("%s has %s = %s, %s %s: two runs wrote into '%s'; give the directory of one run",
+                             files[mine[j].file].c_str(), k.c_str(), shown(v).c_str(), files[0].c_str(),
+                             shown(it->second).c_str(), dir.c_str());
+        break;
+      }
+    PetscCall(collective_check(comm, first_other == INT64_MAX, first_other, msg, PETSC_ERR_FILE_UNEXPECTED));
+  }
   std::vector<Meta> metas(files.size());
   {
     std::vector<int> counts(size), displs(size + 1, 0);
@@ -310,6 +373,11 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
   *out = RunResult();
   out->dir = dir;
   out->label = base_name(dir);
+  // the command line's range says the same; Options filled in code get the same check before anything is read
+  PetscCheck(opt.pdf_bins >= 1 && opt.pdf_bins <= kMaxPdfBins, comm, PETSC_ERR_USER_INPUT,
+             "-mixing_pdf_bins %d is out of range: it must satisfy 1 <= mixing_pdf_bins <= %d (a porosity PDF over "
+             "the cells of a run's snapshots cannot fill more bins)",
+             opt.pdf_bins, kMaxPdfBins);
 
   std::vector<SnapshotInfo> snaps;
   PetscCall(list_run(comm, dir, &snaps));
@@ -325,7 +393,11 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
   PetscCheck(snaps.size() >= (size_t)kMinSamples, comm, PETSC_ERR_FILE_UNEXPECTED,
              "run '%s' has %zu snapshots: the mixing analysis needs at least %d", dir.c_str(), snaps.size(),
              kMinSamples);
-  PetscCall(choose_windows(out->t_first, out->t_last, opt.windows, &out->windows, &out->window_note));
+  {
+    std::vector<double> times(snaps.size());
+    for (size_t s = 0; s < snaps.size(); ++s) times[s] = snaps[s].time;
+    PetscCall(choose_windows(times, dir, opt.windows, &out->windows, &out->window_note));
+  }
   out->walls = particle_walls(snaps);
   const Walls &walls = out->walls;
 
@@ -338,6 +410,9 @@ PetscErrorCode analyse_run(MPI_Comm comm, const std::string &dir, const Options 
     for (int s = 0; s < S && ws[w].first < 0; ++s)
       if (snaps[s].time >= win.start - tol) ws[w].first = s;
     PetscCheck(ws[w].first >= 0, comm, PETSC_ERR_PLIB, "window %d has no snapshot", w);
+    // choose_windows refused windows that share their first snapshot, by the same rule as here
+    PetscCheck(w == 0 || ws[w].first != ws[w - 1].first, comm, PETSC_ERR_PLIB,
+               "windows %d and %d start at the same snapshot", w - 1, w);
     ws[w].t0 = snaps[ws[w].first].time;
     for (int s = ws[w].first; s < S && snaps[s].time <= ws[w].t0 + win.length + tol; ++s) ws[w].last = s;
     const int n = ws[w].last - ws[w].first + 1;
@@ -766,12 +841,47 @@ PetscErrorCode plot(MPI_Comm comm, const Options &opt, const std::vector<RunResu
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+// Why `dir` cannot become the output directory, or "" when it is a writable directory or can be made one. Nothing
+// is created: a run that stops on other bad input leaves no empty directory behind.
+std::string output_dir_problem(const std::string &dir) {
+  if (dir.empty()) return "the path is empty";
+  std::string parent = dir[0] == '/' ? "/" : ".";
+  for (size_t pos = 0; pos != std::string::npos;) {
+    pos = dir.find('/', pos + 1);
+    const std::string prefix = dir.substr(0, pos);
+    if (prefix.empty() || prefix == "/") continue;
+    struct stat st;
+    if (::stat(prefix.c_str(), &st) != 0) {
+      if (errno != ENOENT) return "cannot look at '" + prefix + "': " + std::strerror(errno);
+      // the first missing component: made in its parent, which must let us
+      if (access(parent.c_str(), W_OK | X_OK) != 0)
+        return "cannot create '" + prefix + "' in '" + parent + "': " + std::strerror(errno);
+      return "";
+    }
+    if (!S_ISDIR(st.st_mode)) return "'" + prefix + "' is not a directory";
+    parent = prefix;
+  }
+  if (access(dir.c_str(), W_OK | X_OK) != 0) return "'" + dir + "' is not writable: " + std::strerror(errno);
+  return "";
+}
+
 } // namespace
 
 PetscErrorCode run_tool(MPI_Comm comm, const Options &opt, std::vector<RunResult> *results) {
   PetscFunctionBeginUser;
   PetscCheck(!opt.runs.empty(), comm, PETSC_ERR_USER_INPUT,
              "no run given: fluidbed-mixing -run DIR [-run DIR2 ...] (or the directories before any option)");
+  {
+    // before the analysis, which otherwise ran to its end and only then failed to write, without naming the option
+    PetscMPIInt rank;
+    PetscCallMPI(MPI_Comm_rank(comm, &rank));
+    std::string why = rank == 0 ? output_dir_problem(opt.out_dir) : "";
+    PetscCall(bcast_string(comm, &why));
+    PetscCheck(why.empty(), comm, PETSC_ERR_USER_INPUT,
+               "-mixing_out '%s' cannot be the output directory: %s; give a directory to write the results into (it "
+               "is created if missing)",
+               opt.out_dir.c_str(), why.c_str());
+  }
   results->clear();
   std::map<std::string, int> seen;
   std::vector<ExtraResult> extras; // bed_analysis.hpp
