@@ -9,6 +9,7 @@
 #include "fluidbed/core/collective.hpp"
 #include "fluidbed/core/redistribute.hpp"
 #include "fluidbed/h5/h5.hpp"
+#include "fluidbed/io/model_keys.hpp"
 #include "fluidbed/io/snapshot.hpp" // make_dirs
 #include "text.hpp"
 
@@ -73,15 +74,12 @@ PetscErrorCode capture(MPI_Comm, int, const char *, const char *, PetscErrorCode
 // The /parameters keys that say which physics a run computes: the sections dem_, domain_, gas_, grid_ and
 // coupling_, and the bed's particle count (the model keys a restart refuses to change, is_model_key in
 // src/io/run_output.cpp). Left out, because a restart continuing the same run may change them: run control (run_time,
-// restart, output_*, checkpoint_*, partition_*) and the numerical keys that move the trajectory at round-off only
-// or guard the run (the lists' skin and order, the pressure preconditioner's schedule, the stability and
-// small-cell guards).
+// restart, output_*, checkpoint_*, partition_*) and io::restart_may_change's keys (io/model_keys.hpp: round-off
+// numerics, guards, the staged workflows' gas_enabled and dem_frozen). restart_accept rides along: a change it
+// lists is the run's own.
 bool run_model_key(const std::string &k) {
-  static const char *numerical[] = {"dem_skin",           "dem_sort_plane_bins",      "dem_allow_unstable_step",
-                                    "gas_amg_reuse",      "gas_amg_rebuild_interval", "gas_allow_unstable",
-                                    "gas_allow_small_cells", "gas_min_cell_diameters", "gas_dp_warn"};
-  for (const char *n : numerical)
-    if (k == n) return false;
+  if (k == "restart_accept") return true; // not a model key: kept to tell an accepted change (below)
+  if (fb::io::restart_may_change(k)) return false;
   if (k == "bed_count") return true;
   for (const char *sec : {"dem_", "domain_", "gas_", "grid_", "coupling_"})
     if (k.rfind(sec, 0) == 0) return true;
@@ -196,7 +194,11 @@ PetscErrorCode list_run(MPI_Comm comm, const std::string &dir, std::vector<Snaps
     for (size_t j = 0; j < mine.size() && first_other == INT64_MAX; ++j) // mine are in file order
       for (const auto &[k, v] : models[j]) {
         auto it = ref.find(k);
-        if (it == ref.end() || same_value(it->second, v)) continue;
+        if (k == "restart_accept" || it == ref.end() || same_value(it->second, v)) continue;
+        // a change the run's restart accepted (restart_accept lists it): still one run
+        const auto acc = std::find_if(models[j].begin(), models[j].end(),
+                                      [](const auto &p) { return p.first == "restart_accept"; });
+        if (acc != models[j].end() && fb::io::accept_lists(acc->second, k)) continue;
         first_other = mine[j].file;
         msg = format_message("%s has %s = %s, %s %s: two runs wrote into '%s'; give the directory of one run",
                              files[mine[j].file].c_str(), k.c_str(), shown(v).c_str(), files[0].c_str(),

@@ -17,6 +17,7 @@
 
 #include "fluidbed/core/collective.hpp"
 #include "fluidbed/h5/h5.hpp"
+#include "fluidbed/io/model_keys.hpp"
 #include "fluidbed/core/redistribute.hpp"
 #include "checkpoint_v1.hpp"
 #include "internal.hpp"
@@ -89,12 +90,7 @@ PetscErrorCode check_finite(MPI_Comm comm, const dem::DemSystem &dem, gas::GasSo
 // staged workflows: gas_enabled (settle, then fluidize: the gas starts from uniform inflow) and dem_frozen (settle,
 // then freeze the bed and blow through it).
 bool is_model_key(const std::string &k, bool gas_in_both) {
-  static const char *not_model[] = {"dem_allow_unstable_step", "dem_skin", "dem_frozen", "gas_enabled",
-                                    "gas_allow_unstable",      "gas_allow_small_cells", "gas_min_cell_diameters",
-                                    "gas_dp_warn",             "gas_amg_rebuild_interval", "gas_amg_reuse",
-                                    "dem_sort_plane_bins"};
-  for (const char *n : not_model)
-    if (k == n) return false;
+  if (restart_may_change(k)) return false;
   const std::string sec = key_section(k);
   if (sec == "domain" || sec == "dem") return true;
   return gas_in_both && (sec == "gas" || sec == "coupling" || sec == "grid");

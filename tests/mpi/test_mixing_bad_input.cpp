@@ -326,7 +326,8 @@ TEST(MixingBadInput, SnapshotsOfTwoRunsInOneDirectory) {
 }
 
 // What a restart continuing the same run writes may differ: run control (run_time, restart, output_dir), the
-// numerical keys a restart may change (dem_skin), keys an older version did not write, and the spelling of a
+// numerical keys a restart may change (dem_skin), a model key its restart_accept lists, the staged workflows'
+// gas_enabled (settle, then fluidize) and dem_frozen, keys an older version did not write, and the spelling of a
 // number.
 TEST(MixingBadInput, ARestartOfTheSameRunIsOneRun) {
   TempDir tmp;
@@ -335,6 +336,11 @@ TEST(MixingBadInput, ARestartOfTheSameRunIsOneRun) {
                       [](int j) {
                         fb::io::ParamList p{{"dem_e_n", j < 4 ? "0.5" : "5e-1"},
                                             {"dem_skin", j < 4 ? "0.2" : "0.3"},
+                                            // a change the restart accepted, and the staged workflows' switches
+                                            {"dem_kn", j < 4 ? "200" : "400"},
+                                            {"restart_accept", j < 4 ? "" : "dem_diameter,dem_kn"},
+                                            {"gas_enabled", j < 2 ? "false" : "true"},
+                                            {"dem_frozen", j < 6 ? "false" : "true"},
                                             {"run_time", j < 4 ? "10" : "20"},
                                             {"restart", j < 4 ? "" : "out/run"}};
                         if (j >= 4) p.push_back({"gas_new_key", "1"});
