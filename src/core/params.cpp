@@ -1,6 +1,8 @@
 #include "fluidbed/core/params.hpp"
 
 #include <algorithm>
+#include <cerrno>
+#include <climits>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -228,11 +230,35 @@ bool not_finite(std::string s) { // inf, .inf, -Infinity, nan, .NaN: a YAML or C
   std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return (char)std::tolower(c); });
   return s.find("inf") != std::string::npos || s.find("nan") != std::string::npos;
 }
-bool parse_int(const std::string &s, long *v) {
+// A whole number in full, in 64 bits. Digits go through strtoll, whose overflow (ERANGE) is kept, never wrapped:
+// the value was read through PETSc's 32-bit PetscInt once, and 4294967304 ran as 8. A whole number in real
+// notation ("1e4", "2.0") goes through strtod, exact up to 2^53.
+enum class IntRead {
+  Ok,
+  NotWhole, // text, "2.5", an empty value
+  Overflow, // beyond 64 bits (*v: the nearest end, LLONG_MIN or LLONG_MAX)
+  Inexact   // real notation beyond 2^53, where a double no longer holds every whole number (*v: the double's)
+};
+static_assert(sizeof(long) == sizeof(long long), "Params::get_int returns long: it must hold an Int64 key's value");
+IntRead parse_int(const std::string &s, long long *v) {
+  if (s.empty()) return IntRead::NotWhole;
+  errno = 0;
+  char *end = nullptr;
+  const long long ll = std::strtoll(s.c_str(), &end, 10);
+  const bool overflow = errno == ERANGE;
+  while (end && *end == ' ') ++end;
+  if (end && end != s.c_str() && *end == 0) {
+    *v = ll;
+    return overflow ? IntRead::Overflow : IntRead::Ok;
+  }
   double d;
-  if (!parse_real(s, &d) || d != std::floor(d) || std::fabs(d) > 9.007199254740992e15) return false;
-  *v = (long)d;
-  return true;
+  if (!parse_real(s, &d) || d != std::floor(d)) return IntRead::NotWhole;
+  if (std::fabs(d) >= 9.223372036854775807e18) {
+    *v = d < 0 ? LLONG_MIN : LLONG_MAX;
+    return IntRead::Overflow;
+  }
+  *v = (long long)d;
+  return std::fabs(d) > 9.007199254740992e15 ? IntRead::Inexact : IntRead::Ok;
 }
 int parse_bool(std::string s) { // 1, 0, or -1 (not a truth value)
   std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return (char)std::tolower(c); });
@@ -284,9 +310,11 @@ void Params::real(const std::string &name, const std::string &unit, const std::s
 }
 
 void Params::integer(const std::string &name, const std::string &unit, const std::string &help,
-                     std::optional<long> def, Range r) {
+                     std::optional<long> def, Range r, IntType type) {
   Spec s;
   s.name = name, s.unit = unit, s.help = help, s.kind = Kind::Int, s.range = r;
+  s.int_lo = type == IntType::Int32 ? INT_MIN : LLONG_MIN;
+  s.int_hi = type == IntType::Int32 ? INT_MAX : LLONG_MAX;
   s.required = !def.has_value();
   if (def) s.def = std::to_string(*def);
   add(std::move(s));
@@ -459,25 +487,49 @@ PetscErrorCode Params::read(MPI_Comm comm) {
         }
         case Kind::Text: accepts = "a text [" + s.unit + "]"; break;
         }
+        std::string out_of_range; // a whole number outside the key's range or its type, with the value as typed
         if (given) {
           double d;
-          long l = 0;
+          long long l = 0;
+          const IntRead ir = s.kind == Kind::Int ? parse_int(v, &l) : IntRead::Ok;
           if (from_file && fe->second.list) bad = "is a list [" + v + "]";
           else if (from_file && fe->second.null)
             bad = "has no value (nothing after the key)";
           else if (s.kind == Kind::Real && !parse_real(v, &d))
             bad = v.empty() ? "has no value" : "= '" + v + "' is not a " + (not_finite(v) ? "finite number" : "number");
-          else if (s.kind == Kind::Int && !parse_int(v, &l))
+          else if (s.kind == Kind::Int && ir == IntRead::NotWhole)
             bad = v.empty() ? "has no value" : "= '" + v + "' is not a whole number";
           else if (s.kind == Kind::Bool && parse_bool(v) < 0) bad = "= '" + v + "' is not true or false";
           else if ((s.kind == Kind::Choice || s.kind == Kind::Text) && v.empty()) bad = "has no value";
-          if (bad.empty() && s.kind == Kind::Int && v != std::to_string(l)) // "1e4": give PETSc the digits
-            PetscCall(PetscOptionsSetValue(nullptr, opt.c_str(), std::to_string(l).c_str()));
+          if (bad.empty() && s.kind == Kind::Int) {
+            // checked here, on the 64-bit value and the text as typed: what PETSc reads afterwards is only the
+            // digits of a value that fits
+            const bool above = l > s.int_hi || (ir == IntRead::Overflow && l > 0);
+            const bool below = l < s.int_lo || (ir == IntRead::Overflow && l < 0);
+            const std::string tail = " (" + origin(k) + "); " + how_to_set(s.name) + ".";
+            if (!s.range.contains((double)l))
+              out_of_range = valued(s.name, v) + " is out of range: it must satisfy " + s.range.describe(s.name) +
+                             " [" + s.unit + "]" + tail;
+            else if (above || below)
+              out_of_range = valued(s.name, v) + " is out of range: " +
+                             (above ? "at most " + std::to_string(s.int_hi) : "at least " + std::to_string(s.int_lo)) +
+                             " (" + s.name + " is a " + (s.int_hi == INT_MAX ? "32" : "64") +
+                             "-bit whole number; it must satisfy " + s.range.describe(s.name) + " [" + s.unit + "])" +
+                             tail;
+            else if (ir == IntRead::Inexact)
+              bad = "= '" + v + "' is beyond what real notation gives exactly (2^53): write its digits";
+            else if (v != std::to_string(l)) // "1e4": give PETSc the digits
+              PetscCall(PetscOptionsSetValue(nullptr, opt.c_str(), std::to_string(l).c_str()));
+          }
           if (bad.empty() && s.kind == Kind::Bool && v.empty() && from_file) bad = "has no value";
         }
         if (!bad.empty()) {
           errors.push_back(named(s.name) + " " + bad + " (" + (from_file ? origin(k) : "-" + s.name + " " + v + " on the command line") +
                            "): it takes " + (from_file && fe->second.list ? "one value, " : "") + accepts + " (" + s.help + "); " + how_to_set(s.name) + ".");
+          continue;
+        }
+        if (!out_of_range.empty()) {
+          errors.push_back(out_of_range);
           continue;
         }
       }
@@ -494,12 +546,12 @@ PetscErrorCode Params::read(MPI_Comm comm) {
         break;
       }
       case Kind::Int: {
-        PetscInt v = s.required ? 0 : (PetscInt)std::strtol(s.def.c_str(), nullptr, 10);
-        PetscCall(PetscOptionsInt(opt.c_str(), help.c_str(), nullptr, v, &v, &set));
-        values_[k] = std::to_string((long)v);
-        if (set && !s.range.contains((double)v))
-          errors.push_back(valued(s.name, std::to_string((long)v)) + " is out of range: it must satisfy " +
-                           s.range.describe(s.name) + " [" + s.unit + "] (" + origin(k) + "); " + how_to_set(s.name) + ".");
+        // queried as text, not through PetscOptionsInt: PetscInt is 32 bits in this build, and a 64-bit key's
+        // value (a seed) would not survive it. The value was checked above and is now its digits.
+        const std::string def = s.required ? "0" : s.def;
+        char buf[64];
+        PetscCall(PetscOptionsString(opt.c_str(), help.c_str(), nullptr, def.c_str(), buf, sizeof buf, &set));
+        values_[k] = set ? std::string(buf) : def;
         break;
       }
       case Kind::Bool: {
@@ -630,7 +682,7 @@ PetscErrorCode Params::check_unused(MPI_Comm comm, bool solvers) const {
 }
 
 double Params::get_real(const std::string &name) const { return std::strtod(values_.at(name).c_str(), nullptr); }
-long Params::get_int(const std::string &name) const { return std::strtol(values_.at(name).c_str(), nullptr, 10); }
+long Params::get_int(const std::string &name) const { return std::strtoll(values_.at(name).c_str(), nullptr, 10); }
 bool Params::get_flag(const std::string &name) const { return values_.at(name) == "true"; }
 std::string Params::get_choice(const std::string &name) const { return values_.at(name); }
 std::string Params::get_text(const std::string &name) const { return values_.at(name); }

@@ -34,8 +34,9 @@ void DemParams::declare(Params &P) {
            "How random particles are placed: 'random' sequential addition (up to a packing fraction of 0.30 in the "
            "region), or 'lattice', random sites of a jittered cubic lattice (up to 0.45: dense beds, the seed's box)",
            {"random", "lattice"}, std::string("random"));
+  // a count and a seed are kept in 64 bits (BedParams): a seed beyond 32 bits is a seed like any other
   P.integer("bed_count", "-", "Number of particles for random insertion (required with bed_source random)", 0,
-            Range::nonnegative());
+            Range::nonnegative(), Params::IntType::Int64);
   P.text("bed_file", "path", "LAMMPS/LIGGGHTS data file (atom_style sphere) with bed_source file", std::string(""));
   P.real("bed_overlap_tolerance", "-",
          "Largest overlap of two particles, or of a particle and a wall, accepted in a bed_file, as a fraction of "
@@ -44,7 +45,8 @@ void DemParams::declare(Params &P) {
   P.real("bed_zmin", "m", "Bottom of the insertion region", 0.0, Range::nonnegative());
   P.real("bed_zmax", "m", "Top of the insertion region (0: the top of the box)", 0.0, Range::nonnegative());
   P.real("bed_gap", "m", "Smallest surface gap between inserted particles", 1.0e-5, Range::nonnegative());
-  P.integer("bed_seed", "-", "Seed of the insertion and initial-velocity random numbers", 1, Range::at_least(0));
+  P.integer("bed_seed", "-", "Seed of the insertion and initial-velocity random numbers", 1, Range::at_least(0),
+            Params::IntType::Int64);
   P.real("bed_velocity_rms", "m/s", "RMS speed of random initial velocities (0: at rest)", 0.0, Range::nonnegative());
   // the rest of the DEM
   P.real("dem_skin", "m", "Verlet-list skin: lists are rebuilt when a particle has moved half of it", 1.0e-4,

@@ -87,6 +87,27 @@ TEST(CaseInput, ValuesOutOfRange) {
   EXPECT_MENTIONS(m, "'gas_drag' = 'stokes' is not one of: koch_hill, gidaspow, beetstra");
 }
 
+// Whole numbers beyond 32 bits wrapped without a word (-grid_nx 4294967304 ran with 8 cells, -bed_count 4294968296
+// with 1000 particles): they are refused with the value as typed, or, where the key holds 64 bits (bed_count),
+// reach the check that refuses them by what they mean.
+TEST(CaseInput, WholeNumbersDoNotWrap) {
+  std::string m = error_of(kOk + "-grid_nx 4294967304");
+  EXPECT_MENTIONS(m, "'grid_nx' = 4294967304 is out of range: at most 2147483647");
+  EXPECT_MENTIONS(m, "(on the command line)");
+  m = error_of(kOk + "-grid_nx -4294967288");
+  EXPECT_MENTIONS(m, "'grid_nx' = -4294967288 is out of range: it must satisfy 1 <= grid_nx");
+  m = error_of(kOk + "-bed_count 4294968296");
+  EXPECT_MENTIONS(m, "bed_count = 4294968296");
+  m = error_of(kOk + "-bed_count 99999999999");
+  EXPECT_MENTIONS(m, "bed_count = 99999999999");
+  m = error_of(kOk + "-bed_count 99999999999999999999");
+  EXPECT_MENTIONS(m, "'bed_count' = 99999999999999999999 is out of range: at most 9223372036854775807");
+  m = error_of(kOk + "-bed_seed 99999999999999999999");
+  EXPECT_MENTIONS(m, "'bed_seed' = 99999999999999999999 is out of range: at most 9223372036854775807");
+  // a seed beyond 32 bits is a seed (its type holds 64 bits): the run goes
+  EXPECT_EQ(error_of(kOk + "-bed_seed 99999999999"), "");
+}
+
 TEST(CaseInput, MoreParticlesThanFit) {
   std::string m = error_of(kOk + "-bed_count 1000000");
   EXPECT_MENTIONS(m, "bed_count = 1000000");

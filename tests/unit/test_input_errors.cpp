@@ -68,6 +68,19 @@ TEST(InputErrors, WrongTypesInTheCaseFileNameKeyFileAndLine) {
   EXPECT_EQ(error_of(kOk + "-run_id_check_interval 1e4"), "");
 }
 
+// A whole number beyond 32 bits in the case file wrapped (nx: 4294967304 ran with 8 cells, seed: 99999999999 was
+// stored as 1215752191): the value is refused as written, with the file and line, or kept where the key holds it.
+TEST(InputErrors, WholeNumbersInTheCaseFileDoNotWrap) {
+  const std::string path = write_file("wide.yaml", "domain: {lx: 0.01, ly: 0.01, lz: 0.01}\n"
+                                                   "grid:\n  nx: 4294967304\n  ny: 8\n  nz: 8\n"
+                                                   "bed: {count: 200, seed: 99999999999}\nrun: {time: 1e-5}\n");
+  const std::string m = error_of("-checkpoint_at_end false", path);
+  EXPECT_MENTIONS(m, "'grid_nx' = 4294967304 is out of range: at most 2147483647");
+  EXPECT_MENTIONS(m, "(in case file " + path + " line 3)");
+  EXPECT_EQ(m.find("bed_seed"), std::string::npos) << m; // a 64-bit seed is a seed
+  EXPECT_EQ(error_of("-checkpoint_at_end false -grid_nx 8", path), "");
+}
+
 TEST(InputErrors, MalformedYamlNamesFileAndLine) {
   std::string m = error_of(kOk, write_file("tab.yaml", "dem:\n\te_n: 0.8\n"));
   EXPECT_MENTIONS(m, "line 2");

@@ -73,6 +73,16 @@ TEST(ModuleParams, DemDefaultsAndValues) {
   EXPECT_TRUE(e.frozen);
 }
 
+// A seed beyond 32 bits was stored wrapped (99999999999 as 1215752191): its type holds 64 bits, so it is kept.
+TEST(ModuleParams, DemSeedHoldsSixtyFourBits) {
+  dem::DemParams d;
+  ASSERT_EQ(parse_with("-bed_seed 99999999999", &d), "");
+  EXPECT_EQ(d.bed.seed, 99999999999ull);
+  ASSERT_EQ(parse_with("-bed_seed 9223372036854775807 -bed_count 4294968296", &d), "");
+  EXPECT_EQ(d.bed.seed, 9223372036854775807ull);
+  EXPECT_EQ(d.bed.count, 4294968296L);
+}
+
 TEST(ModuleParams, DemRefusesAFileBedWithoutItsFile) {
   dem::DemParams d;
   const std::string m = parse_with("-bed_source file", &d);

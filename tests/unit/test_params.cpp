@@ -138,6 +138,52 @@ TEST(Params, RangesAndTheirBoundaries) {
   EXPECT_EQ(Range::any().describe("x"), "x finite");
 }
 
+// A whole number was read through PETSc's 32-bit PetscInt and wrapped without a word: 4294967304 ran as 8,
+// -4294967288 as 8, 99999999999 as 1215752191. It is read as 64 bits in full, and a value the key's type cannot
+// hold is refused with the value as it was typed.
+TEST(Params, IntegersThatDoNotFitAreRefusedAsTyped) {
+  for (const char *bad : {"4294967304", "2147483648", "99999999999", "99999999999999999999", "1e30"}) {
+    Params P;
+    declare(P);
+    const std::string m = read_error(P, std::string("-t_count ") + bad);
+    EXPECT_MENTIONS(m, std::string("'t_count' = ") + bad + " is out of range: at most 2147483647");
+    EXPECT_MENTIONS(m, "(on the command line)");
+    EXPECT_MENTIONS(m, "set it with -t_count");
+  }
+  // below the declared range, the declared range's message, with the value itself (not what it wrapped to)
+  for (const char *bad : {"-4294967288", "-99999999999999999999", "-1e30"}) {
+    Params P;
+    declare(P);
+    EXPECT_MENTIONS(read_error(P, std::string("-t_count ") + bad),
+                    std::string("'t_count' = ") + bad + " is out of range: it must satisfy 1 <= t_count");
+  }
+  // the largest value a 32-bit key holds is read as it is; a whole number in real notation still is one
+  {
+    Params P;
+    declare(P);
+    ASSERT_EQ(read_error(P, "-t_count 2147483647"), "");
+    EXPECT_EQ(P.get_int("t_count"), 2147483647L);
+    Params Q;
+    declare(Q);
+    ASSERT_EQ(read_error(Q, "-t_count 1e4"), "");
+    EXPECT_EQ(Q.get_int("t_count"), 10000);
+  }
+  // not a whole number stays that, whatever its size
+  for (const char *bad : {"2.5", "12abc", "4294967304x", "1.5e0"}) {
+    Params P;
+    declare(P);
+    EXPECT_MENTIONS(read_error(P, std::string("-t_count ") + bad),
+                    std::string("'t_count' = '") + bad + "' is not a whole number");
+  }
+  // in a case file, with its line
+  const std::string path = write_case("wide.yaml", "t:\n  length: 2.0\n  count: 4294967304\n");
+  Params P;
+  declare(P);
+  const std::string m = read_error(P, "", path);
+  EXPECT_MENTIONS(m, "'t_count' = 4294967304 is out of range: at most 2147483647");
+  EXPECT_MENTIONS(m, "(in case file " + path + " line 3)");
+}
+
 TEST(Params, ChoiceOutsideItsListIsRefused) {
   Params P;
   declare(P);

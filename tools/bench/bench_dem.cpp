@@ -57,7 +57,7 @@ void declare_bench(fb::Params &P) {
   P.real("bench_kick_rms", "m/s", "RMS speed of the redrawn velocities (sigma = rms/sqrt(3) per component)", 0.1,
          fb::Range::nonnegative());
   P.integer("bench_seed", "-", "Seed of the velocity redraws (hashed with the particle id: rank-count independent)", 1,
-            fb::Range::at_least(0));
+            fb::Range::at_least(0), fb::Params::IntType::Int64); // a uint64_t, like bed_seed
   P.choice("bench_phases", "Timed phases: 'both' (static then agitated), or one of them (profiling)",
            {"both", "static", "agitated"}, std::string("both"));
   P.flag("bench_peer_walls",

@@ -35,6 +35,9 @@ struct Range {
 class Params {
 public:
   enum class Kind { Real, Int, Bool, Choice, Text };
+  // What a whole-number key's value is stored in: Int32 for the keys their modules keep in an int (the most), Int64
+  // for those kept in 64 bits (a count of particles, a seed). A value the type cannot hold is refused as typed.
+  enum class IntType { Int32, Int64 };
   struct Spec {
     std::string name, unit, help, section;
     Kind kind = Kind::Real;
@@ -42,13 +45,14 @@ public:
     std::string def; // default as text ("" with required)
     Range range;
     std::vector<std::string> choices;
+    long long int_lo = 0, int_hi = 0; // Kind::Int: what its IntType holds
   };
 
   // ---- declaration (modules call these before read()) ----
   void real(const std::string &name, const std::string &unit, const std::string &help, std::optional<double> def,
             Range r = Range::any());
   void integer(const std::string &name, const std::string &unit, const std::string &help, std::optional<long> def,
-               Range r = Range::any());
+               Range r = Range::any(), IntType type = IntType::Int32);
   void flag(const std::string &name, const std::string &help, bool def);
   void choice(const std::string &name, const std::string &help, const std::vector<std::string> &choices,
               std::optional<std::string> def);
