@@ -275,6 +275,7 @@ std::string key_section(const std::string &name) {
 
 bool Range::contains(double v) const {
   if (!std::isfinite(v)) return false;
+  if (has_also && v == also) return true;
   bool ok_lo = lo_open ? v > lo : v >= lo;
   bool ok_hi = hi_open ? v < hi : v <= hi;
   return ok_lo && ok_hi;
@@ -282,7 +283,7 @@ bool Range::contains(double v) const {
 
 std::string Range::describe(const std::string &key) const {
   bool has_lo = lo > -1e299, has_hi = hi < 1e299;
-  std::string s;
+  std::string s = has_also ? key + " = " + fmt_num(also) + " or " : "";
   if (has_lo) s += fmt_num(lo) + (lo_open ? " < " : " <= ");
   s += key;
   if (has_hi) s += std::string(hi_open ? " < " : " <= ") + fmt_num(hi);
@@ -342,6 +343,10 @@ void Params::text(const std::string &name, const std::string &unit, const std::s
   s.required = !def.has_value();
   if (def) s.def = *def;
   add(std::move(s));
+}
+
+void Params::range_hint(const std::string &name, std::function<std::string(double)> hint) {
+  specs_.at(name).hint = std::move(hint); // a key declared before: a misspelt name throws at start-up, in testing
 }
 
 void Params::passthrough(const std::string &prefix, const std::string &help) {
@@ -509,7 +514,8 @@ PetscErrorCode Params::read(MPI_Comm comm) {
             const std::string tail = " (" + origin(k) + "); " + how_to_set(s.name) + ".";
             if (!s.range.contains((double)l))
               out_of_range = valued(s.name, v) + " is out of range: it must satisfy " + s.range.describe(s.name) +
-                             " [" + s.unit + "]" + tail;
+                             " [" + s.unit + "] (" + origin(k) + ")" + (s.hint ? ": " + s.hint((double)l) : "") +
+                             "; " + how_to_set(s.name) + ".";
             else if (above || below)
               out_of_range = valued(s.name, v) + " is out of range: " +
                              (above ? "at most " + std::to_string(s.int_hi) : "at least " + std::to_string(s.int_lo)) +
@@ -542,7 +548,8 @@ PetscErrorCode Params::read(MPI_Comm comm) {
         values_[k] = b;
         if (set && !s.range.contains(v))
           errors.push_back(valued(s.name, fmt_num(v)) + " is out of range: it must satisfy " +
-                           s.range.describe(s.name) + " [" + s.unit + "] (" + origin(k) + "); " + how_to_set(s.name) + ".");
+                           s.range.describe(s.name) + " [" + s.unit + "] (" + origin(k) + ")" +
+                           (s.hint ? ": " + s.hint(v) : std::string()) + "; " + how_to_set(s.name) + ".");
         break;
       }
       case Kind::Int: {

@@ -61,7 +61,12 @@ void DemParams::declare(Params &P) {
          "Height of the particles' floor (the distributor) above the bottom of the box; -1: one gas cell when the "
          "gas is enabled (the lowest cell layer is the plenum below the distributor, so every particle's drag acts "
          "on solved gas faces and the bed's weight shows in full in the pressure drop), else 0",
-         -1.0, Range::at_least(-1.0));
+         -1.0, Range::nonnegative().or_exactly(-1.0));
+  // -1 is a code, not a height: a value between it and 0 (-0.5) was taken as -1 without a word
+  P.range_hint("dem_floor_height", [](double) {
+    return std::string("-1 is the automatic floor (one gas cell with the gas enabled, else 0), any other value a "
+                       "height >= 0 above the bottom of the box");
+  });
   P.flag("dem_frozen", "Hold the particles fixed where they are inserted (packed-bed studies: no DEM work)", false);
 }
 

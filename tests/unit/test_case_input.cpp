@@ -108,6 +108,20 @@ TEST(CaseInput, WholeNumbersDoNotWrap) {
   EXPECT_EQ(error_of(kOk + "-bed_seed 99999999999"), "");
 }
 
+// dem_floor_height between -1 and 0 was taken as -1, the automatic floor, without a word: -1 is the one value
+// below 0 that means anything.
+TEST(CaseInput, FloorHeightIsMinusOneOrAHeight) {
+  for (const char *bad : {"-0.5", "-0.0001", "-1.5"}) {
+    const std::string m = error_of(kOk + "-dem_floor_height " + bad);
+    EXPECT_MENTIONS(m, std::string("'dem_floor_height' = ") + bad + " is out of range");
+    EXPECT_MENTIONS(m, "dem_floor_height = -1 or 0 <= dem_floor_height [m]");
+    EXPECT_MENTIONS(m, "-1 is the automatic floor");
+    EXPECT_MENTIONS(m, "(on the command line)");
+  }
+  EXPECT_EQ(error_of(kOk + "-dem_floor_height -1"), "");
+  EXPECT_EQ(error_of(kOk + "-dem_floor_height 0"), "");
+}
+
 TEST(CaseInput, MoreParticlesThanFit) {
   std::string m = error_of(kOk + "-bed_count 1000000");
   EXPECT_MENTIONS(m, "bed_count = 1000000");

@@ -136,6 +136,13 @@ TEST(Params, RangesAndTheirBoundaries) {
   EXPECT_EQ(Range::closed(0, 1).describe("x"), "0 <= x <= 1");
   EXPECT_EQ(Range::open(0, 1).describe("x"), "0 < x < 1");
   EXPECT_EQ(Range::any().describe("x"), "x finite");
+  // an interval with one value outside it (a key's "automatic" -1), and nothing between the two
+  const Range floor = Range::nonnegative().or_exactly(-1.0);
+  EXPECT_TRUE(floor.contains(-1.0));
+  EXPECT_TRUE(floor.contains(0.0));
+  EXPECT_FALSE(floor.contains(-0.5));
+  EXPECT_FALSE(floor.contains(-1.0001));
+  EXPECT_EQ(floor.describe("x"), "x = -1 or 0 <= x");
 }
 
 // A whole number was read through PETSc's 32-bit PetscInt and wrapped without a word: 4294967304 ran as 8,

@@ -9,6 +9,7 @@
 
 #include "fluidbed/core/petsc_compat.hpp"
 
+#include <functional>
 #include <map>
 #include <optional>
 #include <set>
@@ -21,6 +22,10 @@ namespace fb {
 struct Range {
   double lo = -1e300, hi = 1e300;
   bool lo_open = false, hi_open = false;
+  // One value outside the interval that is allowed too: a key's "automatic" value (dem_floor_height -1). Without
+  // it the interval would have to reach down to the sentinel and take every value between as the sentinel.
+  bool has_also = false;
+  double also = 0;
   static Range any() { return {}; }
   static Range positive() { return {0.0, 1e300, true, false}; }
   static Range nonnegative() { return {0.0, 1e300, false, false}; }
@@ -28,8 +33,13 @@ struct Range {
   static Range open_closed(double a, double b) { return {a, b, true, false}; }
   static Range open(double a, double b) { return {a, b, true, true}; }
   static Range at_least(double a) { return {a, 1e300, false, false}; }
+  Range or_exactly(double v) const {
+    Range r = *this;
+    r.has_also = true, r.also = v;
+    return r;
+  }
   bool contains(double v) const;
-  std::string describe(const std::string &key) const; // e.g. "0 < e_n <= 1"
+  std::string describe(const std::string &key) const; // e.g. "0 < e_n <= 1", "floor_height = -1 or 0 <= floor_height"
 };
 
 class Params {
@@ -46,6 +56,7 @@ public:
     Range range;
     std::vector<std::string> choices;
     long long int_lo = 0, int_hi = 0; // Kind::Int: what its IntType holds
+    std::function<std::string(double)> hint; // range_hint()
   };
 
   // ---- declaration (modules call these before read()) ----
@@ -57,6 +68,9 @@ public:
   void choice(const std::string &name, const std::string &help, const std::vector<std::string> &choices,
               std::optional<std::string> def);
   void text(const std::string &name, const std::string &unit, const std::string &help, std::optional<std::string> def);
+  // What a value outside a declared key's range most likely means, added to its out-of-range message (a pressure
+  // of 16 Pa is 16 bar given in the wrong unit). The function gets the value and returns a clause.
+  void range_hint(const std::string &name, std::function<std::string(double)> hint);
   // Keys starting with this prefix are passed to PETSc untouched (e.g. "pressure_" for -pressure_ksp_type).
   void passthrough(const std::string &prefix, const std::string &help);
   // For a program that takes options only, no case file (fluidbed-mixing): -help titles the sections with the
