@@ -1,12 +1,23 @@
 #include "fluidbed/gas/gas_params.hpp"
 
+#include <cstdio>
+
 namespace fb::gas {
 
 void GasParams::declare(Params &P) {
   P.real("gas_pressure", "Pa",
          "Operating (absolute) gas pressure; sets the gas density by the ideal gas law. In Pa: 1 bar = 1e5, "
          "16 bar = 16e5",
-         1e5, Range::positive());
+         1e5, Range::closed(1e3, 1e8));
+  // An absolute pressure in Pa: 1e3 .. 1e8 Pa is 0.01 .. 1000 bar. A value below is most likely bar given as Pa
+  // (-gas_pressure 16), which ran with a gas 1e5 times too thin and blew up later with advice about the DEM step.
+  P.range_hint("gas_pressure", [](double p) {
+    char b[160];
+    if (p >= 0.01 && p <= 1000) std::snprintf(b, sizeof b, "pressures are absolute, in Pa: %g bar is %ge5", p, p);
+    else if (p > 1e8) std::snprintf(b, sizeof b, "pressures are absolute, in Pa: 1000 bar is 1e8");
+    else std::snprintf(b, sizeof b, "pressures are absolute, in Pa: 1 bar is 1e5");
+    return std::string(b);
+  });
   P.real("gas_temperature", "K", "Gas temperature", 293.15, Range::positive());
   P.real("gas_molar_mass", "kg/mol", "Molar mass of the gas (air: 0.02897)", 0.02897, Range::positive());
   P.real("gas_viscosity", "Pa s", "Dynamic viscosity of the gas", 1.8e-5, Range::positive());

@@ -122,6 +122,22 @@ TEST(CaseInput, FloorHeightIsMinusOneOrAHeight) {
   EXPECT_EQ(error_of(kOk + "-dem_floor_height 0"), "");
 }
 
+// A pressure in bar (-gas_pressure 16) ran, and blew up later with advice to lower the DEM step: pressures are
+// absolute, in Pa, within 1e3 .. 1e8.
+TEST(CaseInput, GasPressureIsInPascal) {
+  std::string m = error_of(kOk + "-gas_enabled -run_time 1e-4 -gas_pressure 16");
+  EXPECT_MENTIONS(m, "'gas_pressure' = 16 is out of range: it must satisfy 1000 <= gas_pressure <= 100000000 [Pa]");
+  EXPECT_MENTIONS(m, "(on the command line)");
+  EXPECT_MENTIONS(m, "pressures are absolute, in Pa: 16 bar is 16e5");
+  m = error_of(kOk + "-gas_pressure 999");
+  EXPECT_MENTIONS(m, "'gas_pressure' = 999 is out of range");
+  m = error_of(kOk + "-gas_pressure 1.6e9");
+  EXPECT_MENTIONS(m, "'gas_pressure' = 1600000000 is out of range");
+  EXPECT_MENTIONS(m, "1000 bar is 1e8");
+  EXPECT_EQ(error_of(kOk + "-gas_pressure 1e3"), "");
+  EXPECT_EQ(error_of(kOk + "-gas_pressure 1e8"), "");
+}
+
 TEST(CaseInput, MoreParticlesThanFit) {
   std::string m = error_of(kOk + "-bed_count 1000000");
   EXPECT_MENTIONS(m, "bed_count = 1000000");
