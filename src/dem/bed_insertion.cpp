@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -15,7 +16,7 @@ PetscErrorCode BedInsertion::create(MPI_Comm comm, const BedParams &p, const Con
                                     std::vector<ParticleInit> &out) {
   PetscFunctionBeginUser;
   if (p.source == BedSource::File) {
-    PetscCall(read_lammps_data(comm, p.file, cm, box, out, p.overlap_tolerance));
+    PetscCall(read_lammps_data(comm, p.file, cm, box, out, p.overlap_tolerance, p.file_origin));
   } else {
     const long n = p.count;
     PetscCheck(n > 0, comm, PETSC_ERR_USER_INPUT,
@@ -146,8 +147,18 @@ bool header_count(const std::vector<std::string> &tok, const std::vector<std::st
 } // namespace
 
 PetscErrorCode BedInsertion::read_lammps_data(MPI_Comm comm, const std::string &path, const ContactModel &cm,
-                                              const Box &box, std::vector<ParticleInit> &out, double max_overlap) {
+                                              const Box &box, std::vector<ParticleInit> &out, double max_overlap,
+                                              const std::string &origin) {
   PetscFunctionBeginUser;
+  const std::string given = origin.empty() ? "" : " (given " + origin + ")";
+  const char *format = "A LAMMPS data file (atom_style sphere) holds a title line, header lines such as '2000 atoms' "
+                       "and '0 0.01 xlo xhi', then 'Atoms # sphere' and one line 'id type diameter density x y z' per "
+                       "particle.";
+  // a directory opens as a stream that reads nothing, and was then said to have a header of -1 atoms
+  std::error_code ec;
+  PetscCheck(!std::filesystem::is_directory(path, ec), comm, PETSC_ERR_USER_INPUT,
+             "bed_file '%s' is a directory, not a LAMMPS data file%s: give the data file, not its directory. %s",
+             path.c_str(), given.c_str(), format);
   std::ifstream in(path);
   PetscCheck(in.good(), comm, PETSC_ERR_FILE_OPEN, "bed_file '%s' cannot be opened: give an existing LAMMPS data file",
              path.c_str());
@@ -185,7 +196,20 @@ PetscErrorCode BedInsertion::read_lammps_data(MPI_Comm comm, const std::string &
         }
       if (bounds) continue;
     }
-    if (first == "Atoms") { in_atoms = true, in_vel = false; continue; }
+    if (first == "Atoms") {
+      // "Atoms # atomic": LAMMPS names the style of the section's columns in its comment. Another style's columns
+      // ('id type x y z' for atomic) may well parse as sphere's and be read as diameters and densities. A section
+      // without the comment (by hand, or an older writer) is taken as sphere; LIGGGHTS's granular has its columns.
+      std::istringstream cs(hash == std::string::npos ? std::string() : line.substr(hash + 1));
+      std::string style;
+      cs >> style;
+      PetscCheck(style.empty() || style == "sphere" || style == "granular", comm, PETSC_ERR_USER_INPUT,
+                 "bed_file '%s' line %ld: the Atoms section is of atom style '%s'%s; bed_file takes atom style sphere, "
+                 "one line 'id type diameter density x y z' per particle: write the bed with atom_style sphere",
+                 path.c_str(), lineno, style.c_str(), given.c_str());
+      in_atoms = true, in_vel = false;
+      continue;
+    }
     if (first == "Velocities") { in_vel = true, in_atoms = false; continue; }
     if (std::isalpha((unsigned char)first[0])) { in_atoms = in_vel = false; continue; }
     if (in_atoms) {
@@ -228,6 +252,10 @@ PetscErrorCode BedInsertion::read_lammps_data(MPI_Comm comm, const std::string &
       }
     }
   }
+  // no header count at all: not a data file (its -1 was once printed as "header says -1 atoms")
+  PetscCheck(natoms >= 0, comm, PETSC_ERR_USER_INPUT,
+             "bed_file '%s' is not a LAMMPS data file: no 'N atoms' line in its header%s. %s", path.c_str(),
+             given.c_str(), format);
   PetscCheck(natoms > 0 && (long)atoms.size() == natoms, comm, PETSC_ERR_FILE_UNEXPECTED,
              "%s: header says %ld atoms but %zu Atoms lines were read", path.c_str(), natoms, atoms.size());
   // The file's box must be this run's in x and y (a bed settled in another column does not fit this one); its

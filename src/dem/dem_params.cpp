@@ -96,6 +96,7 @@ PetscErrorCode DemParams::parse(MPI_Comm comm, const Params &P, DemParams *out) 
   b.placement = P.get_choice("bed_insertion") == "lattice" ? BedPlacement::Lattice : BedPlacement::Random;
   b.count = P.get_int("bed_count");
   b.file = P.get_text("bed_file");
+  b.file_origin = P.origin("bed_file");
   b.overlap_tolerance = P.get_real("bed_overlap_tolerance");
   b.zmin = P.get_real("bed_zmin");
   b.zmax = P.get_real("bed_zmax");

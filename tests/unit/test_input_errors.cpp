@@ -175,6 +175,39 @@ TEST(InputErrors, BedFiles) {
   EXPECT_MENTIONS(m, "set domain_lx to 0.02 m");
 }
 
+// A file that is no LAMMPS data file, or a directory, was said to have "header says -1 atoms" (no such header);
+// an Atoms section of another atom style (atomic: no diameter and density columns) was read as sphere style.
+TEST(InputErrors, BedFilesThatAreNotSphereDataFiles) {
+  std::string path = write_file("garbage.data", "garbage\n");
+  std::string m = error_of(kFile + path);
+  EXPECT_MENTIONS(m, "bed_file '" + path + "' is not a LAMMPS data file: no 'N atoms' line in its header");
+  EXPECT_EQ(m.find("-1 atoms"), std::string::npos) << m;
+  path = write_file("text.data", "LAMMPS data file\n\nsome words here\nand more\n");
+  EXPECT_MENTIONS(error_of(kFile + path),
+                  "bed_file '" + path + "' is not a LAMMPS data file: no 'N atoms' line in its header");
+  const std::string dir = fb::testing::scratch_dir("bed_dir");
+  m = error_of(kFile + dir);
+  EXPECT_MENTIONS(m, "bed_file '" + dir + "' is a directory, not a LAMMPS data file");
+  // atom style atomic (id type x y z), whose columns happen to parse as sphere style's
+  std::string atomic = lammps("t", {"0.0005 925 0.005 0.005 0.002"});
+  atomic.replace(atomic.find("Atoms # sphere"), 14, "Atoms # atomic");
+  m = error_of(kFile + write_file("atomic.data", atomic));
+  EXPECT_MENTIONS(m, "line 10: the Atoms section is of atom style 'atomic'");
+  EXPECT_MENTIONS(m, "bed_file takes atom style sphere");
+  // no style named (a file by hand, or an older writer): the columns are read as sphere style; sphere is sphere
+  std::string plain = lammps("t", {"0.0005 925 0.005 0.005 0.002"});
+  plain.replace(plain.find("Atoms # sphere"), 14, "Atoms");
+  EXPECT_EQ(error_of(kFile + write_file("plain.data", plain)), "");
+  std::string spaced = lammps("t", {"0.0005 925 0.005 0.005 0.002"});
+  spaced.replace(spaced.find("Atoms # sphere"), 14, "Atoms  #sphere");
+  EXPECT_EQ(error_of(kFile + write_file("spaced.data", spaced)), "");
+  // a header with atoms but no Atoms lines keeps its own message
+  std::string empty = lammps("t", {});
+  empty.replace(empty.find("0 atoms"), 7, "2 atoms");
+  EXPECT_MENTIONS(error_of(kFile + write_file("empty.data", empty)),
+                  "header says 2 atoms but 0 Atoms lines were read");
+}
+
 TEST(InputErrors, RestartRefusesChangedPhysicsAndNothingToDo) {
   const std::string dir = fb::testing::scratch_dir("restart_changed"), other = fb::testing::scratch_dir("restart_other");
   const std::string run = kBox + "-bed_count 200 -checkpoint_at_end true ";

@@ -37,6 +37,7 @@ struct BedParams {
   BedPlacement placement = BedPlacement::Random;
   long count = 0;                  // bed_count (required with BedSource::Random, checked when a bed is made)
   std::string file;                // bed_file
+  std::string file_origin;         // where bed_file was given (Params::origin), for the reader's messages
   double overlap_tolerance = 0.02; // bed_overlap_tolerance [d]
   double zmin = 0.0, zmax = 0.0;   // bed_zmin, bed_zmax [m] (zmax 0: the top of the box)
   double gap = 1.0e-5;             // bed_gap [m]
