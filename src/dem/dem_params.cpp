@@ -34,8 +34,9 @@ void DemParams::declare(Params &P) {
            "How random particles are placed: 'random' sequential addition (up to a packing fraction of 0.30 in the "
            "region), or 'lattice', random sites of a jittered cubic lattice (up to 0.45: dense beds, the seed's box)",
            {"random", "lattice"}, std::string("random"));
+  // a count and a seed are kept in 64 bits (BedParams): a seed beyond 32 bits is a seed like any other
   P.integer("bed_count", "-", "Number of particles for random insertion (required with bed_source random)", 0,
-            Range::nonnegative());
+            Range::nonnegative(), Params::IntType::Int64);
   P.text("bed_file", "path", "LAMMPS/LIGGGHTS data file (atom_style sphere) with bed_source file", std::string(""));
   P.real("bed_overlap_tolerance", "-",
          "Largest overlap of two particles, or of a particle and a wall, accepted in a bed_file, as a fraction of "
@@ -44,7 +45,8 @@ void DemParams::declare(Params &P) {
   P.real("bed_zmin", "m", "Bottom of the insertion region", 0.0, Range::nonnegative());
   P.real("bed_zmax", "m", "Top of the insertion region (0: the top of the box)", 0.0, Range::nonnegative());
   P.real("bed_gap", "m", "Smallest surface gap between inserted particles", 1.0e-5, Range::nonnegative());
-  P.integer("bed_seed", "-", "Seed of the insertion and initial-velocity random numbers", 1, Range::at_least(0));
+  P.integer("bed_seed", "-", "Seed of the insertion and initial-velocity random numbers", 1, Range::at_least(0),
+            Params::IntType::Int64);
   P.real("bed_velocity_rms", "m/s", "RMS speed of random initial velocities (0: at rest)", 0.0, Range::nonnegative());
   // the rest of the DEM
   P.real("dem_skin", "m", "Verlet-list skin: lists are rebuilt when a particle has moved half of it", 1.0e-4,
@@ -59,7 +61,12 @@ void DemParams::declare(Params &P) {
          "Height of the particles' floor (the distributor) above the bottom of the box; -1: one gas cell when the "
          "gas is enabled (the lowest cell layer is the plenum below the distributor, so every particle's drag acts "
          "on solved gas faces and the bed's weight shows in full in the pressure drop), else 0",
-         -1.0, Range::at_least(-1.0));
+         -1.0, Range::nonnegative().or_exactly(-1.0));
+  // -1 is a code, not a height: a value between it and 0 (-0.5) was taken as -1 without a word
+  P.range_hint("dem_floor_height", [](double) {
+    return std::string("-1 is the automatic floor (one gas cell with the gas enabled, else 0), any other value a "
+                       "height >= 0 above the bottom of the box");
+  });
   P.flag("dem_frozen", "Hold the particles fixed where they are inserted (packed-bed studies: no DEM work)", false);
 }
 
@@ -89,6 +96,7 @@ PetscErrorCode DemParams::parse(MPI_Comm comm, const Params &P, DemParams *out) 
   b.placement = P.get_choice("bed_insertion") == "lattice" ? BedPlacement::Lattice : BedPlacement::Random;
   b.count = P.get_int("bed_count");
   b.file = P.get_text("bed_file");
+  b.file_origin = P.origin("bed_file");
   b.overlap_tolerance = P.get_real("bed_overlap_tolerance");
   b.zmin = P.get_real("bed_zmin");
   b.zmax = P.get_real("bed_zmax");

@@ -87,6 +87,57 @@ TEST(CaseInput, ValuesOutOfRange) {
   EXPECT_MENTIONS(m, "'gas_drag' = 'stokes' is not one of: koch_hill, gidaspow, beetstra");
 }
 
+// Whole numbers beyond 32 bits wrapped without a word (-grid_nx 4294967304 ran with 8 cells, -bed_count 4294968296
+// with 1000 particles): they are refused with the value as typed, or, where the key holds 64 bits (bed_count),
+// reach the check that refuses them by what they mean.
+TEST(CaseInput, WholeNumbersDoNotWrap) {
+  std::string m = error_of(kOk + "-grid_nx 4294967304");
+  EXPECT_MENTIONS(m, "'grid_nx' = 4294967304 is out of range: at most 2147483647");
+  EXPECT_MENTIONS(m, "(on the command line)");
+  m = error_of(kOk + "-grid_nx -4294967288");
+  EXPECT_MENTIONS(m, "'grid_nx' = -4294967288 is out of range: it must satisfy 1 <= grid_nx");
+  m = error_of(kOk + "-bed_count 4294968296");
+  EXPECT_MENTIONS(m, "bed_count = 4294968296");
+  m = error_of(kOk + "-bed_count 99999999999");
+  EXPECT_MENTIONS(m, "bed_count = 99999999999");
+  m = error_of(kOk + "-bed_count 99999999999999999999");
+  EXPECT_MENTIONS(m, "'bed_count' = 99999999999999999999 is out of range: at most 9223372036854775807");
+  m = error_of(kOk + "-bed_seed 99999999999999999999");
+  EXPECT_MENTIONS(m, "'bed_seed' = 99999999999999999999 is out of range: at most 9223372036854775807");
+  // a seed beyond 32 bits is a seed (its type holds 64 bits): the run goes
+  EXPECT_EQ(error_of(kOk + "-bed_seed 99999999999"), "");
+}
+
+// dem_floor_height between -1 and 0 was taken as -1, the automatic floor, without a word: -1 is the one value
+// below 0 that means anything.
+TEST(CaseInput, FloorHeightIsMinusOneOrAHeight) {
+  for (const char *bad : {"-0.5", "-0.0001", "-1.5"}) {
+    const std::string m = error_of(kOk + "-dem_floor_height " + bad);
+    EXPECT_MENTIONS(m, std::string("'dem_floor_height' = ") + bad + " is out of range");
+    EXPECT_MENTIONS(m, "dem_floor_height = -1 or 0 <= dem_floor_height [m]");
+    EXPECT_MENTIONS(m, "-1 is the automatic floor");
+    EXPECT_MENTIONS(m, "(on the command line)");
+  }
+  EXPECT_EQ(error_of(kOk + "-dem_floor_height -1"), "");
+  EXPECT_EQ(error_of(kOk + "-dem_floor_height 0"), "");
+}
+
+// A pressure in bar (-gas_pressure 16) ran, and blew up later with advice to lower the DEM step: pressures are
+// absolute, in Pa, within 1e3 .. 1e8.
+TEST(CaseInput, GasPressureIsInPascal) {
+  std::string m = error_of(kOk + "-gas_enabled -run_time 1e-4 -gas_pressure 16");
+  EXPECT_MENTIONS(m, "'gas_pressure' = 16 is out of range: it must satisfy 1000 <= gas_pressure <= 100000000 [Pa]");
+  EXPECT_MENTIONS(m, "(on the command line)");
+  EXPECT_MENTIONS(m, "pressures are absolute, in Pa: 16 bar is 16e5");
+  m = error_of(kOk + "-gas_pressure 999");
+  EXPECT_MENTIONS(m, "'gas_pressure' = 999 is out of range");
+  m = error_of(kOk + "-gas_pressure 1.6e9");
+  EXPECT_MENTIONS(m, "'gas_pressure' = 1600000000 is out of range");
+  EXPECT_MENTIONS(m, "1000 bar is 1e8");
+  EXPECT_EQ(error_of(kOk + "-gas_pressure 1e3"), "");
+  EXPECT_EQ(error_of(kOk + "-gas_pressure 1e8"), "");
+}
+
 TEST(CaseInput, MoreParticlesThanFit) {
   std::string m = error_of(kOk + "-bed_count 1000000");
   EXPECT_MENTIONS(m, "bed_count = 1000000");

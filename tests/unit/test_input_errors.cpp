@@ -68,6 +68,19 @@ TEST(InputErrors, WrongTypesInTheCaseFileNameKeyFileAndLine) {
   EXPECT_EQ(error_of(kOk + "-run_id_check_interval 1e4"), "");
 }
 
+// A whole number beyond 32 bits in the case file wrapped (nx: 4294967304 ran with 8 cells, seed: 99999999999 was
+// stored as 1215752191): the value is refused as written, with the file and line, or kept where the key holds it.
+TEST(InputErrors, WholeNumbersInTheCaseFileDoNotWrap) {
+  const std::string path = write_file("wide.yaml", "domain: {lx: 0.01, ly: 0.01, lz: 0.01}\n"
+                                                   "grid:\n  nx: 4294967304\n  ny: 8\n  nz: 8\n"
+                                                   "bed: {count: 200, seed: 99999999999}\nrun: {time: 1e-5}\n");
+  const std::string m = error_of("-checkpoint_at_end false", path);
+  EXPECT_MENTIONS(m, "'grid_nx' = 4294967304 is out of range: at most 2147483647");
+  EXPECT_MENTIONS(m, "(in case file " + path + " line 3)");
+  EXPECT_EQ(m.find("bed_seed"), std::string::npos) << m; // a 64-bit seed is a seed
+  EXPECT_EQ(error_of("-checkpoint_at_end false -grid_nx 8", path), "");
+}
+
 TEST(InputErrors, MalformedYamlNamesFileAndLine) {
   std::string m = error_of(kOk, write_file("tab.yaml", "dem:\n\te_n: 0.8\n"));
   EXPECT_MENTIONS(m, "line 2");
@@ -160,6 +173,39 @@ TEST(InputErrors, BedFiles) {
   m = error_of(kFile + write_file("box.data", lammps("t", {R + "0.005 0.005 0.002"}, "0 0.02 xlo xhi\n0 0.01 ylo yhi\n0 0.01 zlo zhi\n")));
   EXPECT_MENTIONS(m, "the file's box is x in [0");
   EXPECT_MENTIONS(m, "set domain_lx to 0.02 m");
+}
+
+// A file that is no LAMMPS data file, or a directory, was said to have "header says -1 atoms" (no such header);
+// an Atoms section of another atom style (atomic: no diameter and density columns) was read as sphere style.
+TEST(InputErrors, BedFilesThatAreNotSphereDataFiles) {
+  std::string path = write_file("garbage.data", "garbage\n");
+  std::string m = error_of(kFile + path);
+  EXPECT_MENTIONS(m, "bed_file '" + path + "' is not a LAMMPS data file: no 'N atoms' line in its header");
+  EXPECT_EQ(m.find("-1 atoms"), std::string::npos) << m;
+  path = write_file("text.data", "LAMMPS data file\n\nsome words here\nand more\n");
+  EXPECT_MENTIONS(error_of(kFile + path),
+                  "bed_file '" + path + "' is not a LAMMPS data file: no 'N atoms' line in its header");
+  const std::string dir = fb::testing::scratch_dir("bed_dir");
+  m = error_of(kFile + dir);
+  EXPECT_MENTIONS(m, "bed_file '" + dir + "' is a directory, not a LAMMPS data file");
+  // atom style atomic (id type x y z), whose columns happen to parse as sphere style's
+  std::string atomic = lammps("t", {"0.0005 925 0.005 0.005 0.002"});
+  atomic.replace(atomic.find("Atoms # sphere"), 14, "Atoms # atomic");
+  m = error_of(kFile + write_file("atomic.data", atomic));
+  EXPECT_MENTIONS(m, "line 10: the Atoms section is of atom style 'atomic'");
+  EXPECT_MENTIONS(m, "bed_file takes atom style sphere");
+  // no style named (a file by hand, or an older writer): the columns are read as sphere style; sphere is sphere
+  std::string plain = lammps("t", {"0.0005 925 0.005 0.005 0.002"});
+  plain.replace(plain.find("Atoms # sphere"), 14, "Atoms");
+  EXPECT_EQ(error_of(kFile + write_file("plain.data", plain)), "");
+  std::string spaced = lammps("t", {"0.0005 925 0.005 0.005 0.002"});
+  spaced.replace(spaced.find("Atoms # sphere"), 14, "Atoms  #sphere");
+  EXPECT_EQ(error_of(kFile + write_file("spaced.data", spaced)), "");
+  // a header with atoms but no Atoms lines keeps its own message
+  std::string empty = lammps("t", {});
+  empty.replace(empty.find("0 atoms"), 7, "2 atoms");
+  EXPECT_MENTIONS(error_of(kFile + write_file("empty.data", empty)),
+                  "header says 2 atoms but 0 Atoms lines were read");
 }
 
 TEST(InputErrors, RestartRefusesChangedPhysicsAndNothingToDo) {
