@@ -226,7 +226,7 @@ TEST(InputErrors, RestartRefusesChangedPhysicsAndNothingToDo) {
   // nothing to do: run_time at or before the checkpoint's time
   m = error_of(run + "-run_time 1e-5 -restart " + dir);
   EXPECT_MENTIONS(m, "nothing to do");
-  EXPECT_MENTIONS(m, "raise it above");
+  EXPECT_MENTIONS(m, "give run_time at least"); // the first time that does go on: one step past the checkpoint
   m = error_of(run + "-run_time 4e-5 -restart " + dir + " -restart_accept dem_typo");
   EXPECT_MENTIONS(m, "restart_accept names dem_typo");
 }
