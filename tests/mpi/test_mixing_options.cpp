@@ -145,9 +145,14 @@ TEST(MixingOptions, AValueOutOfRangeNamesTheRange) {
       << m;
   m = error_of("-mixing_windows 0");
   EXPECT_NE(m.find("-mixing_windows 0 is out of range: it must satisfy 1 <= mixing_windows"), std::string::npos) << m;
-  // a whole number beyond 32 bits is refused as typed, not wrapped (4294967306 bins ran with 10)
+  // a whole number beyond 32 bits is refused as typed, not wrapped (4294967306 bins ran with 10), against the
+  // key's own range (at most 100000 bins) when that is the tighter bound, and against 32 bits for a key without one
   m = error_of("-mixing_pdf_bins 4294967306");
-  EXPECT_NE(m.find("-mixing_pdf_bins 4294967306 is out of range: at most 2147483647"), std::string::npos) << m;
+  EXPECT_NE(m.find("-mixing_pdf_bins 4294967306 is out of range: it must satisfy 1 <= mixing_pdf_bins <= 100000"),
+            std::string::npos)
+      << m;
+  m = error_of("-mixing_windows 4294967306");
+  EXPECT_NE(m.find("-mixing_windows 4294967306 is out of range: at most 2147483647"), std::string::npos) << m;
   m = error_of("-mixing_window_length -2");
   EXPECT_NE(m.find("-mixing_window_length -2 is out of range: it must satisfy 0 < mixing_window_length [s]"),
             std::string::npos)
