@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 namespace fb {
 
@@ -9,7 +10,9 @@ Grid::~Grid() {
   if (dm_) DMDestroy(&dm_);
 }
 
-std::array<int, 3> horizontal_first_procs(int P, std::array<int, 3> n) {
+std::array<int, 3> horizontal_first_procs(int P, std::array<int, 3> n) { return procs_with(P, n, {0, 0, 0}); }
+
+std::array<int, 3> procs_with(int P, std::array<int, 3> n, std::array<int, 3> given) {
   std::array<int, 3> best{0, 0, 0}; // none found: create() reports it
   double best_score = 1e300;
   for (int p = 1; p <= P; ++p) {
@@ -17,6 +20,7 @@ std::array<int, 3> horizontal_first_procs(int P, std::array<int, 3> n) {
     for (int m = 1; m <= P / p; ++m) {
       if ((P / p) % m) continue;
       int q = P / p / m;
+      if ((given[0] && m != given[0]) || (given[1] && q != given[1]) || (given[2] && p != given[2])) continue;
       // a split direction needs at least two cells per rank (the DMDA's stencil width is 2)
       if ((m > 1 && n[0] < 2 * m) || (q > 1 && n[1] < 2 * q) || (p > 1 && n[2] < 2 * p)) continue;
       // cut surface in cell faces, normalised; z splits weigh heavily (particle imbalance in a bed)
@@ -27,6 +31,54 @@ std::array<int, 3> horizontal_first_procs(int P, std::array<int, 3> n) {
   }
   return best;
 }
+
+namespace {
+// The process grid: -da_processors_x/y/z as given, the directions not given filled with the layout that
+// horizontal_first_procs would choose among those that fit the given ones. PETSc's own DMSetFromOptions would
+// instead override only the directions given on top of the layout passed to DMDACreate3d, and DMSetUp then stops
+// with "m 2 * n 2 * p 1 != size 2" whenever the product no longer matches the ranks.
+PetscErrorCode process_grid(MPI_Comm comm, int size, std::array<int, 3> n, std::array<int, 3> *pg) {
+  PetscFunctionBeginUser;
+  const char *opt[3] = {"-da_processors_x", "-da_processors_y", "-da_processors_z"};
+  const char *key[3] = {"grid_nx", "grid_ny", "grid_nz"};
+  std::array<int, 3> given{0, 0, 0};
+  std::string stated; // "-da_processors_x 3 x -da_processors_y (not given) x ...", for the messages
+  bool any = false;
+  long product = 1;
+  for (int d = 0; d < 3; ++d) {
+    PetscInt v = 0;
+    PetscBool set = PETSC_FALSE;
+    PetscCall(PetscOptionsGetInt(nullptr, nullptr, opt[d], &v, &set));
+    if (set) {
+      PetscCheck(v >= 1, comm, PETSC_ERR_USER_INPUT,
+                 "%s %d: a process count is a whole number of at least 1 (the ranks along that direction)", opt[d],
+                 (int)v);
+      PetscCheck(v == 1 || n[d] >= 2 * v, comm, PETSC_ERR_USER_INPUT,
+                 "%s %d splits the %d cells of %s into columns of fewer than two cells: a rank needs at least two "
+                 "cells in each direction that is split, so at most %d here (or raise %s)",
+                 opt[d], (int)v, n[d], key[d], std::max(1, n[d] / 2), key[d]);
+      given[d] = (int)v, any = true, product *= v;
+    }
+    stated += std::string(d ? " x " : "") + opt[d] + " " + (set ? std::to_string(v) : std::string("(not given)"));
+  }
+  if (!any) {
+    *pg = horizontal_first_procs(size, n);
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+  const bool all = given[0] && given[1] && given[2];
+  if (all) stated += " = " + std::to_string(product);
+  const std::string why = all ? "" : "; the directions not given take the ranks the given ones leave, and " +
+                                         std::to_string(product) + " does not divide " + std::to_string(size);
+  PetscCheck(all ? product == size : size % product == 0, comm, PETSC_ERR_USER_INPUT,
+             "%s: the product must equal the %d ranks (mpiexec -n %d)%s", stated.c_str(), size, size, why.c_str());
+  *pg = procs_with(size, n, given);
+  PetscCheck((*pg)[0] > 0, comm, PETSC_ERR_USER_INPUT,
+             "%s: the directions not given cannot take the remaining %d ranks on the %d x %d x %d gas grid (a rank "
+             "needs at least two cells in each direction that is split): give all three counts, or use fewer ranks",
+             stated.c_str(), size / (int)product, n[0], n[1], n[2]);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+} // namespace
 
 PetscErrorCode Grid::create(MPI_Comm comm, const DomainParams &D) {
   PetscFunctionBeginUser;
@@ -44,7 +96,8 @@ PetscErrorCode Grid::create(MPI_Comm comm, const Box &box, std::array<int, 3> ce
   for (int d = 0; d < 3; ++d) h[d] = box.length(d) / n[d];
   PetscMPIInt size;
   PetscCallMPI(MPI_Comm_size(comm, &size));
-  std::array<int, 3> pg = horizontal_first_procs(size, n);
+  std::array<int, 3> pg{0, 0, 0};
+  PetscCall(process_grid(comm, size, n, &pg));
   const bool fits = pg[0] * pg[1] * pg[2] == size && (pg[0] == 1 || n[0] >= 2 * pg[0]) &&
                     (pg[1] == 1 || n[1] >= 2 * pg[1]) && (pg[2] == 1 || n[2] >= 2 * pg[2]);
   PetscCheck(fits, comm, PETSC_ERR_USER_INPUT,
@@ -54,7 +107,7 @@ PetscErrorCode Grid::create(MPI_Comm comm, const Box &box, std::array<int, 3> ce
   if (dm_) PetscCall(DMDestroy(&dm_));
   PetscCall(DMDACreate3d(comm, DM_BOUNDARY_NONE, DM_BOUNDARY_NONE, DM_BOUNDARY_NONE, DMDA_STENCIL_BOX, n[0], n[1],
                          n[2], pg[0], pg[1], pg[2], 1, 2, nullptr, nullptr, nullptr, &dm_));
-  PetscCall(DMSetFromOptions(dm_)); // -da_processors_x/y/z
+  PetscCall(DMSetFromOptions(dm_)); // (-da_processors_x/y/z read again: the values process_grid kept)
   PetscCall(DMSetUp(dm_));
   PetscCall(DMDASetUniformCoordinates(dm_, box.lo[0] + 0.5 * h[0], box.hi[0] - 0.5 * h[0], box.lo[1] + 0.5 * h[1],
                                       box.hi[1] - 0.5 * h[1], box.lo[2] + 0.5 * h[2], box.hi[2] - 0.5 * h[2]));

@@ -87,6 +87,21 @@ TEST(InputErrors, MalformedYamlNamesFileAndLine) {
   EXPECT_EQ(error_of(kOk, write_file("empty_section.yaml", "output:\n#  interval: 0.01\n")), "");
 }
 
+// -da_processors_x/y/z through a whole run (README: PETSc's options work as usual): the directions given are kept
+// and the others filled, where PETSc's DMSetFromOptions overrode one direction of the code's own layout and
+// DMSetUp stopped with "m 2 * n 2 * p 1 != size 2". tests/mpi/test_grid_options.cpp has the layouts themselves.
+TEST(InputErrors, ProcessGridOptionsInARun) {
+  const std::string P = std::to_string(fb::testing::comm_size());
+  EXPECT_EQ(error_of(kOk + "-da_processors_x " + P), "");
+  EXPECT_EQ(error_of(kOk + "-da_processors_z " + P), "");
+  std::string m = error_of(kOk + "-da_processors_x " + std::to_string(fb::testing::comm_size() + 1));
+  EXPECT_MENTIONS(m, "the product must equal the " + P + " ranks (mpiexec -n " + P + ")");
+  if (fb::testing::comm_size() > 1) {
+    m = error_of(kOk + "-da_processors_x 1 -da_processors_y 1 -da_processors_z 1");
+    EXPECT_MENTIONS(m, "-da_processors_x 1 x -da_processors_y 1 x -da_processors_z 1 = 1: the product must equal");
+  }
+}
+
 TEST(InputErrors, DuplicateKeysAreRefused) {
   std::string m = error_of(kOk, write_file("dup.yaml", "dem:\n  e_n: 0.8\n  e_t: 0.5\n  e_n: 0.9\n"));
   EXPECT_MENTIONS(m, "'e_n' is given twice in 'dem:' (lines 2 and 4");

@@ -50,5 +50,8 @@ private:
 
 // The process grid for P ranks on n cells: fewest splits in z, then the smallest cut surface.
 std::array<int, 3> horizontal_first_procs(int P, std::array<int, 3> n);
+// The same choice among the layouts whose direction d has given[d] ranks where given[d] > 0 (-da_processors_x/y/z);
+// {0, 0, 0} when none fits.
+std::array<int, 3> procs_with(int P, std::array<int, 3> n, std::array<int, 3> given);
 
 } // namespace fb
