@@ -108,6 +108,21 @@ PetscErrorCode Grid::create(MPI_Comm comm, const Box &box, std::array<int, 3> ce
   PetscCall(DMDACreate3d(comm, DM_BOUNDARY_NONE, DM_BOUNDARY_NONE, DM_BOUNDARY_NONE, DMDA_STENCIL_BOX, n[0], n[1],
                          n[2], pg[0], pg[1], pg[2], 1, 2, nullptr, nullptr, nullptr, &dm_));
   PetscCall(DMSetFromOptions(dm_)); // (-da_processors_x/y/z read again: the values process_grid kept)
+  {
+    // DMSetFromOptions also reads -da_grid_x/y/z, -da_refine and -da_overlap*, which would change this DMDA under
+    // a grid (n, h, ranges, the gas's face DMDAs) that keeps grid_nx/ny/nz cells: the gas set-up then stopped with
+    // "Ownership ranges sum to 21 but global dimension is 9"
+    PetscInt M, N, Pz, ol[3];
+    PetscCall(DMDAGetInfo(dm_, nullptr, &M, &N, &Pz, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr,
+                          nullptr, nullptr));
+    PetscCall(DMDAGetOverlap(dm_, &ol[0], &ol[1], &ol[2]));
+    const bool overlap = ol[0] || ol[1] || ol[2];
+    PetscCheck(M == n[0] && N == n[1] && Pz == n[2] && !overlap, comm, PETSC_ERR_USER_INPUT,
+               "PETSc's -da_* options changed the gas grid's DMDA (to %d x %d x %d cells%s; grid_nx, grid_ny, grid_nz "
+               "give %d x %d x %d): set the grid with grid_nx/ny/nz and remove -da_grid_x/y/z, -da_refine and "
+               "-da_overlap* (of PETSc's -da_* options only -da_processors_x/y/z apply to it)",
+               (int)M, (int)N, (int)Pz, overlap ? ", with an overlap" : "", n[0], n[1], n[2]);
+  }
   PetscCall(DMSetUp(dm_));
   PetscCall(DMDASetUniformCoordinates(dm_, box.lo[0] + 0.5 * h[0], box.hi[0] - 0.5 * h[0], box.lo[1] + 0.5 * h[1],
                                       box.hi[1] - 0.5 * h[1], box.lo[2] + 0.5 * h[2], box.hi[2] - 0.5 * h[2]));

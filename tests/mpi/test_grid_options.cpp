@@ -1,7 +1,8 @@
 // fluidbed-test: ranks=1,2,3 timeout=120 labels=input;mpi
 // The gas grid's process layout and size as the user sets them: -da_processors_x/y/z keep the directions given
 // and fill the others (PETSc's DMSetFromOptions alone overrode one direction of the code's layout and DMSetUp
-// stopped with "m 2 * n 2 * p 1 != size 2"), and the default layout is the one runs have always had.
+// stopped with "m 2 * n 2 * p 1 != size 2"), the default layout is the one runs have always had, the DMDA options
+// that would resize the grid are refused.
 #include <gtest/gtest.h>
 
 #include <string>
@@ -94,4 +95,17 @@ TEST(GridOptions, ImpossibleLayoutsStopNamingTheOptions) {
     m = error_of("-da_processors_y 1 -da_processors_z 1", {1, 8, 8});
     EXPECT_MENTIONS(m, "the directions not given cannot take the remaining 3 ranks on the 1 x 8 x 8 gas grid");
   }
+}
+
+// The DMDA's other options (DMSetFromOptions reads them too) would resize the grid behind the solver's back:
+// refused, pointing at grid_nx/ny/nz.
+TEST(GridOptions, OtherDmdaOptionsThatChangeTheGridRefused) {
+  for (const char *o : {"-da_grid_x 20", "-da_refine 1", "-da_overlap 1"}) {
+    const std::string m = error_of(o);
+    EXPECT_MENTIONS(m, "PETSc's -da_* options changed the gas grid's DMDA");
+    EXPECT_MENTIONS(m, "grid_nx, grid_ny, grid_nz give 8 x 8 x 8");
+  }
+  EXPECT_MENTIONS(error_of("-da_grid_x 20"), "(to 20 x 8 x 8 cells;");
+  EXPECT_MENTIONS(error_of("-da_refine 1"), "(to 15 x 15 x 15 cells;");
+  EXPECT_MENTIONS(error_of("-da_overlap 1"), "(to 8 x 8 x 8 cells, with an overlap;");
 }
