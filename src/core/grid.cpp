@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 namespace fb {
@@ -30,6 +31,27 @@ std::array<int, 3> procs_with(int P, std::array<int, 3> n, std::array<int, 3> gi
     }
   }
   return best;
+}
+
+PetscErrorCode check_grid_indices(MPI_Comm comm, std::array<int, 3> n) {
+  PetscFunctionBeginUser;
+  // The largest index space the run builds from the grid is the gas velocity's: 3 components on each point of the
+  // (nx+1)(ny+1)(nz+1) face grid. PETSc counts it in PetscInt; past its range DMDACreate3d stops with an
+  // integer-overflow traceback that names none of the keys. (Memory runs out well before this on most machines;
+  // that is not predicted here.)
+  const double cells = double(n[0]) * n[1] * n[2], faces = 3.0 * (n[0] + 1.0) * (n[1] + 1.0) * (n[2] + 1.0);
+  const double limit = (double)PETSC_MAX_INT;
+  if (faces > limit) {
+    char b[256]; // (PETSc's own %g would print whole numbers as "8000000.")
+    std::snprintf(b, sizeof b, "%.4g cells (3 x (nx+1)(ny+1)(nz+1) = %.4g face unknowns; at most %.0f", cells, faces,
+                  limit);
+    SETERRQ(comm, PETSC_ERR_USER_INPUT,
+            "the gas grid grid_nx %d x grid_ny %d x grid_nz %d = %s) is too large for PETSc's %d-bit indices: use "
+            "fewer cells (grid_nx, grid_ny, grid_nz; about 7e8 cells at most), or a PETSc built with "
+            "--with-64-bit-indices",
+            n[0], n[1], n[2], b, (int)(8 * sizeof(PetscInt)));
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 namespace {
@@ -94,6 +116,7 @@ PetscErrorCode Grid::create(MPI_Comm comm, const Box &box, std::array<int, 3> ce
   box_ = box;
   n = cells;
   for (int d = 0; d < 3; ++d) h[d] = box.length(d) / n[d];
+  PetscCall(check_grid_indices(comm, n));
   PetscMPIInt size;
   PetscCallMPI(MPI_Comm_size(comm, &size));
   std::array<int, 3> pg{0, 0, 0};

@@ -2,7 +2,8 @@
 // The gas grid's process layout and size as the user sets them: -da_processors_x/y/z keep the directions given
 // and fill the others (PETSc's DMSetFromOptions alone overrode one direction of the code's layout and DMSetUp
 // stopped with "m 2 * n 2 * p 1 != size 2"), the default layout is the one runs have always had, the DMDA options
-// that would resize the grid are refused.
+// that would resize the grid are refused, and a grid too large for PetscInt stops before any PETSc object with the
+// keys to lower.
 #include <gtest/gtest.h>
 
 #include <string>
@@ -108,4 +109,20 @@ TEST(GridOptions, OtherDmdaOptionsThatChangeTheGridRefused) {
   EXPECT_MENTIONS(error_of("-da_grid_x 20"), "(to 20 x 8 x 8 cells;");
   EXPECT_MENTIONS(error_of("-da_refine 1"), "(to 15 x 15 x 15 cells;");
   EXPECT_MENTIONS(error_of("-da_overlap 1"), "(to 8 x 8 x 8 cells, with an overlap;");
+}
+
+// PETSc here counts in 32-bit PetscInt: a grid whose faces (3 components each) or pressure-matrix entries do not
+// fit stops up front with the keys and the product, not with PETSc's integer-overflow traceback in DMDACreate3d.
+TEST(GridOptions, GridTooLargeForPetscIndicesStopsUpFront) {
+  if (sizeof(PetscInt) == 8) GTEST_SKIP() << "PETSc with 64-bit indices";
+  std::string m = error_of("", {100000000, 20, 80});
+  EXPECT_MENTIONS(m, "grid_nx 100000000 x grid_ny 20 x grid_nz 80 = 1.6e+11 cells");
+  EXPECT_MENTIONS(m, "PETSc's 32-bit indices");
+  // the cells alone fit, the faces' three components do not: 3 x 1001 x 1001 x 801 = 2.4e9
+  m = error_of("", {1000, 1000, 800});
+  EXPECT_MENTIONS(m, "grid_nx 1000 x grid_ny 1000 x grid_nz 800 = 8e+08 cells (3 x (nx+1)(ny+1)(nz+1) = 2.408e+09 "
+                     "face unknowns; at most 2147483647)");
+  // large grids that fit pass the check (which builds nothing)
+  EXPECT_EQ(expect_petsc_error([] { return fb::check_grid_indices(PETSC_COMM_WORLD, {800, 800, 800}); }), 0);
+  EXPECT_EQ(expect_petsc_error([] { return fb::check_grid_indices(PETSC_COMM_WORLD, {1, 1, 170000000}); }), 0);
 }

@@ -53,5 +53,8 @@ std::array<int, 3> horizontal_first_procs(int P, std::array<int, 3> n);
 // The same choice among the layouts whose direction d has given[d] ranks where given[d] > 0 (-da_processors_x/y/z);
 // {0, 0, 0} when none fits.
 std::array<int, 3> procs_with(int P, std::array<int, 3> n, std::array<int, 3> given);
+// Stops with a user error when the grid's largest index space (the face velocities, 3 per face point) does not fit
+// PetscInt; Grid::create calls it before any PETSc object is made from n.
+PetscErrorCode check_grid_indices(MPI_Comm comm, std::array<int, 3> n);
 
 } // namespace fb
