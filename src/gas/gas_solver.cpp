@@ -7,7 +7,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <string>
+#include <vector>
 
 namespace fb::gas {
 
@@ -25,6 +27,81 @@ std::string diverged(long step, const std::string &what) {
   return "gas step " + std::to_string(step) + ": the gas flow diverged (non-finite " + what +
          "). The run stops here so that no non-finite field is written. Reduce gas_flow_step, use gas_drag_scheme: "
          "implicit, or check the drag fields of the coupling";
+}
+
+// The pressure solver's options, checked before any solver object is made. PETSc's KSPSetFromOptions stops on an
+// unknown -pressure_ksp_type or -pressure_pc_type with "Unable to find requested KSP type bogus" and a traceback
+// that names neither the option nor what it takes, and it takes a negative -pressure_ksp_rtol, _atol or _max_it as
+// "PETSc's default" without a word. Every -pressure_*ksp_type and -pressure_*pc_type is looked up (the inner
+// solvers' too: -pressure_sub_pc_type, -pressure_mg_levels_ksp_type), read from the whole list so that none is
+// marked used: one that nothing reads is still reported as unused after the first step.
+PetscErrorCode check_pressure_options(MPI_Comm comm) {
+  PetscFunctionBeginUser;
+  PetscCall(KSPInitializePackage()); // the lists of KSP and PC types
+  PetscCall(PCInitializePackage());
+  char *all = nullptr;
+  PetscCall(PetscOptionsGetAll(nullptr, &all));
+  std::vector<std::string> tok;
+  for (char *t = std::strtok(all, " "); t; t = std::strtok(nullptr, " ")) tok.push_back(t);
+  PetscCall(PetscFree(all));
+  auto ends_with = [](const std::string &a, const std::string &b) {
+    return a.size() >= b.size() && a.compare(a.size() - b.size(), b.size(), b) == 0;
+  };
+  for (size_t i = 0; i < tok.size(); ++i) {
+    const std::string &name = tok[i];
+    const bool is_ksp = ends_with(name, "_ksp_type"), is_pc = ends_with(name, "_pc_type");
+    if (name.rfind("-pressure_", 0) != 0 || !(is_ksp || is_pc)) continue;
+    const std::string value = i + 1 < tok.size() && tok[i + 1][0] != '-' ? tok[i + 1] : "";
+    PetscFunctionList list = is_ksp ? KSPList : PCList;
+    void (*found)(void) = nullptr;
+    if (!value.empty()) PetscCall(PetscFunctionListFind(list, value.c_str(), &found));
+    if (found) continue;
+    // a few common types that this PETSc has (hypre and ml only where PETSc was built with them)
+    const std::vector<const char *> common =
+        is_ksp ? std::vector<const char *>{KSPCG, KSPGMRES, KSPFGMRES, KSPBCGS, KSPMINRES, KSPRICHARDSON, KSPCHEBYSHEV,
+                                           KSPPREONLY}
+               : std::vector<const char *>{PCGAMG, PCHYPRE, PCML, PCJACOBI, PCBJACOBI, PCSOR, PCICC, PCILU, PCASM, PCNONE};
+    std::string some;
+    for (const char *t : common) {
+      void (*f)(void) = nullptr;
+      PetscCall(PetscFunctionListFind(list, t, &f));
+      if (f) some += (some.empty() ? "" : ", ") + std::string(t);
+    }
+    const std::string what = value.empty() ? "no type given"
+                                           : std::string("PETSc has no ") +
+                                                 (is_ksp ? "Krylov method (KSP)" : "preconditioner (PC)") +
+                                                 " of that name";
+    // (fluidbed -help stops before any solver exists, so it cannot list them; PETSc's manual pages do)
+    SETERRQ(comm, PETSC_ERR_USER_INPUT,
+            "option %s %s: %s; it takes one of this PETSc's %s types, for example %s (default %s; PETSc's "
+            "manual page %s lists them all)",
+            name.c_str(), value.empty() ? "(no value)" : value.c_str(), what.c_str(), is_ksp ? "KSP" : "PC",
+            some.c_str(), is_ksp ? KSPCG : PCGAMG, is_ksp ? "KSPType" : "PCType");
+  }
+  // The tolerances: PETSc reads a negative value as PETSC_DEFAULT (its own default, not this solver's).
+  PetscReal v = 0;
+  PetscInt it = 0;
+  PetscBool set = PETSC_FALSE;
+  char text[64] = ""; // the value as given (PETSc's own %g would print -1 as "-1.")
+  PetscCall(PetscOptionsGetString(nullptr, "pressure_", "-ksp_rtol", text, sizeof text, &set));
+  PetscCall(PetscOptionsGetReal(nullptr, "pressure_", "-ksp_rtol", &v, &set));
+  PetscCheck(!set || (v > 0 && v < 1), comm, PETSC_ERR_USER_INPUT,
+             "option -pressure_ksp_rtol %s (or 'pressure: ksp_rtol:' in the case file): the pressure solve's "
+             "relative tolerance must lie strictly between 0 and 1 (default 1e-8)",
+             text);
+  PetscCall(PetscOptionsGetString(nullptr, "pressure_", "-ksp_atol", text, sizeof text, &set));
+  PetscCall(PetscOptionsGetReal(nullptr, "pressure_", "-ksp_atol", &v, &set));
+  PetscCheck(!set || v > 0, comm, PETSC_ERR_USER_INPUT,
+             "option -pressure_ksp_atol %s (or 'pressure: ksp_atol:' in the case file): the pressure solve's "
+             "absolute tolerance must be positive, in units of one cell's inflow flux (default 1e-10)",
+             text);
+  PetscCall(PetscOptionsGetString(nullptr, "pressure_", "-ksp_max_it", text, sizeof text, &set));
+  PetscCall(PetscOptionsGetInt(nullptr, "pressure_", "-ksp_max_it", &it, &set));
+  PetscCheck(!set || it >= 1, comm, PETSC_ERR_USER_INPUT,
+             "option -pressure_ksp_max_it %s (or 'pressure: ksp_max_it:' in the case file): the pressure solve's "
+             "iteration limit must be a whole number of at least 1 (default 1000)",
+             text);
+  PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 enum class Ghost { Sym, Anti, ZeroGrad };
@@ -105,6 +182,7 @@ PetscErrorCode GasSolver::setup(const Grid &grid, const GasParams &p, double gra
   PetscFunctionBeginUser;
   PetscCall(register_events());
   PetscCheck(!face_, grid.comm(), PETSC_ERR_ORDER, "GasSolver::setup() called twice; make a new GasSolver instead");
+  PetscCall(check_pressure_options(grid.comm()));
   grid_ = &grid;
   comm_ = grid.comm();
   cell_ = grid.dm();

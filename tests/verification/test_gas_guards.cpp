@@ -86,6 +86,54 @@ TEST(GasLayout, PressureSolverOptions) {
   }
 }
 
+// A solver type PETSc does not have, or a tolerance PETSc would quietly read as "its default" (a negative
+// -pressure_ksp_rtol is PETSC_DEFAULT to KSPSetTolerances), stops the set-up naming the option, the value and
+// what it takes; PETSc's own "Unable to find requested KSP type bogus" came with a traceback and no option name.
+TEST(GasGuards, UnknownSolverTypesAndBadTolerancesRefused) {
+  auto error_of = [](const std::string &o) {
+    GasCase c;
+    const PetscErrorCode ierr = fb::testing::expect_petsc_error([&] { return c.make(std::string(kOpts) + o); });
+    EXPECT_TRUE(fb::testing::all_ranks(ierr != 0)) << o << ": accepted";
+    return fb::testing::last_error_message();
+  };
+  std::string m = error_of("-pressure_ksp_type bogus");
+  EXPECT_TRUE(has(m, "option -pressure_ksp_type bogus: PETSc has no Krylov method (KSP) of that name")) << m;
+  EXPECT_TRUE(has(m, "for example cg, gmres, fgmres") && has(m, "manual page KSPType")) << m;
+  m = error_of("-pressure_pc_type bogus");
+  EXPECT_TRUE(has(m, "option -pressure_pc_type bogus: PETSc has no preconditioner (PC) of that name")) << m;
+  EXPECT_TRUE(has(m, "gamg") && has(m, "jacobi")) << m;
+  // the inner solvers' types too (PETSc would stop only at the first solve)
+  m = error_of("-pressure_pc_type bjacobi -pressure_sub_pc_type icx");
+  EXPECT_TRUE(has(m, "option -pressure_sub_pc_type icx")) << m;
+  m = error_of("-pressure_mg_levels_ksp_type chebychev");
+  EXPECT_TRUE(has(m, "option -pressure_mg_levels_ksp_type chebychev")) << m;
+  for (const char *o : {"-pressure_ksp_rtol -1", "-pressure_ksp_rtol 0", "-pressure_ksp_rtol 1.5"}) {
+    m = error_of(o);
+    EXPECT_TRUE(has(m, ("option " + std::string(o) + " (or 'pressure: ksp_rtol:' in the case file)").c_str()) &&
+                has(m, "strictly between 0 and 1"))
+        << o << ": " << m;
+  }
+  m = error_of("-pressure_ksp_atol -1e-10");
+  EXPECT_TRUE(has(m, "option -pressure_ksp_atol -1e-10") && has(m, "must be positive")) << m;
+  m = error_of("-pressure_ksp_atol 0");
+  EXPECT_TRUE(has(m, "option -pressure_ksp_atol 0") && has(m, "must be positive")) << m;
+  for (const char *o : {"-pressure_ksp_max_it 0", "-pressure_ksp_max_it -5"}) {
+    m = error_of(o);
+    EXPECT_TRUE(has(m, ("option " + std::string(o) + " (or").c_str()) && has(m, "at least 1")) << o << ": " << m;
+  }
+  // good values pass and reach the KSP
+  GasCase c;
+  ASSERT_EQ(c.make(std::string(kOpts) + "-pressure_ksp_rtol 1e-6 -pressure_ksp_atol 1e-9 -pressure_ksp_max_it 50 "
+                                        "-pressure_ksp_type gmres -pressure_mg_levels_ksp_type richardson"),
+            0);
+  PetscReal rtol, atol;
+  PetscInt max_it;
+  KSPGetTolerances(c.gas.pressure_ksp(), &rtol, &atol, nullptr, &max_it);
+  EXPECT_EQ(rtol, 1e-6);
+  EXPECT_EQ(atol, 1e-9);
+  EXPECT_EQ(max_it, 50);
+}
+
 // The matrix PETSc holds (MatSetValuesCOO into the pattern given once, set_matrix_pattern) against the face
 // coefficients derived by hand: with porosity 0.5 everywhere and a drag coefficient B different on every face,
 // row (i,j,k) holds -c_f for each face it shares with a neighbour, and the diagonal their sum plus 2 c_f for the
