@@ -51,6 +51,10 @@ PetscErrorCode command_line(MPI_Comm comm, int argc, char **argv, std::string *c
                seen["-case"].c_str());
     PetscCheck(!seen["-case"].empty(), comm, PETSC_ERR_USER_INPUT, "-case needs a file: -case PATH.yaml");
     *case_file = seen["-case"];
+    // -case is read here, from argv, never from PETSc's database: mark it used there, or the traceback of any
+    // internal error lists PETSc's "Option left: name:-case", as if the case file had been ignored
+    PetscBool has;
+    PetscCall(PetscOptionsHasName(nullptr, nullptr, "-case", &has));
   } else *case_file = positional;
   PetscFunctionReturn(PETSC_SUCCESS);
 }

@@ -228,6 +228,16 @@ TEST(InputErrors, TheExecutablesEndWithOneLine) {
     expect_clean_error(run_exe(fb_ + "-case a.yaml " + kBox + "-bed_count 20 -foo_bar 1 -output_dir o", np), "fluidbed",
                        "-foo_bar");
     expect_clean_error(run_exe(fb_ + "-case missing.yaml", np), "fluidbed", "cannot be opened");
+    // PETSc's traceback of an internal error lists the options nothing has read, and fluidbed reads -case from
+    // the command line itself: "Option left: name:-case value: a.yaml" told the user the case file had gone
+    // unused. (A direct solver PETSc has not for a parallel matrix is such an error today, raised at the first
+    // solve; should it become a clean one, this still checks that -case is not listed.)
+    {
+      const Outcome o = run_exe(fb_ + "-case a.yaml " + kBox + "-bed_count 20 -gas_enabled -run_time 1e-4 "
+                                "-pressure_pc_type lu -pressure_pc_factor_mat_solver_type petsc -output_dir o", np);
+      EXPECT_EQ(o.status, 1) << o.text;
+      EXPECT_EQ(o.text.find("name:-case"), std::string::npos) << o.text;
+    }
     expect_clean_error(run_exe(fb_ + kBox + "-bed_count 20 -run_time 1e-5 -pressure_ksp_rtol abc -gas_enabled -output_dir o", np),
                        "fluidbed", "-pressure_ksp_rtol");
     // the title says "atoms": it is read as the free text it is
