@@ -32,18 +32,22 @@ PetscErrorCode command_line(MPI_Comm comm, int argc, char **argv, std::string *c
                  "unexpected argument '%s' (after '%s'): options are -key value pairs; a case file is given once, "
                  "as the first argument or with -case PATH",
                  argv[i], argv[i - 1]);
+      PetscCheck(argv[i][0] != '\0', comm, PETSC_ERR_USER_INPUT,
+                 "the first argument, the case file, is empty: give a YAML case file (fluidbed CASE.yaml, or -case "
+                 "PATH)");
       positional = argv[i];
       continue;
     }
     const std::string name = argv[i];
-    const std::string value = i + 1 < argc && !is_option(argv[i + 1]) ? argv[i + 1] : "";
+    const bool has_value = i + 1 < argc && !is_option(argv[i + 1]); // (an empty one too: -case '')
+    const std::string value = has_value ? argv[i + 1] : "";
     // (other options repeated keep PETSc's rule, the last one wins: scripts append overrides to a base scene)
     PetscCheck(name != "-case" || !seen.count(name), comm, PETSC_ERR_USER_INPUT,
                "option -case is given twice on the command line ('%s' and '%s'): one case file per run (a key of "
                "another file can be given as an option)",
                seen[name].c_str(), value.c_str());
     seen[name] = value;
-    if (!value.empty()) ++i;
+    if (has_value) ++i;
   }
   if (seen.count("-case")) {
     PetscCheck(positional.empty(), comm, PETSC_ERR_USER_INPUT,

@@ -1,5 +1,7 @@
 #include "fluidbed/core/params.hpp"
 
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -343,10 +345,17 @@ PetscErrorCode Params::load_case_file(MPI_Comm comm, const std::string &path) {
   PetscMPIInt rank;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
   // rank 0 reads and parses; every rank gets the keys (or the message) in one broadcast
+  PetscCheck(!path.empty(), comm, PETSC_ERR_USER_INPUT,
+             "the case file's path is empty: give a YAML case file (-case PATH)");
   std::string packed;
   if (rank == 0) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in.good()) packed = "E" + std::string(std::strerror(errno));
+    // a directory opens as a file and reads as nothing, which would run the built-in defaults without a word
+    struct stat st;
+    const bool dir = stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
+    std::ifstream in;
+    if (!dir) in.open(path, std::ios::binary);
+    if (dir) packed = "D";
+    else if (!in.good()) packed = "E" + std::string(std::strerror(errno));
     else {
       std::stringstream ss;
       ss << in.rdbuf();
@@ -365,6 +374,9 @@ PetscErrorCode Params::load_case_file(MPI_Comm comm, const std::string &path) {
   PetscCallMPI(MPI_Bcast(&n, 1, MPI_LONG, 0, comm));
   packed.resize(n);
   PetscCallMPI(MPI_Bcast(packed.data(), (int)n, MPI_CHAR, 0, comm));
+  PetscCheck(packed[0] != 'D', comm, PETSC_ERR_USER_INPUT,
+             "case file '%s' is a directory: give a YAML case file (-case PATH; see cases/ for examples)",
+             path.c_str());
   PetscCheck(packed[0] != 'E', comm, PETSC_ERR_FILE_OPEN,
              "case file '%s' cannot be opened (%s). Give an existing YAML case file with -case PATH "
              "(see cases/ for examples).",

@@ -87,6 +87,14 @@ TEST(InputErrors, MalformedYamlNamesFileAndLine) {
   EXPECT_EQ(error_of(kOk, write_file("empty_section.yaml", "output:\n#  interval: 0.01\n")), "");
 }
 
+// A directory opens as a file and reads as nothing: the run went on the built-in defaults, recording the directory
+// as its case file.
+TEST(InputErrors, CaseFileThatIsADirectoryIsRefused) {
+  const std::string dir = fb::testing::scratch_dir("case_dir");
+  EXPECT_MENTIONS(error_of(kOk, dir), "case file '" + dir + "' is a directory: give a YAML case file (-case PATH");
+  EXPECT_MENTIONS(error_of(kOk, dir + "/no_such.yaml"), "case file '" + dir + "/no_such.yaml' cannot be opened");
+}
+
 // -da_processors_x/y/z through a whole run (README: PETSc's options work as usual): the directions given are kept
 // and the others filled, where PETSc's DMSetFromOptions overrode one direction of the code's own layout and
 // DMSetUp stopped with "m 2 * n 2 * p 1 != size 2". tests/mpi/test_grid_options.cpp has the layouts themselves.
@@ -228,6 +236,10 @@ TEST(InputErrors, TheExecutablesEndWithOneLine) {
     expect_clean_error(run_exe(fb_ + "-case a.yaml " + kBox + "-bed_count 20 -foo_bar 1 -output_dir o", np), "fluidbed",
                        "-foo_bar");
     expect_clean_error(run_exe(fb_ + "-case missing.yaml", np), "fluidbed", "cannot be opened");
+    expect_clean_error(run_exe(fb_ + "-case . " + kBox + "-bed_count 20 -output_dir o", np), "fluidbed",
+                       "case file '.' is a directory");
+    expect_clean_error(run_exe(fb_ + "-case '' -bed_count 20", np), "fluidbed", "-case needs a file");
+    expect_clean_error(run_exe(fb_ + "'' -bed_count 20", np), "fluidbed", "the case file, is empty");
     // PETSc's traceback of an internal error lists the options nothing has read, and fluidbed reads -case from
     // the command line itself: "Option left: name:-case value: a.yaml" told the user the case file had gone
     // unused. (A direct solver PETSc has not for a parallel matrix is such an error today, raised at the first
