@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <exception>
+#include <new>
 #include <vector>
 
 namespace fb {
@@ -47,12 +48,26 @@ std::string name_the_option(const std::string &mess) {
   return m + " (give a value of the option's type; -help lists every option with its default)";
 }
 
+// Out of memory: the case is larger than the memory this process may use. PETSc's traceback ends in its allocator
+// and names neither; the user's way out is a smaller case or more ranks (more nodes).
+std::string out_of_memory(const std::string &detail) {
+  return "out of memory (" + detail + ")" +
+         ": this run needs more memory than this process may use (the machine's, or a limit such as ulimit -v). Use "
+         "fewer gas cells (grid_nx, grid_ny, grid_nz) or particles, or spread the run over more ranks and nodes";
+}
+
 PetscErrorCode handler(MPI_Comm comm, int line, const char *fun, const char *file, PetscErrorCode n,
                        PetscErrorType p, const char *mess, void *ctx) {
   const bool option_parse = fun && std::strncmp(fun, "PetscOptionsStringTo", 20) == 0;
-  if (is_user_error(n) || (p == PETSC_ERROR_INITIAL && option_parse) || (g_user && p == PETSC_ERROR_REPEAT)) {
+  // (PETSc 3.18's PetscMallocAlign raises its error with the caller's line number as the error code, not
+  // PETSC_ERR_MEM: it is known by its function)
+  const bool in_malloc = p == PETSC_ERROR_INITIAL && fun && std::strcmp(fun, "PetscMallocAlign") == 0;
+  const bool oom = n == PETSC_ERR_MEM || in_malloc;
+  if (is_user_error(n) || oom || (p == PETSC_ERROR_INITIAL && option_parse) || (g_user && p == PETSC_ERROR_REPEAT)) {
     if (p == PETSC_ERROR_INITIAL && g_message.empty()) {
-      g_message = option_parse ? name_the_option(mess ? mess : "") : (mess ? mess : "(no message)");
+      g_message = option_parse ? name_the_option(mess ? mess : "")
+                  : oom        ? out_of_memory((in_malloc ? "allocating in " : "") + std::string(mess ? mess : ""))
+                               : (mess ? mess : "(no message)");
       g_user = true;
     }
     return n;
@@ -86,6 +101,9 @@ int run_main(int argc, char **argv, const char *program, const char *help,
   PetscPushErrorHandler(handler, nullptr);
   try {
     ierr = body(PETSC_COMM_WORLD);
+  } catch (const std::bad_alloc &) { // a std::vector of the case's size: as PETSc's PETSC_ERR_MEM above
+    if (g_message.empty()) g_message = out_of_memory("a C++ allocation"), g_user = true;
+    ierr = PETSC_ERR_MEM;
   } catch (const std::exception &e) {
     std::fprintf(stderr, "[%d] %s: internal error: uncaught exception: %s\n", rank, program, e.what());
     ierr = PETSC_ERR_LIB;

@@ -250,6 +250,16 @@ TEST(InputErrors, TheExecutablesEndWithOneLine) {
       EXPECT_EQ(o.status, 1) << o.text;
       EXPECT_EQ(o.text.find("name:-case"), std::string::npos) << o.text;
     }
+    // a case larger than the memory a process may have: one line that says so, not PETSc's allocator traceback
+    {
+      Outcome o;
+      o.status = fb::testing::run_shell("sh -c 'ulimit -v 1000000 && exec " + std::string(FLUIDBED_MPIEXEC) + " -n 2 " +
+                                            fb_ + "-bed_count 20 -run_time 1e-5 -grid_nx 400 -grid_ny 400 "
+                                            "-grid_nz 400 -output_dir o'",
+                                        &o.text, dir);
+      expect_clean_error(o, "fluidbed", "out of memory (allocating in ");
+      EXPECT_NE(o.text.find("Use fewer gas cells (grid_nx, grid_ny, grid_nz)"), std::string::npos) << o.text;
+    }
     expect_clean_error(run_exe(fb_ + kBox + "-bed_count 20 -run_time 1e-5 -pressure_ksp_rtol abc -gas_enabled -output_dir o", np),
                        "fluidbed", "-pressure_ksp_rtol");
     // the title says "atoms": it is read as the free text it is

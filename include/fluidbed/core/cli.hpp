@@ -1,8 +1,9 @@
 #pragma once
 // The main() of fluidbed's executables: one error path for every rank count.
 //
-// A user error (bad input, a file that cannot be read or written, a full disk) ends every rank with one message
-// on stderr, "PROGRAM: error: ...", and exit status 1: no PETSc traceback, no MPI_ABORT banner. Any other error
+// A user error (bad input, a file that cannot be read or written, a full disk, a case larger than the memory) ends
+// every rank with one message on stderr, "PROGRAM: error: ...", and exit status 1: no PETSc traceback, no
+// MPI_ABORT banner (out of memory on some ranks only ends the job as below, with the message). Any other error
 // (a bug, a library failure) keeps PETSc's traceback. An error found on some ranks only cannot leave the others
 // hanging: the ranks agree on the outcome at the end over their own communicator, and a rank that errs waits at
 // most FLUIDBED_ERROR_WAIT seconds (default 30) for the others before it aborts the job.
