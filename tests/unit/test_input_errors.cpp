@@ -100,6 +100,29 @@ TEST(InputErrors, MalformedYamlNamesFileAndLine) {
   EXPECT_EQ(error_of(kOk, write_file("empty_section.yaml", "output:\n#  interval: 0.01\n")), "");
 }
 
+// A directory opens as a file and reads as nothing: the run went on the built-in defaults, recording the directory
+// as its case file.
+TEST(InputErrors, CaseFileThatIsADirectoryIsRefused) {
+  const std::string dir = fb::testing::scratch_dir("case_dir");
+  EXPECT_MENTIONS(error_of(kOk, dir), "case file '" + dir + "' is a directory: give a YAML case file (-case PATH");
+  EXPECT_MENTIONS(error_of(kOk, dir + "/no_such.yaml"), "case file '" + dir + "/no_such.yaml' cannot be opened");
+}
+
+// -da_processors_x/y/z through a whole run (README: PETSc's options work as usual): the directions given are kept
+// and the others filled, where PETSc's DMSetFromOptions overrode one direction of the code's own layout and
+// DMSetUp stopped with "m 2 * n 2 * p 1 != size 2". tests/mpi/test_grid_options.cpp has the layouts themselves.
+TEST(InputErrors, ProcessGridOptionsInARun) {
+  const std::string P = std::to_string(fb::testing::comm_size());
+  EXPECT_EQ(error_of(kOk + "-da_processors_x " + P), "");
+  EXPECT_EQ(error_of(kOk + "-da_processors_z " + P), "");
+  std::string m = error_of(kOk + "-da_processors_x " + std::to_string(fb::testing::comm_size() + 1));
+  EXPECT_MENTIONS(m, "the product must equal the " + P + " ranks (mpiexec -n " + P + ")");
+  if (fb::testing::comm_size() > 1) {
+    m = error_of(kOk + "-da_processors_x 1 -da_processors_y 1 -da_processors_z 1");
+    EXPECT_MENTIONS(m, "-da_processors_x 1 x -da_processors_y 1 x -da_processors_z 1 = 1: the product must equal");
+  }
+}
+
 TEST(InputErrors, DuplicateKeysAreRefused) {
   std::string m = error_of(kOk, write_file("dup.yaml", "dem:\n  e_n: 0.8\n  e_t: 0.5\n  e_n: 0.9\n"));
   EXPECT_MENTIONS(m, "'e_n' is given twice in 'dem:' (lines 2 and 4");
@@ -259,6 +282,30 @@ TEST(InputErrors, TheExecutablesEndWithOneLine) {
     expect_clean_error(run_exe(fb_ + "-case a.yaml " + kBox + "-bed_count 20 -foo_bar 1 -output_dir o", np), "fluidbed",
                        "-foo_bar");
     expect_clean_error(run_exe(fb_ + "-case missing.yaml", np), "fluidbed", "cannot be opened");
+    expect_clean_error(run_exe(fb_ + "-case . " + kBox + "-bed_count 20 -output_dir o", np), "fluidbed",
+                       "case file '.' is a directory");
+    expect_clean_error(run_exe(fb_ + "-case '' -bed_count 20", np), "fluidbed", "-case needs a file");
+    expect_clean_error(run_exe(fb_ + "'' -bed_count 20", np), "fluidbed", "the case file, is empty");
+    // PETSc's traceback of an internal error lists the options nothing has read, and fluidbed reads -case from
+    // the command line itself: "Option left: name:-case value: a.yaml" told the user the case file had gone
+    // unused. (A direct solver PETSc has not for a parallel matrix is such an error today, raised at the first
+    // solve; should it become a clean one, this still checks that -case is not listed.)
+    {
+      const Outcome o = run_exe(fb_ + "-case a.yaml " + kBox + "-bed_count 20 -gas_enabled -run_time 1e-4 "
+                                "-pressure_pc_type lu -pressure_pc_factor_mat_solver_type petsc -output_dir o", np);
+      EXPECT_EQ(o.status, 1) << o.text;
+      EXPECT_EQ(o.text.find("name:-case"), std::string::npos) << o.text;
+    }
+    // a case larger than the memory a process may have: one line that says so, not PETSc's allocator traceback
+    {
+      Outcome o;
+      o.status = fb::testing::run_shell("sh -c 'ulimit -v 1000000 && exec " + std::string(FLUIDBED_MPIEXEC) + " -n 2 " +
+                                            fb_ + "-bed_count 20 -run_time 1e-5 -grid_nx 400 -grid_ny 400 "
+                                            "-grid_nz 400 -output_dir o'",
+                                        &o.text, dir);
+      expect_clean_error(o, "fluidbed", "out of memory (allocating in ");
+      EXPECT_NE(o.text.find("Use fewer gas cells (grid_nx, grid_ny, grid_nz)"), std::string::npos) << o.text;
+    }
     expect_clean_error(run_exe(fb_ + kBox + "-bed_count 20 -run_time 1e-5 -pressure_ksp_rtol abc -gas_enabled -output_dir o", np),
                        "fluidbed", "-pressure_ksp_rtol");
     // the title says "atoms": it is read as the free text it is
