@@ -79,22 +79,31 @@ PetscErrorCode check_pressure_options(MPI_Comm comm) {
             some.c_str(), is_ksp ? KSPCG : PCGAMG, is_ksp ? "KSPType" : "PCType");
   }
   // The tolerances: PETSc reads a negative value as PETSC_DEFAULT (its own default, not this solver's).
-  PetscReal v = 0;
   PetscInt it = 0;
   PetscBool set = PETSC_FALSE;
   char text[64] = ""; // the value as given (PETSc's own %g would print -1 as "-1.")
-  PetscCall(PetscOptionsGetString(nullptr, "pressure_", "-ksp_rtol", text, sizeof text, &set));
-  PetscCall(PetscOptionsGetReal(nullptr, "pressure_", "-ksp_rtol", &v, &set));
-  PetscCheck(!set || (v > 0 && v < 1), comm, PETSC_ERR_USER_INPUT,
+  // 0 is a tolerance PETSc takes (rtol 0: a purely absolute test, atol 0: purely relative), but not both at once:
+  // then no solve could converge before the iteration limit
+  PetscBool rset = PETSC_FALSE, aset = PETSC_FALSE;
+  PetscReal rtol = 1, atol = 1;
+  char rtext[64] = "", atext[64] = "";
+  PetscCall(PetscOptionsGetString(nullptr, "pressure_", "-ksp_rtol", rtext, sizeof rtext, &set));
+  PetscCall(PetscOptionsGetReal(nullptr, "pressure_", "-ksp_rtol", &rtol, &rset));
+  PetscCheck(!rset || (rtol >= 0 && rtol < 1), comm, PETSC_ERR_USER_INPUT,
              "option -pressure_ksp_rtol %s (or 'pressure: ksp_rtol:' in the case file): the pressure solve's "
-             "relative tolerance must lie strictly between 0 and 1 (default 1e-8)",
-             text);
-  PetscCall(PetscOptionsGetString(nullptr, "pressure_", "-ksp_atol", text, sizeof text, &set));
-  PetscCall(PetscOptionsGetReal(nullptr, "pressure_", "-ksp_atol", &v, &set));
-  PetscCheck(!set || v > 0, comm, PETSC_ERR_USER_INPUT,
+             "relative tolerance must lie in [0, 1) (default 1e-8; 0 leaves the absolute test alone)",
+             rtext);
+  PetscCall(PetscOptionsGetString(nullptr, "pressure_", "-ksp_atol", atext, sizeof atext, &set));
+  PetscCall(PetscOptionsGetReal(nullptr, "pressure_", "-ksp_atol", &atol, &aset));
+  PetscCheck(!aset || atol >= 0, comm, PETSC_ERR_USER_INPUT,
              "option -pressure_ksp_atol %s (or 'pressure: ksp_atol:' in the case file): the pressure solve's "
-             "absolute tolerance must be positive, in units of one cell's inflow flux (default 1e-10)",
-             text);
+             "absolute tolerance must not be negative, in units of one cell's inflow flux (default 1e-10; 0 leaves "
+             "the relative test alone)",
+             atext);
+  PetscCheck(!(rset && aset && rtol == 0 && atol == 0), comm, PETSC_ERR_USER_INPUT,
+             "options -pressure_ksp_rtol %s and -pressure_ksp_atol %s: with both tolerances 0 no pressure solve "
+             "converges before -pressure_ksp_max_it; give one of them above 0",
+             rtext, atext);
   PetscCall(PetscOptionsGetString(nullptr, "pressure_", "-ksp_max_it", text, sizeof text, &set));
   PetscCall(PetscOptionsGetInt(nullptr, "pressure_", "-ksp_max_it", &it, &set));
   PetscCheck(!set || it >= 1, comm, PETSC_ERR_USER_INPUT,

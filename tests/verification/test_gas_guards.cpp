@@ -107,16 +107,21 @@ TEST(GasGuards, UnknownSolverTypesAndBadTolerancesRefused) {
   EXPECT_TRUE(has(m, "option -pressure_sub_pc_type icx")) << m;
   m = error_of("-pressure_mg_levels_ksp_type chebychev");
   EXPECT_TRUE(has(m, "option -pressure_mg_levels_ksp_type chebychev")) << m;
-  for (const char *o : {"-pressure_ksp_rtol -1", "-pressure_ksp_rtol 0", "-pressure_ksp_rtol 1.5"}) {
+  for (const char *o : {"-pressure_ksp_rtol -1", "-pressure_ksp_rtol 1", "-pressure_ksp_rtol 1.5"}) {
     m = error_of(o);
     EXPECT_TRUE(has(m, ("option " + std::string(o) + " (or 'pressure: ksp_rtol:' in the case file)").c_str()) &&
-                has(m, "strictly between 0 and 1"))
+                has(m, "must lie in [0, 1)"))
         << o << ": " << m;
   }
   m = error_of("-pressure_ksp_atol -1e-10");
-  EXPECT_TRUE(has(m, "option -pressure_ksp_atol -1e-10") && has(m, "must be positive")) << m;
-  m = error_of("-pressure_ksp_atol 0");
-  EXPECT_TRUE(has(m, "option -pressure_ksp_atol 0") && has(m, "must be positive")) << m;
+  EXPECT_TRUE(has(m, "option -pressure_ksp_atol -1e-10") && has(m, "must not be negative")) << m;
+  // one tolerance 0 is PETSc's purely relative or absolute test; both 0 could never converge
+  m = error_of("-pressure_ksp_rtol 0 -pressure_ksp_atol 0");
+  EXPECT_TRUE(has(m, "-pressure_ksp_rtol 0 and -pressure_ksp_atol 0") && has(m, "give one of them above 0")) << m;
+  for (const char *o : {"-pressure_ksp_atol 0", "-pressure_ksp_rtol 0"}) {
+    GasCase one;
+    EXPECT_EQ(one.make(std::string(kOpts) + o), 0) << o;
+  }
   for (const char *o : {"-pressure_ksp_max_it 0", "-pressure_ksp_max_it -5"}) {
     m = error_of(o);
     EXPECT_TRUE(has(m, ("option " + std::string(o) + " (or").c_str()) && has(m, "at least 1")) << o << ": " << m;
