@@ -78,7 +78,8 @@ PetscErrorCode capture(MPI_Comm, int, const char *, const char *, PetscErrorCode
 // numerics, guards, the staged workflows' gas_enabled and dem_frozen). restart_accept rides along: a change it
 // lists is the run's own.
 bool run_model_key(const std::string &k) {
-  if (k == "restart_accept") return true; // not a model key: kept to tell an accepted change (below)
+  // not model keys, kept to tell an accepted change and a switch of the gas phase (below)
+  if (k == "restart_accept" || k == "gas_enabled") return true;
   if (fb::io::restart_may_change(k)) return false;
   if (k == "bed_count") return true;
   for (const char *sec : {"dem_", "domain_", "gas_", "grid_", "coupling_"})
@@ -194,7 +195,19 @@ PetscErrorCode list_run(MPI_Comm comm, const std::string &dir, std::vector<Snaps
     for (size_t j = 0; j < mine.size() && first_other == INT64_MAX; ++j) // mine are in file order
       for (const auto &[k, v] : models[j]) {
         auto it = ref.find(k);
-        if (k == "restart_accept" || it == ref.end() || same_value(it->second, v)) continue;
+        if (k == "restart_accept" || k == "gas_enabled" || it == ref.end() || same_value(it->second, v)) continue;
+        // settle, then fluidize (the gas switched on at a restart): the restart compared the gas, its grid and the
+        // particles' floor as they resolve; here they are not compared across the switch
+        const auto gas_of = [](const std::vector<std::pair<std::string, std::string>> &m) {
+          for (const auto &p : m)
+            if (p.first == "gas_enabled") return p.second;
+          return std::string();
+        };
+        const auto ref_gas = ref.find("gas_enabled");
+        const bool switched = ref_gas != ref.end() && !same_value(ref_gas->second, gas_of(models[j]));
+        if (switched && (k.rfind("gas_", 0) == 0 || k.rfind("grid_", 0) == 0 || k.rfind("coupling_", 0) == 0 ||
+                         k == "dem_floor_height"))
+          continue;
         // a change the run's restart accepted (restart_accept lists it): still one run
         const auto acc = std::find_if(models[j].begin(), models[j].end(),
                                       [](const auto &p) { return p.first == "restart_accept"; });

@@ -225,6 +225,7 @@ bool parse_real(const std::string &s, double *v) {
   if (s.empty()) return false;
   char *end = nullptr;
   *v = std::strtod(s.c_str(), &end);
+  if (end == s.c_str()) return false; // nothing converted: text, or blanks only ("   " is no 0)
   while (end && *end == ' ') ++end;
   return end && *end == 0 && std::isfinite(*v);
 }
@@ -248,8 +249,9 @@ IntRead parse_int(const std::string &s, long long *v) {
   char *end = nullptr;
   const long long ll = std::strtoll(s.c_str(), &end, 10);
   const bool overflow = errno == ERANGE;
-  while (end && *end == ' ') ++end;
-  if (end && end != s.c_str() && *end == 0) {
+  const bool converted = end != s.c_str(); // blanks only convert nothing: no 0 (trailing blanks are allowed)
+  while (converted && end && *end == ' ') ++end;
+  if (converted && end && *end == 0) {
     *v = ll;
     return overflow ? IntRead::Overflow : IntRead::Ok;
   }

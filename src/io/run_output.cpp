@@ -49,6 +49,30 @@ bool is_directory(const std::string &p) {
   return stat(p.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
 }
 
+// A checkpoint's time (/clock, or the root of a format-1 file) and whether it holds the gas, read quietly on
+// one rank (serial HDF5, errors off): NaN when the file cannot be read as a checkpoint.
+double checkpoint_time_or_nan(const std::string &path, bool *with_gas) {
+  double t = std::nan("");
+  H5E_auto2_t func;
+  void *data;
+  H5Eget_auto2(H5E_DEFAULT, &func, &data);
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f >= 0) {
+    hid_t a = H5Aopen_by_name(f, "/clock", "time", H5P_DEFAULT, H5P_DEFAULT);
+    if (a < 0) a = H5Aopen_by_name(f, "/", "time", H5P_DEFAULT, H5P_DEFAULT);
+    if (a >= 0) {
+      double v;
+      if (H5Aread(a, H5T_NATIVE_DOUBLE, &v) >= 0) t = v;
+      H5Aclose(a);
+    }
+    *with_gas = H5Lexists(f, "/gas", H5P_DEFAULT) > 0;
+    H5Fclose(f);
+  }
+  H5Eset_auto2(H5E_DEFAULT, func, data);
+  return t;
+}
+
 std::string checkpoint_name(long macro) {
   char b[64];
   std::snprintf(b, sizeof b, "checkpoint_%09ld.h5", macro);
@@ -141,6 +165,14 @@ PetscErrorCode RunOutput::setup(MPI_Comm comm, const OutputParams &p, const Para
                         final_checkpoint_ ? ", one at the end" : ""));
   if (gas_fields_) PetscCall(gas->create_cell_velocity(&ucc_));
   catch_stop_signals();
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode RunOutput::commit() {
+  PetscFunctionBeginUser;
+  PetscCall(series_.remove_planned());
+  if (!removal_note_.empty()) PetscCall(PetscPrintf(comm_, "%s", removal_note_.c_str()));
+  removal_note_.clear();
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -262,7 +294,9 @@ PetscErrorCode RunOutput::write_checkpoint(const RunClock &clock, std::string *o
                              PETSC_ERR_FILE_WRITE));
   last_checkpoint_macro_ = clock.macro;
   last_good_checkpoint_ = path;
-  if (written_checkpoints_.empty() || written_checkpoints_.back() != path) written_checkpoints_.push_back(path);
+  // once in the list, as the newest (a renumbered restart can write a name an earlier file of OUT had)
+  std::erase(written_checkpoints_, path);
+  written_checkpoints_.push_back(path);
   while ((int)written_checkpoints_.size() > keep_) {
     if (rank == 0) std::remove(written_checkpoints_.front().c_str());
     written_checkpoints_.erase(written_checkpoints_.begin());
@@ -353,12 +387,12 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
   if (restart_.empty()) {
     if (snap_every_ > 0) { // a new run replaces the series an earlier run left in OUT (never mixed with it)
       std::vector<std::string> removed;
-      PetscCall(series_.resume(comm_, dir_, -HUGE_VAL, &removed));
+      PetscCall(series_.resume(comm_, dir_, -1.0, &removed)); // snapshot times are >= 0: none is kept
       if (!removed.empty())
-        PetscCall(PetscPrintf(comm_,
-                              "  output: removed %zu snapshot%s of an earlier run from %s/ (a new run starts its own "
-                              "series there; to continue that run instead, give -restart %s)\n",
-                              removed.size(), removed.size() > 1 ? "s" : "", dir_.c_str(), dir_.c_str()));
+        removal_note_ = "  output: removed " + std::to_string(removed.size()) + " snapshot" +
+                        (removed.size() > 1 ? "s" : "") + " of an earlier run from " + dir_ +
+                        "/ (a new run starts its own series there; to continue that run instead, give -restart " +
+                        dir_ + ")\n";
     }
     PetscCall(print_plan(0));
     PetscFunctionReturn(PETSC_SUCCESS);
@@ -579,8 +613,8 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
     int64_t gbad;
     PetscCallMPI(MPI_Allreduce(&bad, &gbad, 1, MPI_INT64_T, MPI_MIN, comm_));
     PetscCheck(gbad == INT64_MAX, comm_, PETSC_ERR_FILE_UNEXPECTED,
-               "restart: %s holds a non-finite state for particle %lld (a run never writes one: the file is "
-               "damaged): restart from another checkpoint",
+               "restart: %s holds a non-finite state for particle %lld (the file is damaged, or was written by an "
+               "unstable run): restart from another checkpoint",
                path.c_str(), (long long)gbad);
   }
   ids_.resize(range.size());
@@ -621,32 +655,37 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
   if (snap_every_ > 0) { // the series goes on after its last snapshot at or before the checkpoint
     std::vector<std::string> removed;
     PetscCall(series_.resume(comm_, dir_, clock->t, &removed));
-    if (!removed.empty())
-      PetscCall(PetscPrintf(comm_,
-                            "restart: removed %zu snapshot%s after t = %.9g s from %s/ (%s%s%s: the trajectory this "
-                            "restart replaces, or a write cut short); the series goes on from %s\n",
-                            removed.size(), removed.size() > 1 ? "s" : "", clock->t, dir_.c_str(),
-                            removed.front().c_str(), removed.size() > 1 ? " ... " : "",
-                            removed.size() > 1 ? removed.back().c_str() : "",
-                            SnapshotSeries::file_name(series_.next_index()).c_str()));
+    if (!removed.empty()) {
+      char b[256];
+      std::snprintf(b, sizeof b, "%.9g", clock->t);
+      removal_note_ = "restart: removed " + std::to_string(removed.size()) + " snapshot" +
+                      (removed.size() > 1 ? "s" : "") + " after t = " + b + " s from " + dir_ + "/ (" +
+                      removed.front() + (removed.size() > 1 ? " ... " + removed.back() : "") +
+                      ": the trajectory this restart replaces); the series goes on from " +
+                      SnapshotSeries::file_name(series_.next_index()) + "\n";
+    }
   }
   // checkpoint_keep counts OUT's checkpoints up to this one (a chain of restarts keeps no more than one run)
   {
     std::string listed, later;
+    // by each file's time, not the count in its name (a renumbered run's counts are not the earlier run's), and
+    // only this run's phase: a granular bed's checkpoint that coupled runs start from is never pruned by them
     if (rank == 0) {
-      std::vector<std::string> mine;
+      std::vector<std::pair<double, std::string>> mine;
       std::error_code ec;
+      const double tol = 1e-12 * std::max(1.0, std::fabs(clock->t));
       for (const auto &e : std::filesystem::directory_iterator(dir_, ec)) {
         const std::string n = e.path().filename().string();
         if (n.size() < checkpoint_name(0).size() || n.rfind("checkpoint_", 0) != 0 || n.substr(n.size() - 3) != ".h5")
           continue;
-        const std::string digits = n.substr(11, n.size() - 14);
-        if (!std::all_of(digits.begin(), digits.end(), ::isdigit)) continue;
-        if (std::stol(digits) > macro) later += (later.empty() ? "" : ", ") + n;
-        else mine.push_back(n);
+        bool with_gas = false;
+        const double t = checkpoint_time_or_nan(dir_ + "/" + n, &with_gas);
+        if (std::isnan(t) || with_gas != (gas_ != nullptr)) continue;
+        if (t > clock->t + tol) later += (later.empty() ? "" : ", ") + n;
+        else mine.emplace_back(t, n);
       }
       std::sort(mine.begin(), mine.end());
-      for (const auto &n : mine) listed += dir_ + "/" + n + "\n";
+      for (const auto &tn : mine) listed += dir_ + "/" + tn.second + "\n";
     }
     for (std::string *t : {&listed, &later}) {
       int len = (int)t->size();
@@ -660,8 +699,7 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
     if (!later.empty())
       PetscCall(PetscPrintf(comm_,
                             "restart: %s/ also holds %s, later than this checkpoint: of the trajectory this restart "
-                            "replaces (kept; overwritten if this run reaches the same step; checkpoint.latest names "
-                            "this run's)\n",
+                            "replaces (kept, not counted in checkpoint_keep; checkpoint.latest names this run's)\n",
                             dir_.c_str(), later.c_str()));
   }
   // "bit for bit" only where it holds: the same rank count and phases, and with the default GAMG pressure

@@ -268,31 +268,33 @@ PetscErrorCode SnapshotSeries::resume(MPI_Comm comm, const std::string &dir, dou
   dir_ = dir;
   next_ = 0;
   entries_.clear();
-  removed->clear();
+  planned_removal_.clear();
   PetscMPIInt rank;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
   std::string err = rank == 0 ? detail::make_dirs(dir) : "";
   PetscCall(h5::collective_check(comm, err.empty(), "snapshot output: " + err, PETSC_ERR_FILE_OPEN));
-  // rank 0 lists the snapshots and reads their times; kept[k] = 1 for the series before the cut
+  // rank 0 lists the snapshots and reads their times: the series is kept up to the last readable one at or
+  // before t_keep (t_keep < 0: none, a new run), everything after it goes
   std::vector<int64_t> index;
   std::vector<int> kept;
   if (rank == 0) {
     std::error_code ec;
     for (const auto &e : std::filesystem::directory_iterator(dir, ec)) {
       const std::string n = e.path().filename().string();
-      if (n.size() < 9 || n.rfind("snap_", 0) != 0 || n.substr(n.size() - 3) != ".h5") continue;
+      if (n.size() < 9 || n.size() > 30 || n.rfind("snap_", 0) != 0 || n.substr(n.size() - 3) != ".h5") continue;
       const std::string digits = n.substr(5, n.size() - 8);
       if (digits.empty() || !std::all_of(digits.begin(), digits.end(), ::isdigit)) continue;
-      index.push_back(std::stoll(digits));
+      index.push_back(std::strtoll(digits.c_str(), nullptr, 10));
     }
     std::sort(index.begin(), index.end());
-    bool cut = false; // a series is in time order: after the first snapshot past t_keep, every later one goes
     const double tol = 1e-12 * std::max(1.0, std::fabs(t_keep));
-    for (int64_t i : index) {
-      const double t = cut ? 0.0 : snapshot_time_or_nan(dir + "/" + file_name(i));
-      if (!cut && !(t <= t_keep + tol)) cut = true;
-      kept.push_back(!cut);
+    std::vector<double> t(index.size());
+    size_t n_keep = 0; // files up to and including the last readable one at or before t_keep
+    for (size_t k = 0; k < index.size(); ++k) {
+      t[k] = t_keep < 0 ? NAN : snapshot_time_or_nan(dir + "/" + file_name(index[k]));
+      if (t[k] <= t_keep + tol) n_keep = k + 1;
     }
+    for (size_t k = 0; k < index.size(); ++k) kept.push_back(k < n_keep ? (std::isnan(t[k]) ? 2 : 1) : 0);
   }
   int64_t n = (int64_t)index.size();
   PetscCallMPI(MPI_Bcast(&n, 1, MPI_INT64_T, 0, comm));
@@ -301,11 +303,12 @@ PetscErrorCode SnapshotSeries::resume(MPI_Comm comm, const std::string &dir, dou
   PetscCallMPI(MPI_Bcast(kept.data(), (int)n, MPI_INT, 0, comm));
   for (int64_t k = 0; k < n; ++k) {
     const std::string name = file_name(index[k]);
-    if (!kept[k]) {
-      removed->push_back(name);
-      if (rank == 0) std::remove((dir + "/" + name).c_str());
+    if (kept[k] == 0) { // removed by remove_planned(), once the run has passed its checks
+      planned_removal_.push_back(name);
       continue;
     }
+    next_ = index[k] + 1;
+    if (kept[k] == 2) continue; // unreadable but before the kept series' end: left alone, not listed
     SnapshotReader r;
     PetscCall(r.open(comm, dir + "/" + name, false));
     const SnapshotInfo &s = r.info();
@@ -315,13 +318,22 @@ PetscErrorCode SnapshotSeries::resume(MPI_Comm comm, const std::string &dir, dou
     e.porosity = s.has_porosity, e.pressure = s.has_pressure, e.velocity = s.has_velocity;
     entries_.push_back(e);
     PetscCall(r.close());
-    next_ = index[k] + 1;
   }
-  // the XDMF files list what is kept now (a run that writes no snapshot after the restart still leaves them right)
-  if (!removed->empty()) {
-    err = rank == 0 ? detail::write_xdmf(dir_, entries_) : "";
-    PetscCall(h5::collective_check(comm_, err.empty(), "XDMF output: " + err, PETSC_ERR_FILE_WRITE));
-  }
+  *removed = planned_removal_;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode SnapshotSeries::remove_planned() {
+  PetscFunctionBeginUser;
+  if (planned_removal_.empty()) PetscFunctionReturn(PETSC_SUCCESS);
+  PetscMPIInt rank;
+  PetscCallMPI(MPI_Comm_rank(comm_, &rank));
+  if (rank == 0)
+    for (const auto &name : planned_removal_) std::remove((dir_ + "/" + name).c_str());
+  planned_removal_.clear();
+  // the XDMF files list what is kept now (a run that writes no snapshot after this still leaves them right)
+  std::string err = rank == 0 ? detail::write_xdmf(dir_, entries_) : "";
+  PetscCall(h5::collective_check(comm_, err.empty(), "XDMF output: " + err, PETSC_ERR_FILE_WRITE));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -389,6 +389,9 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
   if (with_gas) output.add_loop_sums(&loop_sums);
   io::RunClock clock;
   bool restarted = false;
+  // a misspelt option stops the run before the restart plans anything for OUT (the solvers' options are checked
+  // after the first step, when the solvers have read theirs)
+  PetscCall(P.check_unused(comm, false));
   PetscCall(output.restart(&clock, &restarted));
   n_macro = output.last_macro(); // on the checkpoint's clock (another step renumbers it)
   PetscCheck(clock.macro < n_macro, comm, PETSC_ERR_USER_INPUT,
@@ -407,11 +410,11 @@ PetscErrorCode run_simulation(MPI_Comm comm, const std::string &case_file, const
                             "only, not t > %.6g s: %s\n",
                             averages.from, averages.start, lost.c_str()));
   }
-  if (!restarted) PetscCall(output.start(clock));
   io::PressureLog pressure_log; // OUT/pressure_series.csv: the bed pressure drop at every flow step
   if (with_gas) PetscCall(pressure_log.open(comm, C.pressure_log, grid, dem.box().lo[2], output.dir(), clock.t,
                                             macro_dt));
-  PetscCall(P.check_unused(comm, false)); // all but the solvers' options (those are read at the first solve)
+  PetscCall(output.commit()); // every check passed: what the restart found to remove from OUT goes now
+  if (!restarted) PetscCall(output.start(clock));
   // a new map moves particles between ranks: the coupling's particle <-> gas transfers are rebuilt for it
   std::function<PetscErrorCode()> rebuild_transfers;
   if (with_gas) rebuild_transfers = [&coupling] { return coupling.rebuild_transfers(); };

@@ -340,6 +340,9 @@ TEST(MixingBadInput, ARestartOfTheSameRunIsOneRun) {
                                             {"dem_kn", j < 4 ? "200" : "400"},
                                             {"restart_accept", j < 4 ? "" : "dem_diameter,dem_kn"},
                                             {"gas_enabled", j < 2 ? "false" : "true"},
+                                            // across that switch (settle, then fluidize) the gas and the floor
+                                            {"dem_floor_height", j < 2 ? "-1" : "0"},
+                                            {"gas_inflow_velocity", j < 2 ? "0.1" : "0.3"},
                                             {"dem_frozen", j < 6 ? "false" : "true"},
                                             {"run_time", j < 4 ? "10" : "20"},
                                             {"restart", j < 4 ? "" : "out/run"}};

@@ -277,3 +277,56 @@ TEST(RestartOutput, SettledBedFluidizedOnItsOwnFloor) {
   EXPECT_EQ(s.t_start, g.clock.t);
   EXPECT_NEAR(s.clock.t - s.t_start, 0.001, 1e-12); // ten flow steps from there
 }
+
+// A longer flow step renumbers the steps down (0.002 s is step 20 at 1e-4 s, step 10 at 2e-4 s), so the
+// restarted run writes checkpoint names an earlier file of OUT had (its t = 0.004 s checkpoint is step 20).
+// That file must be the one kept, and checkpoint.latest must name it (before, the pruning removed it).
+TEST(RestartOutput, LongerFlowStepKeepsItsNewestCheckpoint) {
+  const std::string dir = fb::testing::scratch_dir("longer_step");
+  const std::string ck = "-checkpoint_interval 0.001 -gas_amg_rebuild_interval 5 -checkpoint_keep 2 -output_dir " + dir;
+  ASSERT_EQ(run_case(kCoupled + ck + " -run_time 0.002"), 0);
+  run::RunSummary s;
+  ASSERT_EQ(run_case(kCoupled + ck + " -run_time 0.004 -restart " + dir +
+                         " -gas_flow_step 2e-4 -restart_accept gas_flow_step",
+                     &s),
+            0);
+  EXPECT_NEAR(s.clock.t, 0.004, 1e-12);
+  if (fb::testing::comm_rank() == 0) {
+    const std::string latest = fb::testing::latest_checkpoint(dir);
+    ASSERT_TRUE(fs::exists(latest)) << latest;
+    double t = 0;
+    hid_t f = H5Fopen(latest.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    hid_t a = H5Aopen_by_name(f, "/clock", "time", H5P_DEFAULT, H5P_DEFAULT);
+    H5Aread(a, H5T_NATIVE_DOUBLE, &t);
+    H5Aclose(a);
+    H5Fclose(f);
+    EXPECT_NEAR(t, 0.004, 1e-12);
+    EXPECT_EQ(count_checkpoints(dir), 2);
+  }
+}
+
+// A run refused at its set-up leaves OUT as it was: a misspelt option, or a run_time already reached, must not
+// cost the snapshots or the pressure series (before, the removal came first and the check after).
+TEST(RestartOutput, ARefusedRunLeavesOutAsItWas) {
+  const std::string dir = fb::testing::scratch_dir("refused");
+  ASSERT_EQ(run_case(kCoupled + kSnaps + "-checkpoint_interval 0.002 -checkpoint_keep 3 -run_time 0.004 -output_dir " +
+                     dir),
+            0);
+  auto series = [&] {
+    std::ifstream in(dir + "/pressure_series.csv");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  };
+  const std::string before = fb::testing::comm_rank() == 0 ? series() : "";
+  MPI_Barrier(PETSC_COMM_WORLD);
+  // a new run into OUT (the restart misspelt) and a restart whose run_time is already behind it
+  EXPECT_NE(restart_error(kCoupled + kSnaps + "-run_time 0.004 -output_dir " + dir + " -restrat " + dir), "(no error)");
+  EXPECT_NE(restart_error(kCoupled + kSnaps + "-run_time 0.0015 -output_dir " + dir + " -restart " + dir +
+                          "/checkpoint_000000020.h5"),
+            "(no error)");
+  if (fb::testing::comm_rank() == 0) {
+    EXPECT_EQ(snapshot_times(dir).size(), 9u);
+    EXPECT_EQ(series(), before);
+  }
+}

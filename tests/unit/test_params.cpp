@@ -182,6 +182,17 @@ TEST(Params, IntegersThatDoNotFitAreRefusedAsTyped) {
     EXPECT_MENTIONS(read_error(P, std::string("-t_count ") + bad),
                     std::string("'t_count' = '") + bad + "' is not a whole number");
   }
+  // blanks only are no number (strtoll converts nothing; skipping the blanks after it read them as 0)
+  {
+    const std::string blank = write_case("blank.yaml", "t:\n  count: \"   \"\n");
+    Params P;
+    declare(P);
+    EXPECT_MENTIONS(read_error(P, "", blank), "is not a whole number");
+    const std::string blank_real = write_case("blank_real.yaml", "t:\n  length: \"  \"\n");
+    Params Q;
+    declare(Q);
+    EXPECT_NE(read_error(Q, "", blank_real), "");
+  }
   // in a case file, with its line
   const std::string path = write_case("wide.yaml", "t:\n  length: 2.0\n  count: 4294967304\n");
   Params P;

@@ -71,9 +71,13 @@ public:
   void add_loop_sums(LoopSums *s) { sums_ = s; }
   // -restart PATH (a checkpoint file, or a directory holding checkpoint.latest): loads it and sets the clock
   // (with its origin, RunClock). Returns false in *restarted when no restart was asked for. The snapshots of
-  // OUT after the checkpoint's time (a trajectory the restart replaces) are removed, and the series goes on after
-  // the last one kept; OUT's checkpoints up to the restart's count towards checkpoint_keep.
+  // OUT after the checkpoint's time (a trajectory the restart replaces) are planned for removal (commit()), and
+  // the series goes on after the last one kept; OUT's checkpoints of this run's phase up to the checkpoint's time
+  // count towards checkpoint_keep.
   PetscErrorCode restart(RunClock *clock, bool *restarted);
+  // What restart() found to remove from OUT (the snapshots after the checkpoint, or an earlier run's series),
+  // done here, once the run's set-up has passed every check: a refused run leaves OUT as it was.
+  PetscErrorCode commit();
   // A new run's first snapshot (t = 0), when snapshots are on.
   PetscErrorCode start(const RunClock &clock) { return snap_every_ > 0 ? write_snapshot(clock) : PETSC_SUCCESS; }
   // After every macro step: a snapshot or checkpoint when due; on a signal a checkpoint and *stop = true.
@@ -110,7 +114,7 @@ private:
   parallel::PartitionBalancer *balancer_ = nullptr;
   LoopSums *sums_ = nullptr;
   SnapshotSeries series_;
-  std::string dir_, restart_;
+  std::string dir_, restart_, removal_note_;
   long snap_every_ = 0, ckpt_every_ = 0; // in macro steps (0: never)
   double macro_dt_ = 0;
   double t_end_ = 0;

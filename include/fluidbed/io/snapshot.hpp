@@ -75,10 +75,12 @@ public:
   // Creates DIR (and parents) if needed. first_index > 0 continues a restarted run: the existing snapshots with
   // smaller indices are listed in the XDMF files again (their metadata is re-read), later ones are overwritten.
   PetscErrorCode open(MPI_Comm comm, const std::string &dir, int64_t first_index = 0);
-  // A restart at time t_keep: lists DIR's snapshots in index order up to the last one at or before t_keep and
-  // continues after it (whatever output_interval wrote them); those after it, or unreadable (a write the stop
-  // cut), belong to the trajectory the restart replaces and are removed, their names in *removed.
+  // A restart at time t_keep: lists DIR's snapshots in index order up to the last readable one at or before
+  // t_keep and continues after it (whatever output_interval wrote them); t_keep < 0 (a new run) keeps none. Those
+  // after it belong to the trajectory the restart replaces: their names go in *removed, and remove_planned()
+  // deletes them, which the run calls once its set-up has passed every check (a refused run deletes nothing).
   PetscErrorCode resume(MPI_Comm comm, const std::string &dir, double t_keep, std::vector<std::string> *removed);
+  PetscErrorCode remove_planned();
   // Writes DIR/snap_NNNNNN.h5 (NNNNNN = next index), updates the XDMF files, returns the path in *path.
   PetscErrorCode write(double time, int64_t step, const ParticleView &particles, const GasView *gas,
                        const ParamList &params, std::string *path = nullptr, const fb::Box *box = nullptr);
@@ -94,6 +96,7 @@ private:
   std::string dir_, note_;
   int64_t next_ = 0;
   std::vector<XdmfEntry> entries_;
+  std::vector<std::string> planned_removal_;
 };
 
 // Bytes one snapshot takes on disk (datasets plus a metadata allowance), for the start-up message.
