@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <climits>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -252,6 +253,31 @@ PetscErrorCode File::close() {
 }
 
 // ---------------------------------------------------------------------------------------------------------------
+double peek_double(const std::string &path, std::initializer_list<const char *> objects, const char *name,
+                   const char *link, bool *has_link) {
+  double t = std::nan("");
+  if (has_link) *has_link = false;
+  H5E_auto2_t func;
+  void *data;
+  H5Eget_auto2(H5E_DEFAULT, &func, &data);
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f >= 0) {
+    for (const char *obj : objects) {
+      const hid_t a = H5Aopen_by_name(f, obj, name, H5P_DEFAULT, H5P_DEFAULT);
+      if (a < 0) continue;
+      double v;
+      if (H5Aread(a, H5T_NATIVE_DOUBLE, &v) >= 0) t = v;
+      H5Aclose(a);
+      break;
+    }
+    if (link && has_link) *has_link = H5Lexists(f, link, H5P_DEFAULT) > 0;
+    H5Fclose(f);
+  }
+  H5Eset_auto2(H5E_DEFAULT, func, data);
+  return t;
+}
+
 bool link_exists(const File &f, const std::string &path) {
   if (path.empty() || path == "/") return true;
   size_t pos = 0;

@@ -49,30 +49,6 @@ bool is_directory(const std::string &p) {
   return stat(p.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
 }
 
-// A checkpoint's time (/clock, or the root of a format-1 file) and whether it holds the gas, read quietly on
-// one rank (serial HDF5, errors off): NaN when the file cannot be read as a checkpoint.
-double checkpoint_time_or_nan(const std::string &path, bool *with_gas) {
-  double t = std::nan("");
-  H5E_auto2_t func;
-  void *data;
-  H5Eget_auto2(H5E_DEFAULT, &func, &data);
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f >= 0) {
-    hid_t a = H5Aopen_by_name(f, "/clock", "time", H5P_DEFAULT, H5P_DEFAULT);
-    if (a < 0) a = H5Aopen_by_name(f, "/", "time", H5P_DEFAULT, H5P_DEFAULT);
-    if (a >= 0) {
-      double v;
-      if (H5Aread(a, H5T_NATIVE_DOUBLE, &v) >= 0) t = v;
-      H5Aclose(a);
-    }
-    *with_gas = H5Lexists(f, "/gas", H5P_DEFAULT) > 0;
-    H5Fclose(f);
-  }
-  H5Eset_auto2(H5E_DEFAULT, func, data);
-  return t;
-}
-
 std::string checkpoint_name(long macro) {
   char b[64];
   std::snprintf(b, sizeof b, "checkpoint_%09ld.h5", macro);
@@ -679,7 +655,8 @@ PetscErrorCode RunOutput::restart(RunClock *clock, bool *restarted) {
         if (n.size() < checkpoint_name(0).size() || n.rfind("checkpoint_", 0) != 0 || n.substr(n.size() - 3) != ".h5")
           continue;
         bool with_gas = false;
-        const double t = checkpoint_time_or_nan(dir_ + "/" + n, &with_gas);
+        // /clock, or the root of a format-1 file; NaN: not readable as a checkpoint
+        const double t = h5::peek_double(dir_ + "/" + n, {"/clock", "/"}, "time", "/gas", &with_gas);
         if (std::isnan(t) || with_gas != (gas_ != nullptr)) continue;
         if (t > clock->t + tol) later += (later.empty() ? "" : ", ") + n;
         else mine.emplace_back(t, n);

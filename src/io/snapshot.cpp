@@ -237,30 +237,6 @@ PetscErrorCode SnapshotSeries::open(MPI_Comm comm, const std::string &dir, int64
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-namespace {
-// A snapshot's time, read quietly on one rank (serial HDF5, errors off): NaN when the file is not a readable
-// snapshot, e.g. one whose write a kill cut short.
-double snapshot_time_or_nan(const std::string &path) {
-  double t = std::nan("");
-  H5E_auto2_t func;
-  void *data;
-  H5Eget_auto2(H5E_DEFAULT, &func, &data);
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f >= 0) {
-    const hid_t a = H5Aopen_by_name(f, "/", "time", H5P_DEFAULT, H5P_DEFAULT);
-    if (a >= 0) {
-      double v;
-      if (H5Aread(a, H5T_NATIVE_DOUBLE, &v) >= 0) t = v;
-      H5Aclose(a);
-    }
-    H5Fclose(f);
-  }
-  H5Eset_auto2(H5E_DEFAULT, func, data);
-  return t;
-}
-} // namespace
-
 PetscErrorCode SnapshotSeries::resume(MPI_Comm comm, const std::string &dir, double t_keep,
                                       std::vector<std::string> *removed) {
   PetscFunctionBeginUser;
@@ -291,7 +267,8 @@ PetscErrorCode SnapshotSeries::resume(MPI_Comm comm, const std::string &dir, dou
     std::vector<double> t(index.size());
     size_t n_keep = 0; // files up to and including the last readable one at or before t_keep
     for (size_t k = 0; k < index.size(); ++k) {
-      t[k] = t_keep < 0 ? NAN : snapshot_time_or_nan(dir + "/" + file_name(index[k]));
+      // NaN: not a readable snapshot (h5::peek_double)
+      t[k] = t_keep < 0 ? NAN : h5::peek_double(dir + "/" + file_name(index[k]), {"/"}, "time");
       if (t[k] <= t_keep + tol) n_keep = k + 1;
     }
     for (size_t k = 0; k < index.size(); ++k) kept.push_back(k < n_keep ? (std::isnan(t[k]) ? 2 : 1) : 0);

@@ -13,6 +13,7 @@
 #include "fluidbed/core/petsc_compat.hpp"
 
 #include <array>
+#include <initializer_list>
 #include <cstdint>
 #include <string>
 #include <utility>
@@ -108,6 +109,11 @@ private:
 
 // ---- structure ----
 bool link_exists(const File &f, const std::string &path); // true when every component of path exists
+// A quiet look at a file on one rank (serial HDF5, HDF5's error printing off): the double attribute `name` of the
+// first of `objects` that has it (NaN when the file cannot be opened or none has it), and whether `link` exists.
+// For listing a directory's snapshots or checkpoints, where a damaged file is an answer, not an error.
+double peek_double(const std::string &path, std::initializer_list<const char *> objects, const char *name,
+                   const char *link = nullptr, bool *has_link = nullptr);
 PetscErrorCode create_group(const File &f, const std::string &path);
 // Dimensions and type class of a dataset; a missing dataset is an error naming it.
 PetscErrorCode dataset_shape(const File &f, const std::string &path, std::vector<hsize_t> *dims, H5T_class_t *cls);
