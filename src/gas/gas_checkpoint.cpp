@@ -4,6 +4,7 @@
 // closes a file of its own (PetscViewerHDF5Open; PETSc 3.18 cannot be handed an open file), so the gas fields
 // would bypass the checkpoint's space claim, its agreed write errors and its abandon-on-error (docs/output.md,
 // "When the disk fills"), and the layout would be the same: one collective hyperslab per rank's box.
+#include <cmath>
 #include <vector>
 
 #include "fluidbed/gas/gas_solver.hpp"
@@ -57,6 +58,11 @@ PetscErrorCode GasSolver::save(const fb::h5::File &f, const std::string &group) 
   PetscCall(h5::create_group(f, group));
   const int64_t gsteps = nsteps_;
   PetscCall(h5::write_attribute(f, group, "steps_done", &gsteps, 1));
+  // the gas clock (elapsed_time()): its origin and the step it runs at, for a ramp resumed at another step
+  const int64_t n0 = ramp_n0_;
+  PetscCall(h5::write_attribute(f, group, "clock_origin_steps", &n0, 1));
+  PetscCall(h5::write_attribute(f, group, "clock_origin_time", &ramp_t0_, 1));
+  PetscCall(h5::write_attribute(f, group, "clock_flow_step", &last_dt_, 1));
   PetscCall(write_field(f, group + "/porosity", cell_, 1, eps_, "-"));
   PetscCall(write_field(f, group + "/porosity_old", cell_, 1, eps_old_, "-"));
   PetscCall(write_field(f, group + "/pressure", cell_, 1, p_, "Pa"));
@@ -82,6 +88,22 @@ PetscErrorCode GasSolver::load(const fb::h5::File &f, const std::string &group, 
   PetscCall(read_field(f, group + "/pressure", cell_, 1, p_));
   PetscCall(read_field(f, group + "/face_velocity", face_, 3, u_));
   resume(gsteps);
+  // Checkpoints from before the gas clock: origin (0, 0), the flow step learnt at the first step (a changed step
+  // then restarts the ramp's count from the checkpoint's steps at the new step, as before).
+  ramp_t0_ = 0, ramp_n0_ = 0, last_dt_ = 0;
+  if (h5::has_attribute(f, group, "clock_flow_step")) {
+    int64_t n0;
+    PetscCall(h5::read_attribute(f, group, "clock_origin_steps", &n0, 1));
+    PetscCall(h5::read_attribute(f, group, "clock_origin_time", &ramp_t0_, 1));
+    PetscCall(h5::read_attribute(f, group, "clock_flow_step", &last_dt_, 1));
+    ramp_n0_ = (long)n0;
+    PetscCheck(std::isfinite(ramp_t0_) && ramp_t0_ >= 0 && n0 >= 0 && n0 <= gsteps && std::isfinite(last_dt_) &&
+                   last_dt_ >= 0,
+               comm_, PETSC_ERR_FILE_UNEXPECTED,
+               "checkpoint group %s: the gas clock (clock_origin_steps %lld, clock_origin_time %g, clock_flow_step "
+               "%g) is damaged; restart from another checkpoint",
+               group.c_str(), (long long)n0, ramp_t0_, last_dt_);
+  }
   *r = Resumed{};
   r->steps_done = gsteps;
   // checkpoints from before amg_matrix: the aggregates are rebuilt at the first step (exact on the schedule)

@@ -830,7 +830,10 @@ PetscErrorCode GasSolver::step(double dt) {
   PetscFunctionBeginUser;
   PetscCheck(dt > 0 && finite(dt), comm_, PETSC_ERR_ARG_OUTOFRANGE, "gas step: flow step %g s must be positive (gas_flow_step)", dt);
   if (first_step_) PetscCall(VecCopy(eps_, eps_old_)); // no history yet: d eps/dt = 0 in the first step
-  if (ramp_ > 0) U_in_ = U_target_ * std::min(1.0, (nsteps_ + 1) * dt / ramp_); // the inflow at the end of this step
+  if (dt != last_dt_ && last_dt_ > 0) ramp_t0_ = elapsed_time(), ramp_n0_ = nsteps_; // a new step: go on from here
+  last_dt_ = dt;
+  if (ramp_ > 0) // the inflow at the end of this step, on the gas clock (elapsed_time())
+    U_in_ = U_target_ * std::min(1.0, (ramp_t0_ + (double)(nsteps_ + 1 - ramp_n0_) * dt) / ramp_);
   first_step_ = false;
   PetscCall(PetscLogEventBegin(ev_load, 0, 0, 0, 0));
   PetscCall(load_ghosted());

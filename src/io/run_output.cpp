@@ -254,7 +254,7 @@ PetscErrorCode RunOutput::write_checkpoint(const RunClock &clock, std::string *o
     raw += 8 * ((uint64_t)dem_->map().n_blocks() + 10 * (uint64_t)(balancer_->history().size()));
   const size_t n_sums = sums_ ? sums_->names.size() : 0;
   PetscErrorCode ierr = write_checkpoint_file(
-      clock, tmp, h5::file_bytes_bound(raw, 46, 60 + n_sums + P_->values_as_text().size()), out, size);
+      clock, tmp, h5::file_bytes_bound(raw, 46, 63 + n_sums + P_->values_as_text().size()), out, size);
   if (ierr) { // leave no partial file behind; the error is already every rank's
     if (rank == 0) std::remove(tmp.c_str());
     PetscCall(ierr);

@@ -5,6 +5,8 @@
 
 #include <cmath>
 
+#include "fluidbed/h5/h5.hpp"
+#include "run_case.hpp"
 #include "test_gas_case.hpp"
 
 using fb::testing::GasCase;
@@ -95,4 +97,44 @@ TEST(GasPlugFlow, InflowRampRisesLinearly) {
     });
     EXPECT_LT(dev, 1e-8) << "step " << s;
   }
+}
+
+// The ramp runs on the gas's own clock, not on its step count times the current step: a run that changes
+// gas_flow_step in the middle of the ramp (a restart with another step) goes on from the time reached. Ten
+// steps of 1e-4 s reach t = 1e-3 s, U/2; two steps of 5e-5 s then reach 1.05e-3 and 1.1e-3 s: 0.525 U and 0.55 U.
+// (Counting steps, the first would have given 11 x 5e-5 / 2e-3 = 0.275 U: the inflow halved at the restart.)
+// Once through the solver in one run, once through a checkpoint into a new solver.
+TEST(GasPlugFlow, InflowRampGoesOnAcrossAChangedFlowStep) {
+  const std::string opts = std::string(kOpts) + " -gas_inflow_ramp 2e-3";
+  const std::string path = fb::testing::scratch_dir("gas_ramp") + "/gas.h5";
+  {
+    GasCase c;
+    ASSERT_EQ(c.make(opts), 0);
+    for (int s = 0; s < 10; ++s) ASSERT_EQ(c.gas.step(1e-4), 0);
+    EXPECT_NEAR(c.gas.current_inflow_velocity(), 0.5 * kU, 1e-15);
+    EXPECT_NEAR(c.gas.elapsed_time(), 1e-3, 1e-18);
+    fb::h5::File f;
+    ASSERT_EQ(f.create(PETSC_COMM_WORLD, path), 0);
+    ASSERT_EQ(c.gas.save(f, "/gas"), 0);
+    ASSERT_EQ(f.close(), 0);
+    ASSERT_EQ(c.gas.step(5e-5), 0);
+    EXPECT_NEAR(c.gas.current_inflow_velocity(), 0.525 * kU, 1e-15);
+    ASSERT_EQ(c.gas.step(5e-5), 0);
+    EXPECT_NEAR(c.gas.current_inflow_velocity(), 0.55 * kU, 1e-15);
+    EXPECT_NEAR(c.gas.elapsed_time(), 1.1e-3, 1e-18);
+  }
+  GasCase r;
+  ASSERT_EQ(r.make(opts), 0);
+  fb::h5::File f;
+  ASSERT_EQ(f.open_read(PETSC_COMM_WORLD, path), 0);
+  fb::gas::GasSolver::Resumed res;
+  ASSERT_EQ(r.gas.load(f, "/gas", &res), 0);
+  ASSERT_EQ(f.close(), 0);
+  EXPECT_EQ(res.steps_done, 10);
+  EXPECT_NEAR(r.gas.elapsed_time(), 1e-3, 1e-18);
+  ASSERT_EQ(r.gas.step(5e-5), 0);
+  EXPECT_NEAR(r.gas.current_inflow_velocity(), 0.525 * kU, 1e-15);
+  EXPECT_NEAR(r.gas.last_balance().inflow, 0.525 * kU * 0.01 * 0.01, 1e-12 * kU * 1e-4);
+  for (int s = 0; s < 30; ++s) ASSERT_EQ(r.gas.step(5e-5), 0); // past the ramp's end: the full inflow
+  EXPECT_DOUBLE_EQ(r.gas.current_inflow_velocity(), kU);
 }

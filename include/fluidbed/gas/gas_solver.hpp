@@ -90,6 +90,11 @@ public:
   // every gas_amg_rebuild_interval steps: resumed on a multiple of it, the run continues bit for bit, elsewhere to
   // solver tolerance.
   void resume(long steps_done) { nsteps_ = steps_done, first_step_ = false; }
+  // The gas's own time at the end of its steps so far (the gas_inflow_ramp's clock): origin_t + (steps since the
+  // origin) x the flow step. The origin is (0, 0) until the flow step changes, so that in a run of one step size
+  // the ramp sees (n + 1) dt bit for bit; a change of step (a restart with another gas_flow_step) moves the origin
+  // to the time reached, so the ramp goes on from there instead of jumping. Checkpointed with the fields.
+  double elapsed_time() const { return ramp_t0_ + (double)(nsteps_ - ramp_n0_) * last_dt_; }
   // The GAMG hierarchy of a resumed run: built, as the uninterrupted run built it, from the pressure matrix of
   // the last rebuild step (amg_matrix(), 7 coefficients per owned cell: diagonal, -x, +x, -y, +y, -z, +z). With
   // it a restart from any step continues bit for bit (on the rank counts docs/gas.md names). No-op without GAMG.
@@ -198,6 +203,8 @@ private:
   Stats stats_;
   Balance balance_;
   long nsteps_ = 0;
+  double ramp_t0_ = 0, last_dt_ = 0; // the gas clock's origin time and the flow step of the last step taken
+  long ramp_n0_ = 0;                  // the gas clock's origin step
   int distributor_ = 0;
   bool first_step_ = true;
   bool warned_unstable_ = false;
