@@ -3,7 +3,7 @@
 namespace fb::io {
 
 void OutputParams::declare(Params &P) {
-  P.text("output_dir", "path", "Directory for snapshots and checkpoints ('': out/<case_name>)", std::string(""));
+  P.text("output_dir", "path", "Directory for snapshots and checkpoints (not given: out/<case_name>)", std::string(""));
   P.real("output_interval", "s", "Simulated time between snapshots (0: no snapshots)", 0.0, Range::nonnegative());
   P.flag("output_gas", "Write the gas fields (porosity, pressure, velocity) into the snapshots", true);
   P.real("checkpoint_interval", "s", "Simulated time between checkpoints (0: only at the end and on a signal)", 0.0,
