@@ -826,6 +826,51 @@ PetscErrorCode GasSolver::diagnostics(double dt) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+namespace {
+// The first message PETSc raises while the handler is pushed (set_up_pressure_solver).
+PetscErrorCode capture_message(MPI_Comm, int, const char *, const char *, PetscErrorCode n, PetscErrorType p,
+                               const char *mess, void *ctx) {
+  auto *m = static_cast<std::string *>(ctx);
+  if (p == PETSC_ERROR_INITIAL && m->empty()) *m = mess ? mess : "(no message)";
+  return n;
+}
+} // namespace
+
+// The pressure solver's first set-up, on its own: a KSP/PC combination that PETSc accepts as options but cannot
+// build for this matrix (an LU solver package that does not take a parallel matrix, a factorisation that needs a
+// package not built in) fails only here, deep in PCSetUp, where PETSc's traceback names neither the option nor a
+// way on. The message now names the solver in use and the options that choose it. Called once, before the first
+// KSPSolve, which would set it up the same way (the same operators): the solve's bits are unchanged.
+PetscErrorCode GasSolver::set_up_pressure_solver() {
+  PetscFunctionBeginUser;
+  std::string mess;
+  PetscCall(PetscPushErrorHandler(capture_message, &mess));
+  const PetscErrorCode ierr = KSPSetUp(ksp_);
+  PetscCall(PetscPopErrorHandler());
+  if (ierr == PETSC_SUCCESS) PetscFunctionReturn(PETSC_SUCCESS);
+  KSPType kt;
+  PCType pt;
+  PC pc;
+  PetscCall(KSPGetType(ksp_, &kt));
+  PetscCall(KSPGetPC(ksp_, &pc));
+  PetscCall(PCGetType(pc, &pt));
+  std::string chosen = std::string("-pressure_ksp_type ") + (kt ? kt : "?") + " -pressure_pc_type " + (pt ? pt : "?");
+  MatSolverType st = nullptr;
+  PetscBool factor = PETSC_FALSE;
+  PetscCall(PetscObjectTypeCompareAny((PetscObject)pc, &factor, PCLU, PCCHOLESKY, PCILU, PCICC, ""));
+  if (factor && PCFactorGetMatSolverType(pc, &st) == PETSC_SUCCESS && st)
+    chosen += std::string(" -pressure_pc_factor_mat_solver_type ") + st;
+  // On this rank: the others fail here too (the same options on the same kind of matrix) or, where the failure is
+  // this rank's alone, run_main ends the job after its wait with this message.
+  PetscMPIInt size;
+  PetscCallMPI(MPI_Comm_size(comm_, &size));
+  SETERRQ(PETSC_COMM_SELF, PETSC_ERR_USER_INPUT,
+          "the pressure solver cannot be set up with %s on %d rank(s): PETSc says: %s. Choose another "
+          "combination (the default, -pressure_ksp_type cg -pressure_pc_type gamg, works on any rank count; a direct "
+          "solve in parallel needs -pressure_pc_factor_mat_solver_type mumps), or remove the -pressure_* options",
+          chosen.c_str(), (int)size, mess.c_str());
+}
+
 PetscErrorCode GasSolver::step(double dt) {
   PetscFunctionBeginUser;
   PetscCheck(dt > 0 && finite(dt), comm_, PETSC_ERR_ARG_OUTOFRANGE, "gas step: flow step %g s must be positive (gas_flow_step)", dt);
@@ -858,6 +903,7 @@ PetscErrorCode GasSolver::step(double dt) {
     if (amg_reuse_pc_) PetscCall(KSPSetReusePreconditioner(ksp_, rebuild ? PETSC_FALSE : PETSC_TRUE));
     if (rebuild) amg_rows_ = asm_rows_, amg_step_ = nsteps_;
   }
+  if (solves_ == 0) PetscCall(set_up_pressure_solver());
   ++solves_;
   PetscCall(VecSet(dp_, 0.0));
   PetscLogDouble t0, t1;

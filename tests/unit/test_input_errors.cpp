@@ -286,14 +286,17 @@ TEST(InputErrors, TheExecutablesEndWithOneLine) {
                        "case file '.' is a directory");
     expect_clean_error(run_exe(fb_ + "-case '' -bed_count 20", np), "fluidbed", "-case needs a file");
     expect_clean_error(run_exe(fb_ + "'' -bed_count 20", np), "fluidbed", "the case file, is empty");
-    // PETSc's traceback of an internal error lists the options nothing has read, and fluidbed reads -case from
-    // the command line itself: "Option left: name:-case value: a.yaml" told the user the case file had gone
-    // unused. (A direct solver PETSc has not for a parallel matrix is such an error today, raised at the first
-    // solve; should it become a clean one, this still checks that -case is not listed.)
+    // A direct solver PETSc has not for a parallel matrix passes the option checks and fails only in the first
+    // solve's set-up, deep in PCSetUp: a raw traceback that named no option. Now one line naming the solver in use
+    // and the options that choose it. (PETSc's traceback of an internal error lists the options nothing has read,
+    // and fluidbed reads -case itself: "Option left: name:-case value: a.yaml" must not appear either.)
     {
       const Outcome o = run_exe(fb_ + "-case a.yaml " + kBox + "-bed_count 20 -gas_enabled -run_time 1e-4 "
                                 "-pressure_pc_type lu -pressure_pc_factor_mat_solver_type petsc -output_dir o", np);
-      EXPECT_EQ(o.status, 1) << o.text;
+      expect_clean_error(o, "fluidbed",
+                         "the pressure solver cannot be set up with -pressure_ksp_type cg -pressure_pc_type lu "
+                         "-pressure_pc_factor_mat_solver_type petsc on 2 rank(s): PETSc says: MatSolverType petsc "
+                         "does not support matrix type mpiaij");
       EXPECT_EQ(o.text.find("name:-case"), std::string::npos) << o.text;
     }
     // a case larger than the memory a process may have: one line that says so, not PETSc's allocator traceback
@@ -312,10 +315,27 @@ TEST(InputErrors, TheExecutablesEndWithOneLine) {
     const Outcome t = run_exe(fb_ + kBox + "-bed_source file -bed_file title.data -run_time 1e-5 -output_dir o", np);
     EXPECT_EQ(t.status, 0) << t.text;
     // fluidbed-mixing's input errors
-    expect_clean_error(run_exe(mix + "o -mixing_windows 0", np), "fluidbed-mixing", "-mixing_windows");
+    expect_clean_error(run_exe(mix + "o -mixing_windows -3", np), "fluidbed-mixing", "-mixing_windows");
     expect_clean_error(run_exe(mix + "o -mixing_window_length abc", np), "fluidbed-mixing", "-mixing_window_length");
     expect_clean_error(run_exe(mix + "o -mixing_directions w", np), "fluidbed-mixing", "unknown direction 'w'");
     expect_clean_error(run_exe(mix + "o -mixing_frobnicate 1", np), "fluidbed-mixing", "-mixing_frobnicate");
     expect_clean_error(run_exe(mix + "o", np), "fluidbed-mixing", "o"); // a run without snapshots
+    // fluidbed-partition-report (one process): a case key it reads is checked as typed (4294967304 cells
+    // wrapped to 8 through PetscOptionsGetInt), a rank count too, and the errors are one line like the others'
+    if (np == 2) {
+      const std::string pr = bin + "/fluidbed-partition-report ";
+      ASSERT_EQ(run_exe(fb_ + kBox + "-bed_count 20 -run_time 2e-5 -output_interval 1e-5 -output_dir pr", 1).status, 0);
+      std::ofstream(dir + "/wrap.yaml") << "grid: {nx: 4294967304}\n";
+      std::ofstream(dir + "/badd.yaml") << "dem: {diameter: -1}\n";
+      expect_clean_error(run_exe(pr + "-snapshot pr/snap_000001.h5 -case wrap.yaml", 1), "fluidbed-partition-report",
+                         "case file wrap.yaml: grid_nx = '4294967304' (it must be a whole number from 1 to 2147483647)");
+      expect_clean_error(run_exe(pr + "-snapshot pr/snap_000001.h5 -case badd.yaml", 1), "fluidbed-partition-report",
+                         "dem_diameter = '-1' (it must be a number > 0)");
+      expect_clean_error(run_exe(pr + "-snapshot pr/snap_000001.h5 -ranks 8,0", 1), "fluidbed-partition-report",
+                         "-ranks: 0 is not a rank count");
+      const Outcome ok = run_exe(pr + "-snapshot pr/snap_000001.h5 -ranks 2", 1);
+      EXPECT_EQ(ok.status, 0) << ok.text;
+      EXPECT_NE(ok.text.find("| 2 | METIS |"), std::string::npos) << ok.text;
+    }
   }
 }

@@ -165,6 +165,7 @@ private:
   PetscErrorCode copy_face_local(Vec local, std::array<PaddedField, 3> &out) const;
   PetscErrorCode copy_cell_local(Vec local, PaddedField &out) const;
   PetscErrorCode set_matrix_pattern();
+  PetscErrorCode set_up_pressure_solver(); // the first KSPSetUp, a failure named with the -pressure_* options
 
   const fb::Grid *grid_ = nullptr;
   MPI_Comm comm_ = MPI_COMM_NULL;
