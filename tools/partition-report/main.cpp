@@ -9,11 +9,14 @@
 #include <petscsys.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <string>
 #include <vector>
 
+#include "fluidbed/core/cli.hpp"
 #include "fluidbed/core/petsc_compat.hpp"
 #include "fluidbed/io/snapshot_reader.hpp"
 #include "fluidbed/parallel/metis_partition.hpp"
@@ -60,35 +63,59 @@ PetscErrorCode snapshot_target(const fb::io::SnapshotInfo &info, Target *t) {
 }
 
 // The case's keys with the solver's defaults for what it does not set (a private options database: the case file
-// is only read, not checked against every module's keys; fluidbed -case does that).
+// is only read, not checked against every module's keys; fluidbed -case does that). The keys this tool reads are
+// checked here, as typed: PetscOptionsGetInt would wrap a grid of 4294967304 cells to 8 and report on that.
 PetscErrorCode case_target(const char *path, const Target &from, Target *t) {
   PetscFunctionBeginUser;
   PetscOptions db;
   PetscCall(PetscOptionsCreate(&db));
   PetscCall(PetscOptionsInsertFileYAML(PETSC_COMM_SELF, db, path, PETSC_TRUE));
-  auto real = [&](const char *k, double def) {
-    PetscReal v = def;
-    PetscBool set;
-    PetscOptionsGetReal(db, nullptr, k, &v, &set);
-    return (double)v;
+  std::string bad; // the first key that does not hold what it must
+  auto text = [&](const char *k, std::string *v) {
+    char b[256];
+    PetscBool set = PETSC_FALSE;
+    PetscOptionsGetString(db, nullptr, k, b, sizeof b, &set);
+    if (set) *v = b;
+    return (bool)set;
   };
-  auto integer = [&](const char *k, long def) {
-    PetscInt v = (PetscInt)def;
-    PetscBool set;
-    PetscOptionsGetInt(db, nullptr, k, &v, &set);
-    return (long)v;
+  // a number > 0 (or, with floor_key, exactly -1 or >= 0: dem_floor_height)
+  auto real = [&](const char *k, double def, bool floor_key = false) {
+    std::string v;
+    if (!text(k, &v)) return def;
+    char *end = nullptr;
+    const double x = std::strtod(v.c_str(), &end);
+    const bool ok = !v.empty() && end && *end == 0 && std::isfinite(x) && (floor_key ? (x == -1 || x >= 0) : x > 0);
+    if (!ok && bad.empty())
+      bad = std::string(k + 1) + " = '" + v + "' (it must be " +
+            (floor_key ? "-1 or a height >= 0 [m]" : "a number > 0") + ")";
+    return ok ? x : def;
+  };
+  auto integer = [&](const char *k, long long def, long long hi) {
+    std::string v;
+    if (!text(k, &v)) return def;
+    char *end = nullptr;
+    errno = 0;
+    const long long x = std::strtoll(v.c_str(), &end, 10);
+    const bool ok = !v.empty() && end && *end == 0 && errno == 0 && x >= 1 && x <= hi;
+    if (!ok && bad.empty())
+      bad = std::string(k + 1) + " = '" + v + "' (it must be a whole number from 1 to " + std::to_string(hi) + ")";
+    return ok ? x : def;
   };
   PetscBool gas = PETSC_FALSE, set;
   PetscCall(PetscOptionsGetBool(db, nullptr, "-gas_enabled", &gas, &set));
   *t = from;
   t->box.lo = {0, 0, 0};
   t->box.hi = {real("-domain_lx", 0.025), real("-domain_ly", 0.025), real("-domain_lz", 0.1)};
-  t->n = {(int)integer("-grid_nx", 20), (int)integer("-grid_ny", 20), (int)integer("-grid_nz", 80)};
-  t->count = integer("-bed_count", from.count);
+  const long long int_max = 2147483647;
+  t->n = {(int)integer("-grid_nx", 20, int_max), (int)integer("-grid_ny", 20, int_max),
+          (int)integer("-grid_nz", 80, int_max)};
+  t->count = (long)integer("-bed_count", from.count, 1LL << 53);
   t->d = real("-dem_diameter", from.d);
   t->skin = real("-dem_skin", 1e-4);
-  t->floor = floor_of(real("-dem_floor_height", -1.0), gas, t->box.length(2) / t->n[2]);
+  t->floor = floor_of(real("-dem_floor_height", -1.0, true), gas, t->box.length(2) / t->n[2]);
   PetscCall(PetscOptionsDestroy(&db));
+  PetscCheck(bad.empty(), PETSC_COMM_SELF, PETSC_ERR_USER_INPUT, "case file %s: %s; correct it in the case file",
+             path, bad.c_str());
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -97,18 +124,14 @@ std::string procs_text(int P, std::array<int, 3> n) {
   return std::to_string(pg[0]) + "x" + std::to_string(pg[1]) + "x" + std::to_string(pg[2]);
 }
 
-} // namespace
-
-int main(int argc, char **argv) {
-  PetscCall(PetscInitialize(&argc, &argv, nullptr, help));
+// The report, on one process (run_main gives its errors as one line, "fluidbed-partition-report: error: ...").
+PetscErrorCode report() {
+  PetscFunctionBeginUser;
   PetscMPIInt size;
   PetscCallMPI(MPI_Comm_size(PETSC_COMM_WORLD, &size));
   PetscBool help_only = PETSC_FALSE;
   PetscCall(PetscOptionsHasHelp(nullptr, &help_only));
-  if (help_only) {
-    PetscCall(PetscFinalize());
-    return 0;
-  }
+  if (help_only) PetscFunctionReturn(PETSC_SUCCESS);
   PetscCheck(size == 1, PETSC_COMM_WORLD, PETSC_ERR_USER_INPUT,
              "fluidbed-partition-report runs on one process (it models the rank counts it reports): run it without "
              "mpiexec or with -n 1");
@@ -126,6 +149,9 @@ int main(int argc, char **argv) {
   PetscInt ranks[32] = {8, 16, 32, 64, 128, 256, 512, 1024}, nranks = 32;
   PetscCall(PetscOptionsGetIntArray(nullptr, nullptr, "-ranks", ranks, &nranks, &set));
   if (!set) nranks = 8;
+  for (PetscInt k = 0; k < nranks; ++k)
+    PetscCheck(ranks[k] >= 1, PETSC_COMM_SELF, PETSC_ERR_USER_INPUT,
+               "-ranks: %d is not a rank count (give whole numbers >= 1, e.g. -ranks 8,16,32)", (int)ranks[k]);
 
   FILE *out = nullptr;
   if (csv[0]) {
@@ -215,6 +241,11 @@ int main(int argc, char **argv) {
   }
   for (PetscInt s = 0; s < nsnap; ++s) PetscCall(PetscFree(snaps[s]));
   for (PetscInt s = 0; s < nlab; ++s) PetscCall(PetscFree(labels[s]));
-  PetscCall(PetscFinalize());
-  return 0;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace
+
+int main(int argc, char **argv) {
+  return fb::run_main(argc, argv, "fluidbed-partition-report", help, [](MPI_Comm) { return report(); });
 }
