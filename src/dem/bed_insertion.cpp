@@ -217,24 +217,24 @@ PetscErrorCode BedInsertion::read_lammps_data(MPI_Comm comm, const std::string &
       long id, type;
       double diam, dens, x, y, z;
       PetscCheck((bool)(ls >> id >> type >> diam >> dens >> x >> y >> z), comm, PETSC_ERR_FILE_UNEXPECTED,
-                 "%s line %ld: an Atoms line must read 'id type diameter density x y z' (atom_style sphere)",
+                 "bed_file '%s' line %ld: an Atoms line must read 'id type diameter density x y z' (atom_style sphere)",
                  path.c_str(), lineno);
-      PetscCheck(!atoms.count(id), comm, PETSC_ERR_FILE_UNEXPECTED, "%s line %ld: particle %ld is listed twice (also line %ld)",
+      PetscCheck(!atoms.count(id), comm, PETSC_ERR_FILE_UNEXPECTED, "bed_file '%s' line %ld: particle %ld is listed twice (also line %ld)",
                  path.c_str(), lineno, id, atom_line[id]);
       PetscCheck(std::fabs(diam - cm.d) <= 1e-6 * cm.d, comm, PETSC_ERR_USER_INPUT,
-                 "%s line %ld: particle diameter %g m differs from dem_diameter %g m (one species only)", path.c_str(),
+                 "bed_file '%s' line %ld: particle diameter %g m differs from dem_diameter %g m (one species only)", path.c_str(),
                  lineno, diam, cm.d);
       PetscCheck(std::fabs(dens - cm.rho) <= 1e-6 * cm.rho, comm, PETSC_ERR_USER_INPUT,
-                 "%s line %ld: particle %ld has density %g kg/m^3, dem_density is %g kg/m^3 (one species only): set "
+                 "bed_file '%s' line %ld: particle %ld has density %g kg/m^3, dem_density is %g kg/m^3 (one species only): set "
                  "dem_density to the file's, or use a file of this material",
                  path.c_str(), lineno, id, dens, cm.rho);
       const double p[3] = {x, y, z}, R = 0.5 * cm.d, slack = max_overlap * cm.d;
       PetscCheck(z >= box.lo[2], comm, PETSC_ERR_USER_INPUT,
-                 "%s line %ld: particle %ld at z = %g m lies below the floor at z = %g m (dem_floor_height)",
+                 "bed_file '%s' line %ld: particle %ld at z = %g m lies below the floor at z = %g m (dem_floor_height)",
                  path.c_str(), lineno, id, z, box.lo[2]);
       for (int k = 0; k < 3; ++k)
         PetscCheck(p[k] - R >= box.lo[k] - slack && p[k] + R <= box.hi[k] + slack, comm, PETSC_ERR_USER_INPUT,
-                   "%s line %ld: particle %ld at %c = %g m (radius %g m) %s the box's %s, %c in [%g, %g] m "
+                   "bed_file '%s' line %ld: particle %ld at %c = %g m (radius %g m) %s the box's %s, %c in [%g, %g] m "
                    "(domain_l%c%s), by more than bed_overlap_tolerance (%g d)",
                    path.c_str(), lineno, id, axis[k], p[k], R,
                    p[k] < box.lo[k] || p[k] > box.hi[k] ? "lies outside" : "cuts into",
@@ -257,14 +257,14 @@ PetscErrorCode BedInsertion::read_lammps_data(MPI_Comm comm, const std::string &
              "bed_file '%s' is not a LAMMPS data file: no 'N atoms' line in its header%s. %s", path.c_str(),
              given.c_str(), format);
   PetscCheck(natoms > 0 && (long)atoms.size() == natoms, comm, PETSC_ERR_FILE_UNEXPECTED,
-             "%s: header says %ld atoms but %zu Atoms lines were read", path.c_str(), natoms, atoms.size());
+             "bed_file '%s': header says %ld atoms but %zu Atoms lines were read", path.c_str(), natoms, atoms.size());
   // The file's box must be this run's in x and y (a bed settled in another column does not fit this one); its
   // bottom is the floor or the domain's bottom (a plenum below the distributor).
   for (int k = 0; k < 2; ++k)
     PetscCheck(!fbox[k] || (std::fabs(flo[k] - box.lo[k]) <= 1e-6 * box.length(k) &&
                             std::fabs(fhi[k] - box.hi[k]) <= 1e-6 * box.length(k)),
                comm, PETSC_ERR_USER_INPUT,
-               "%s: the file's box is %c in [%g, %g] m, this run's is [%g, %g] m: set domain_l%c to %g m, or use a "
+               "bed_file '%s': the file's box is %c in [%g, %g] m, this run's is [%g, %g] m: set domain_l%c to %g m, or use a "
                "bed written for this box",
                path.c_str(), axis[k], flo[k], fhi[k], box.lo[k], box.hi[k], axis[k], fhi[k] - flo[k]);
   // Overlapping particles would fly apart at the first step: pairs closer than (1 - tolerance) d are refused,
@@ -311,7 +311,7 @@ PetscErrorCode BedInsertion::read_lammps_data(MPI_Comm comm, const std::string &
           }
     }
     PetscCheck(n_bad == 0, comm, PETSC_ERR_USER_INPUT,
-               "%s: %d pair%s of particles overlap by more than bed_overlap_tolerance (%g d; the largest %.3g d): "
+               "bed_file '%s': %d pair%s of particles overlap by more than bed_overlap_tolerance (%g d; the largest %.3g d): "
                "particles %s. Such a bed blows apart at the first step: settle it again, or raise "
                "bed_overlap_tolerance if the overlaps are a soft contact's",
                path.c_str(), n_bad, n_bad > 1 ? "s" : "", max_overlap, worst, bad.c_str());

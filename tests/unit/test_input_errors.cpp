@@ -196,6 +196,11 @@ TEST(InputErrors, BedFiles) {
   m = error_of(kFile + write_file("box.data", lammps("t", {R + "0.005 0.005 0.002"}, "0 0.02 xlo xhi\n0 0.01 ylo yhi\n0 0.01 zlo zhi\n")));
   EXPECT_MENTIONS(m, "the file's box is x in [0");
   EXPECT_MENTIONS(m, "set domain_lx to 0.02 m");
+  // every message names the key as well as the file (a bed_file given deep in a case file is found by its key)
+  EXPECT_MENTIONS(m, "bed_file '");
+  m = error_of(kFile + write_file("floor2.data", lammps("t", {R + "0.005 0.005 -0.001"})));
+  EXPECT_MENTIONS(m, "bed_file '");
+  EXPECT_MENTIONS(m, "floor2.data' line 12: particle 1 at z = -0.001 m lies below the floor");
 }
 
 // A file that is no LAMMPS data file, or a directory, was said to have "header says -1 atoms" (no such header);
