@@ -694,7 +694,7 @@ PetscErrorCode GasSolver::assemble_pressure(double dt) {
           r[1 + 2 * d] = lower, r[2 + 2 * d] = upper;
         }
         r[0] = diag;
-        const double storage = V * (E[p] - eo[q[2]][q[1]][q[0]]) / dt;
+        const double storage = V * (E[p] - eo[q[2]][q[1]][q[0]]) / storage_dt_;
         b[q[2]][q[1]][q[0]] = -flux_scale_ * (flux + storage);
       }
     }
@@ -767,7 +767,7 @@ PetscErrorCode GasSolver::diagnostics(double dt) {
           const I3 up = shift(q, d, 1);
           flux += (ef_p_[d](up) * u_p_[d](up) - ef_p_[d](q) * u_p_[d](q)) * V / h_[d];
         }
-        const double storage = V * (eps_p_(q) - eo[q[2]][q[1]][q[0]]) / dt;
+        const double storage = V * (eps_p_(q) - eo[q[2]][q[1]][q[0]]) / storage_dt_;
         loc[0] = std::max(loc[0], std::fabs(flux + storage) * flux_scale_);
         loc[3] += storage;
         const double p = pp[q[2]][q[1]][q[0]];
@@ -875,6 +875,10 @@ PetscErrorCode GasSolver::step(double dt) {
   PetscFunctionBeginUser;
   PetscCheck(dt > 0 && finite(dt), comm_, PETSC_ERR_ARG_OUTOFRANGE, "gas step: flow step %g s must be positive (gas_flow_step)", dt);
   if (first_step_) PetscCall(VecCopy(eps_, eps_old_)); // no history yet: d eps/dt = 0 in the first step
+  // eps_old is the porosity one step back, so the bed's rate of change is over the step taken then: the last
+  // step's length, which differs from dt in the first step after a change of gas_flow_step (dividing by dt there
+  // doubled the storage term when the step was halved: a pressure spike at the restart)
+  storage_dt_ = last_dt_ > 0 ? last_dt_ : dt;
   if (dt != last_dt_ && last_dt_ > 0) ramp_t0_ = elapsed_time(), ramp_n0_ = nsteps_; // a new step: go on from here
   last_dt_ = dt;
   if (ramp_ > 0) // the inflow at the end of this step, on the gas clock (elapsed_time())

@@ -78,6 +78,30 @@ TEST(GasPlugFlow, TimeVaryingPorosityMassBalance) {
   }
 }
 
+// The same loosening layer, its porosity rising at 40 1/s in time, through a change of flow step (5 steps of 1e-4 s,
+// then 5 of 5e-5 s; a restart with another gas_flow_step does this): the storage is the rate times the volume at
+// every step, the one after the change included. eps_old is one step back, so the rate is over that step's length;
+// divided by the new step it came out twice the rate (80 1/s) at the change: a pressure spike in the series.
+TEST(GasPlugFlow, StorageRateHoldsAcrossAChangedFlowStep) {
+  GasCase c;
+  ASSERT_EQ(c.make(kOpts), 0);
+  auto &g = c.gas;
+  const double Q = kU * 0.01 * 0.01, layer = 0.01 * 0.01 * 10 * (0.04 / 32);
+  double t = 0;
+  for (int s = 0; s < 10; ++s) {
+    const double dt = s < 5 ? 1e-4 : 5e-5;
+    ASSERT_EQ(fb::testing::set_cells(c.grid.dm(), g.porosity(),
+                                     [&](int, int, int k) { return (k >= 10 && k < 20) ? 0.5 + 40.0 * t : 1.0; }),
+              0);
+    ASSERT_EQ(g.step(dt), 0);
+    const auto b = g.last_balance();
+    EXPECT_NEAR(b.storage, s == 0 ? 0.0 : 40.0 * layer, 1e-10 * Q) << "step " << s << " (dt " << dt << ")";
+    EXPECT_LT(std::fabs(b.inflow - b.outflow - b.storage) / Q, 1e-9) << "step " << s;
+    EXPECT_LT(g.last_stats().mass_residual, 1e-8) << "step " << s;
+    t += dt;
+  }
+}
+
 // The start-up ramp (gas_inflow_ramp): the inflow rises linearly, U(t) = U min(1, t / ramp), with t the end of
 // the step, and every step's field is the uniform plug flow of that step's inflow; after the ramp the full U.
 TEST(GasPlugFlow, InflowRampRisesLinearly) {

@@ -205,6 +205,7 @@ private:
   Balance balance_;
   long nsteps_ = 0;
   double ramp_t0_ = 0, last_dt_ = 0; // the gas clock's origin time and the flow step of the last step taken
+  double storage_dt_ = 0;            // the time between eps_old and eps: the step before this one's length
   long ramp_n0_ = 0;                  // the gas clock's origin step
   int distributor_ = 0;
   bool first_step_ = true;
