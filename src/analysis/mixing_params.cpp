@@ -56,14 +56,14 @@ void MixingParams::declare(Params &P) {
   const mixing::Options d; // the defaults
   P.real("mixing_window_length", "s",
          "Analysis window length (default 0: the paper's 2 s, or 20% of a shorter run)", d.windows.length,
-         Range::positive().or_exactly(0)); // the automatic values can be typed too (a script passing its defaults)
+         Range::nonnegative()); // 0 and -1 below: the automatic values, which can be typed too
   P.real("mixing_window_start", "s", "Start of the first window (default -1: 1 s, or 10% into a shorter run)",
          d.windows.start, Range::nonnegative().or_exactly(-1));
   P.real("mixing_window_stride", "s", "Time between window starts (default 0: 1 s, or 10% of a shorter run)",
-         d.windows.stride, Range::positive().or_exactly(0));
+         d.windows.stride, Range::nonnegative());
   P.integer("mixing_windows", "-",
             "Maximum number of windows (default 0: 8 with the default windows, else all that fit)",
-            d.windows.max_count, Range::at_least(1).or_exactly(0));
+            d.windows.max_count, Range::at_least(0));
   P.text("mixing_directions", "-", "Directions to analyse, a comma list of x, y, z", std::string("x,y,z"));
   P.text("mixing_out", "path", "Output directory for CSV and PNG files", d.out_dir);
   P.integer("mixing_pdf_bins", "bins", "Bins of the porosity PDF over [0, 1]", d.pdf_bins,

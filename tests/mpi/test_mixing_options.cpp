@@ -144,7 +144,7 @@ TEST(MixingOptions, AValueOutOfRangeNamesTheRange) {
             std::string::npos)
       << m;
   m = error_of("-mixing_windows -1");
-  EXPECT_NE(m.find("-mixing_windows -1 is out of range: it must satisfy mixing_windows = 0 or 1 <= mixing_windows"),
+  EXPECT_NE(m.find("-mixing_windows -1 is out of range: it must satisfy 0 <= mixing_windows"),
             std::string::npos)
       << m;
   // the automatic values the help names can be typed as well (a script passing the defaults on): nothing else
@@ -165,8 +165,7 @@ TEST(MixingOptions, AValueOutOfRangeNamesTheRange) {
   m = error_of("-mixing_windows 4294967306");
   EXPECT_NE(m.find("-mixing_windows 4294967306 is out of range: at most 2147483647"), std::string::npos) << m;
   m = error_of("-mixing_window_length -2");
-  EXPECT_NE(m.find("-mixing_window_length -2 is out of range: it must satisfy mixing_window_length = 0 or 0 < "
-                   "mixing_window_length [s]"),
+  EXPECT_NE(m.find("-mixing_window_length -2 is out of range: it must satisfy 0 <= mixing_window_length [s]"),
             std::string::npos)
       << m;
   // 2e9 bins asked for a 16-GB histogram before anything was read
@@ -191,8 +190,7 @@ TEST(MixingOptions, HelpListsThemWithUnitsAndRanges) {
   ASSERT_EQ(o.status, 0) << o.text;
   for (const char *want :
        {"fluidbed-mixing options -mixing_*", "-mixing_window_length <0. : 0.>: Analysis window length",
-        "[s] (window_length = 0 or 0 < window_length)", "-mixing_windows <now 0 : formerly 0>",
-        "(windows = 0 or 1 <= windows)",
+        "[s] (0 <= window_length)", "-mixing_windows <now 0 : formerly 0>", "(0 <= windows)",
         "-mixing_bubble_threshold <0.8 : 0.8>", "(0 < bubble_threshold < 1)", "-mixing_pdf_mode",
         "(one of: instantaneous cell_mean)", "-mixing_picture_diameter", "[m] (0 < picture_diameter)",
         "-mixing_plot_script <now "})
