@@ -5,13 +5,15 @@
 # t95 against pressure with its fit status, M(t), porosity PDFs, bubbles, pressure spectra and the paper's pictures.
 #
 #   usage: tools/run-reproduction.sh [--series scaled|medium] [--ranks N] [--out OUT_ROOT] [--nice N] [--analyse-only]
+#                                    [--all-windows]
 #   scaled (default): cases/scaled_*bar.yaml, 5 s each (tens of minutes per case on 2 cores), windows 1-3, 2-4, 3-5 s
 #   medium:           cases/medium_*bar.yaml, 10 s each (hours per case), the paper's eight windows 1-3 ... 8-10 s
+#   --all-windows:    2-s windows every second from 1 s to the runs' end (runs continued past 10 s: 18 at 20 s)
 #   OUT_ROOT defaults to out/<series>; the analysis goes to OUT_ROOT/analysis. The cases run 1, 16, 4, 2, 8 bar,
 #   so that a series stopped early has the ends of the pressure range first.
 set -uo pipefail
 cd "$(dirname "$0")/.."
-SERIES=scaled RANKS=2 OUT="" NICE=0 ANALYSE_ONLY=0
+SERIES=scaled RANKS=2 OUT="" NICE=0 ANALYSE_ONLY=0 ALL_WINDOWS=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --series) SERIES=$2; shift 2 ;;
@@ -19,8 +21,9 @@ while [ $# -gt 0 ]; do
     --out) OUT=$2; shift 2 ;;
     --nice) NICE=$2; shift 2 ;;
     --analyse-only) ANALYSE_ONLY=1; shift ;;
+    --all-windows) ALL_WINDOWS=1; shift ;;
     [0-9]*) RANKS=$1; shift ;;  # the older form: tools/run-reproduction.sh RANKS
-    -h|--help) sed -n 2,10p "$0"; exit 0 ;;
+    -h|--help) sed -n 2,13p "$0"; exit 0 ;;
     *) echo "run-reproduction: unknown argument $1 (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -29,6 +32,8 @@ case "$SERIES" in
   medium) windows=() ;;  # the tool's defaults are the paper's: 2-s windows from 1 s, a second apart, eight of them
   *) echo "run-reproduction: --series is scaled or medium, not '$SERIES'" >&2; exit 2 ;;
 esac
+# every window that fits, a second apart (the tool's default stops at eight)
+[ $ALL_WINDOWS -eq 1 ] && windows=(-mixing_window_start 1 -mixing_window_stride 1 -mixing_window_length 2)
 OUT=${OUT:-out/$SERIES}
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
 
