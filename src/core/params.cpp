@@ -220,6 +220,18 @@ std::string parse_case_yaml(const std::string &path, const std::string &text, st
   return err;
 }
 
+bool not_finite(std::string s) { // inf, .inf, -Infinity, nan, .NaN: a YAML or C spelling of a non-finite value
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return (char)std::tolower(c); });
+  return s.find("inf") != std::string::npos || s.find("nan") != std::string::npos;
+}
+int parse_bool(std::string s) { // 1, 0, or -1 (not a truth value)
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return (char)std::tolower(c); });
+  if (s == "" || s == "true" || s == "yes" || s == "on" || s == "1") return 1; // "": a bare flag (-gas_enabled)
+  if (s == "false" || s == "no" || s == "off" || s == "0") return 0;
+  return -1;
+}
+} // namespace
+
 // A number in full ("2.5e-3", not "2.5 mm"); false for text, an empty value and .inf/.nan/inf.
 bool parse_real(const std::string &s, double *v) {
   if (s.empty()) return false;
@@ -229,19 +241,6 @@ bool parse_real(const std::string &s, double *v) {
   while (end && *end == ' ') ++end;
   return end && *end == 0 && std::isfinite(*v);
 }
-bool not_finite(std::string s) { // inf, .inf, -Infinity, nan, .NaN: a YAML or C spelling of a non-finite value
-  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return (char)std::tolower(c); });
-  return s.find("inf") != std::string::npos || s.find("nan") != std::string::npos;
-}
-// A whole number in full, in 64 bits. Digits go through strtoll, whose overflow (ERANGE) is kept, never wrapped:
-// the value was read through PETSc's 32-bit PetscInt once, and 4294967304 ran as 8. A whole number in real
-// notation ("1e4", "2.0") goes through strtod, exact up to 2^53.
-enum class IntRead {
-  Ok,
-  NotWhole, // text, "2.5", an empty value
-  Overflow, // beyond 64 bits (*v: the nearest end, LLONG_MIN or LLONG_MAX)
-  Inexact   // real notation beyond 2^53, where a double no longer holds every whole number (*v: the double's)
-};
 static_assert(sizeof(long) == sizeof(long long), "Params::get_int returns long: it must hold an Int64 key's value");
 IntRead parse_int(const std::string &s, long long *v) {
   if (s.empty()) return IntRead::NotWhole;
@@ -264,13 +263,6 @@ IntRead parse_int(const std::string &s, long long *v) {
   *v = (long long)d;
   return std::fabs(d) > 9.007199254740992e15 ? IntRead::Inexact : IntRead::Ok;
 }
-int parse_bool(std::string s) { // 1, 0, or -1 (not a truth value)
-  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return (char)std::tolower(c); });
-  if (s == "" || s == "true" || s == "yes" || s == "on" || s == "1") return 1; // "": a bare flag (-gas_enabled)
-  if (s == "false" || s == "no" || s == "off" || s == "0") return 0;
-  return -1;
-}
-} // namespace
 
 std::string key_section(const std::string &name) {
   auto p = name.find('_');

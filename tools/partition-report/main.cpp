@@ -9,14 +9,13 @@
 #include <petscsys.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
-#include <cstdlib>
 #include <cstdio>
 #include <string>
 #include <vector>
 
 #include "fluidbed/core/cli.hpp"
+#include "fluidbed/core/params.hpp"
 #include "fluidbed/core/petsc_compat.hpp"
 #include "fluidbed/io/snapshot_reader.hpp"
 #include "fluidbed/parallel/metis_partition.hpp"
@@ -64,7 +63,8 @@ PetscErrorCode snapshot_target(const fb::io::SnapshotInfo &info, Target *t) {
 
 // The case's keys with the solver's defaults for what it does not set (a private options database: the case file
 // is only read, not checked against every module's keys; fluidbed -case does that). The keys this tool reads are
-// checked here, as typed: PetscOptionsGetInt would wrap a grid of 4294967304 cells to 8 and report on that.
+// checked here, as typed and parsed as the solver parses them (parse_real, parse_int): PetscOptionsGetInt would
+// wrap a grid of 4294967304 cells to 8 and report on that.
 PetscErrorCode case_target(const char *path, const Target &from, Target *t) {
   PetscFunctionBeginUser;
   PetscOptions db;
@@ -82,9 +82,8 @@ PetscErrorCode case_target(const char *path, const Target &from, Target *t) {
   auto real = [&](const char *k, double def, bool floor_key = false) {
     std::string v;
     if (!text(k, &v)) return def;
-    char *end = nullptr;
-    const double x = std::strtod(v.c_str(), &end);
-    const bool ok = !v.empty() && end && *end == 0 && std::isfinite(x) && (floor_key ? (x == -1 || x >= 0) : x > 0);
+    double x = 0;
+    const bool ok = fb::parse_real(v, &x) && (floor_key ? (x == -1 || x >= 0) : x > 0);
     if (!ok && bad.empty())
       bad = std::string(k + 1) + " = '" + v + "' (it must be " +
             (floor_key ? "-1 or a height >= 0 [m]" : "a number > 0") + ")";
@@ -93,10 +92,8 @@ PetscErrorCode case_target(const char *path, const Target &from, Target *t) {
   auto integer = [&](const char *k, long long def, long long hi) {
     std::string v;
     if (!text(k, &v)) return def;
-    char *end = nullptr;
-    errno = 0;
-    const long long x = std::strtoll(v.c_str(), &end, 10);
-    const bool ok = !v.empty() && end && *end == 0 && errno == 0 && x >= 1 && x <= hi;
+    long long x = 0;
+    const bool ok = fb::parse_int(v, &x) == fb::IntRead::Ok && x >= 1 && x <= hi;
     if (!ok && bad.empty())
       bad = std::string(k + 1) + " = '" + v + "' (it must be a whole number from 1 to " + std::to_string(hi) + ")";
     return ok ? x : def;

@@ -135,6 +135,19 @@ private:
 };
 
 // The section of a key: its text up to the first '_' ("dem_diameter" -> "dem").
+// A number as typed: finite, the whole text (trailing blanks allowed; blanks only are no 0).
+bool parse_real(const std::string &s, double *v);
+// A whole number in full, in 64 bits. Digits go through strtoll, whose overflow (ERANGE) is kept, never wrapped:
+// the value was read through PETSc's 32-bit PetscInt once, and 4294967304 ran as 8. A whole number in real
+// notation ("1e4", "2.0") goes through strtod, exact up to 2^53.
+enum class IntRead {
+  Ok,
+  NotWhole, // text, "2.5", an empty value
+  Overflow, // beyond 64 bits (*v: the nearest end, LLONG_MIN or LLONG_MAX)
+  Inexact   // real notation beyond 2^53, where a double no longer holds every whole number (*v: the double's)
+};
+IntRead parse_int(const std::string &s, long long *v);
+
 std::string key_section(const std::string &name);
 
 } // namespace fb
